@@ -1,0 +1,28 @@
+//! `cadto3d` — STEP to game-engine meshes. This facade is the one crate an embedder needs: it
+//! re-exports the reader and the model, and offers [`summarize`] (what `cadto3d info` prints).
+//!
+//! Tessellation, UVs and export are not implemented yet; this crate exposes only what works.
+//!
+//! # Example
+//! ```
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let step = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/bracket.step"))?;
+//! let read = cadto3d::read(&step)?;
+//! let summary = cadto3d::summarize(&read);
+//! assert!(summary.faces > 0);
+//! assert_eq!(summary.schema, cadto3d::INFO_SCHEMA);
+//! # Ok(())
+//! # }
+//! ```
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+#![deny(rustdoc::broken_intra_doc_links)]
+
+mod summary;
+
+pub use nurbs;
+pub use step_parser::{read, read_with, ParseError, ReadOptions, ReadReport, StepModel, Warning};
+pub use summary::{
+    summarize, BoxSummary, ColourSummary, LayerSummary, NodeSummary, PartSummary, Summary, UnitsSummary,
+    WarningSummary, INFO_SCHEMA,
+};

@@ -1,0 +1,426 @@
+//! The entity arena: every data record decoded (in parallel) into compact [`Value`]s, indexed by
+//! instance number, with borrowed read access for the mapping stage.
+
+use crate::error::{Location, ParseError};
+use crate::lexer::{LineIndex, Span};
+use crate::string::decode_string;
+use crate::value::{parse_header_record, parse_record, Value};
+use nurbs::EntityId;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+/// Records decoded per parallel task.
+const CHUNK_RECORDS: usize = 16 * 1024;
+/// Marks an absent slot in the dense index.
+const NO_SLOT: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug)]
+struct Record {
+    id: u64,
+    offset: u32,
+    end: u32,
+    chunk: u32,
+    start: u32,
+}
+
+#[derive(Debug)]
+enum IdIndex {
+    Dense(Vec<u32>),
+    Sparse(HashMap<u64, u32>),
+}
+
+/// All data records of a file, decoded.
+#[derive(Debug)]
+pub struct Arena<'a> {
+    bytes: &'a [u8],
+    chunks: Vec<Vec<Value>>,
+    records: Vec<Record>,
+    index: IdIndex,
+    lines: OnceLock<LineIndex>,
+}
+
+/// Decodes the data records. `parallel` chooses rayon over the current thread only.
+pub fn build_arena<'a>(bytes: &'a [u8], spans: &[Span], parallel: bool) -> Result<Arena<'a>, ParseError> {
+    let decode =
+        |(ci, chunk): (usize, &[Span])| -> Result<(Vec<Record>, Vec<Value>), (usize, &'static str, Option<u64>)> {
+            let mut values = Vec::with_capacity(chunk.len() * 8);
+            let mut recs = Vec::with_capacity(chunk.len());
+            for s in chunk {
+                let start = values.len() as u32;
+                let id = parse_record(bytes, *s, &mut values).map_err(|(at, m)| (at, m, leading_id(bytes, *s)))?;
+                recs.push(Record { id, offset: s.start, end: s.end, chunk: ci as u32, start });
+            }
+            Ok((recs, values))
+        };
+    let decoded: Vec<_> = if parallel {
+        spans.par_chunks(CHUNK_RECORDS).enumerate().map(decode).collect()
+    } else {
+        spans.chunks(CHUNK_RECORDS).enumerate().map(decode).collect()
+    };
+    let mut chunks = Vec::with_capacity(decoded.len());
+    let mut records = Vec::with_capacity(spans.len());
+    for d in decoded {
+        match d {
+            Ok((r, v)) => {
+                records.extend(r);
+                chunks.push(v);
+            }
+            Err((at, message, id)) => {
+                return Err(ParseError::Syntax {
+                    location: LineIndex::new(bytes).location(at as u32),
+                    entity: id.map(EntityId),
+                    message: message.to_string(),
+                })
+            }
+        }
+    }
+    let index = build_index(bytes, &records)?;
+    Ok(Arena { bytes, chunks, records, index, lines: OnceLock::new() })
+}
+
+/// Decodes header records into an arena of their own (instance numbers 1, 2, …).
+pub fn build_arena_from_header<'a>(bytes: &'a [u8], spans: &[Span]) -> Result<Arena<'a>, ParseError> {
+    let mut values = Vec::new();
+    let mut records = Vec::with_capacity(spans.len());
+    for (i, s) in spans.iter().enumerate() {
+        let start = values.len() as u32;
+        parse_header_record(bytes, *s, &mut values).map_err(|(at, m)| ParseError::Syntax {
+            location: LineIndex::new(bytes).location(at as u32),
+            entity: None,
+            message: format!("in the header: {m}"),
+        })?;
+        records.push(Record { id: i as u64 + 1, offset: s.start, end: s.end, chunk: 0, start });
+    }
+    let index = build_index(bytes, &records)?;
+    Ok(Arena { bytes, chunks: vec![values], records, index, lines: OnceLock::new() })
+}
+
+/// The `#n` at the start of a span, if it parses, for error messages.
+fn leading_id(bytes: &[u8], s: Span) -> Option<u64> {
+    let b = s.of(bytes);
+    let digits = b.strip_prefix(b"#")?;
+    let n = digits.iter().take_while(|c| c.is_ascii_digit()).count();
+    std::str::from_utf8(&digits[..n]).ok()?.parse().ok()
+}
+
+fn build_index(bytes: &[u8], records: &[Record]) -> Result<IdIndex, ParseError> {
+    let max = records.iter().map(|r| r.id).max().unwrap_or(0);
+    let dup = |slot: usize, first: usize| {
+        let li = LineIndex::new(bytes);
+        ParseError::DuplicateEntity {
+            entity: EntityId(records[slot].id),
+            location: li.location(records[slot].offset),
+            first: li.location(records[first].offset),
+        }
+    };
+    if max <= 4 * records.len() as u64 + 1024 {
+        let mut dense = vec![NO_SLOT; max as usize + 1];
+        for (slot, r) in records.iter().enumerate() {
+            let e = &mut dense[r.id as usize];
+            if *e != NO_SLOT {
+                return Err(dup(slot, *e as usize));
+            }
+            *e = slot as u32;
+        }
+        Ok(IdIndex::Dense(dense))
+    } else {
+        let mut map = HashMap::with_capacity(records.len());
+        for (slot, r) in records.iter().enumerate() {
+            if let Some(first) = map.insert(r.id, slot as u32) {
+                return Err(dup(slot, first as usize));
+            }
+        }
+        Ok(IdIndex::Sparse(map))
+    }
+}
+
+/// A record slot: the position of a record in file order.
+pub type Slot = u32;
+
+impl<'a> Arena<'a> {
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        self.records.len()
+    }
+    /// True when there are no records.
+    pub fn is_empty(&self) -> bool {
+        self.records.is_empty()
+    }
+    /// Total decoded values (for memory accounting).
+    pub fn num_values(&self) -> usize {
+        self.chunks.iter().map(Vec::len).sum()
+    }
+    /// The slot of instance `#id`.
+    pub fn slot(&self, id: u64) -> Option<Slot> {
+        match &self.index {
+            IdIndex::Dense(d) => d.get(id as usize).copied().filter(|&s| s != NO_SLOT),
+            IdIndex::Sparse(m) => m.get(&id).copied(),
+        }
+    }
+    /// The entity at a slot.
+    pub fn at(&self, slot: Slot) -> Entity<'_, 'a> {
+        Entity { arena: self, slot }
+    }
+    /// The entity `#id`.
+    pub fn get(&self, id: u64) -> Option<Entity<'_, 'a>> {
+        self.slot(id).map(|s| self.at(s))
+    }
+    /// Every entity in file order.
+    pub fn iter(&self) -> impl Iterator<Item = Entity<'_, 'a>> + '_ {
+        (0..self.records.len() as u32).map(move |s| self.at(s))
+    }
+    /// The line of a record.
+    pub fn line_of(&self, slot: Slot) -> u32 {
+        self.location_of(self.records[slot as usize].offset).line
+    }
+    /// Location of a byte offset.
+    pub fn location_of(&self, offset: u32) -> Location {
+        self.lines.get_or_init(|| LineIndex::new(self.bytes)).location(offset)
+    }
+    /// The text of a record, without its `;`.
+    pub fn text_of(&self, slot: Slot) -> &'a [u8] {
+        let r = &self.records[slot as usize];
+        &self.bytes[r.offset as usize..r.end as usize]
+    }
+    /// The file's bytes.
+    pub fn bytes(&self) -> &'a [u8] {
+        self.bytes
+    }
+}
+
+/// A borrowed view of one entity record.
+#[derive(Clone, Copy)]
+pub struct Entity<'r, 'a> {
+    arena: &'r Arena<'a>,
+    slot: Slot,
+}
+
+impl<'r, 'a> Entity<'r, 'a> {
+    fn rec(&self) -> &'r Record {
+        &self.arena.records[self.slot as usize]
+    }
+    fn vals(&self) -> &'r [Value] {
+        &self.arena.chunks[self.rec().chunk as usize]
+    }
+    /// The record's slot.
+    pub fn slot(&self) -> Slot {
+        self.slot
+    }
+    /// The instance name.
+    pub fn id(&self) -> EntityId {
+        EntityId(self.rec().id)
+    }
+    /// The record's line.
+    pub fn line(&self) -> u32 {
+        self.arena.line_of(self.slot)
+    }
+    /// True for a complex instance `(A() B())`.
+    pub fn is_complex(&self) -> bool {
+        matches!(self.vals()[self.rec().start as usize], Value::List { .. })
+    }
+    /// The type name of a simple instance, or the empty string for a complex one.
+    pub fn type_name(&self) -> &'a str {
+        match self.vals()[self.rec().start as usize] {
+            Value::Typed { name, .. } => ascii(name.of(self.arena.bytes)),
+            _ => "",
+        }
+    }
+    /// True when the simple type name is `name`, or a complex instance has a part `name`.
+    pub fn is(&self, name: &str) -> bool {
+        if self.is_complex() {
+            self.part(name).is_some()
+        } else {
+            self.type_name().eq_ignore_ascii_case(name)
+        }
+    }
+    /// The parts of the instance: one for a simple instance, several for a complex one.
+    pub fn parts(&self) -> impl Iterator<Item = (&'a str, Args<'r, 'a>)> + 'r {
+        let vals = self.vals();
+        let arena = self.arena;
+        let start = self.rec().start as usize;
+        let (first, count) = match vals[start] {
+            Value::List { len, .. } => (start + 1, len as usize),
+            _ => (start, 1),
+        };
+        Siblings { vals, next: first, left: count }.filter_map(move |i| match vals[i] {
+            Value::Typed { name, .. } => Some((ascii(name.of(arena.bytes)), Args { arena, vals, list: i + 1 })),
+            _ => None,
+        })
+    }
+    /// The arguments of the part named `name` of a complex instance (or of a simple instance of
+    /// that type).
+    pub fn part(&self, name: &str) -> Option<Args<'r, 'a>> {
+        self.parts().find(|(n, _)| n.eq_ignore_ascii_case(name)).map(|(_, a)| a)
+    }
+    /// The arguments of a simple instance (the first part of a complex one).
+    pub fn args(&self) -> Args<'r, 'a> {
+        let vals = self.vals();
+        let start = self.rec().start as usize;
+        let typed = match vals[start] {
+            Value::List { .. } => start + 1,
+            _ => start,
+        };
+        Args { arena: self.arena, vals, list: typed + 1 }
+    }
+    /// The arena.
+    pub fn arena(&self) -> &'r Arena<'a> {
+        self.arena
+    }
+}
+
+fn ascii(b: &[u8]) -> &str {
+    // Names are checked to be [A-Za-z0-9_-] by the value parser.
+    std::str::from_utf8(b).unwrap_or("")
+}
+
+struct Siblings<'r> {
+    vals: &'r [Value],
+    next: usize,
+    left: usize,
+}
+
+impl Iterator for Siblings<'_> {
+    type Item = usize;
+    fn next(&mut self) -> Option<usize> {
+        if self.left == 0 {
+            return None;
+        }
+        let i = self.next;
+        self.left -= 1;
+        self.next = match self.vals[i] {
+            Value::List { end, .. } | Value::Typed { end, .. } => end as usize,
+            _ => i + 1,
+        };
+        Some(i)
+    }
+}
+
+/// A list of parameters (an entity's arguments or a list parameter).
+#[derive(Clone, Copy)]
+pub struct Args<'r, 'a> {
+    arena: &'r Arena<'a>,
+    vals: &'r [Value],
+    /// Index of the `List` value.
+    list: usize,
+}
+
+impl<'r, 'a> Args<'r, 'a> {
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        match self.vals[self.list] {
+            Value::List { len, .. } => len as usize,
+            _ => 0,
+        }
+    }
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The parameters in order.
+    pub fn iter(&self) -> impl Iterator<Item = Param<'r, 'a>> + 'r {
+        let (arena, vals) = (self.arena, self.vals);
+        Siblings { vals, next: self.list + 1, left: self.len() }.map(move |i| Param { arena, vals, i })
+    }
+    /// Parameter `k`, if present.
+    pub fn get(&self, k: usize) -> Option<Param<'r, 'a>> {
+        self.iter().nth(k)
+    }
+}
+
+/// One parameter.
+#[derive(Clone, Copy)]
+pub struct Param<'r, 'a> {
+    arena: &'r Arena<'a>,
+    vals: &'r [Value],
+    i: usize,
+}
+
+impl<'r, 'a> Param<'r, 'a> {
+    /// The raw value, with a typed parameter `NAME(x)` unwrapped to `x`.
+    pub fn value(&self) -> Value {
+        self.untyped().vals[self.untyped().i]
+    }
+    fn untyped(&self) -> Param<'r, 'a> {
+        let mut p = *self;
+        for _ in 0..8 {
+            match p.vals[p.i] {
+                // Typed(name) is followed by its argument list; take the list's first element.
+                Value::Typed { .. } => match p.vals.get(p.i + 1) {
+                    Some(Value::List { len, .. }) if *len >= 1 => p.i += 2,
+                    _ => return p,
+                },
+                _ => return p,
+            }
+        }
+        p
+    }
+    /// The type name of a typed parameter `NAME(x)`.
+    pub fn type_name(&self) -> Option<&'a str> {
+        match self.vals[self.i] {
+            Value::Typed { name, .. } => Some(ascii(name.of(self.arena.bytes))),
+            _ => None,
+        }
+    }
+    /// A real (integers are accepted too).
+    pub fn real(&self) -> Option<f64> {
+        match self.value() {
+            Value::Real(r) => Some(r),
+            Value::Int(i) => Some(i as f64),
+            _ => None,
+        }
+    }
+    /// An integer.
+    pub fn int(&self) -> Option<i64> {
+        match self.value() {
+            Value::Int(i) => Some(i),
+            Value::Real(r) if r.fract() == 0.0 && r.abs() < 9.0e15 => Some(r as i64),
+            _ => None,
+        }
+    }
+    /// A reference `#n`.
+    pub fn reference(&self) -> Option<u64> {
+        match self.value() {
+            Value::Ref(r) => Some(r),
+            _ => None,
+        }
+    }
+    /// The referenced entity, if the reference resolves.
+    pub fn entity(&self) -> Option<Entity<'r, 'a>> {
+        self.reference().and_then(|r| self.arena.get(r))
+    }
+    /// A string, decoded (escapes and code pages; non-UTF-8 bytes leniently).
+    pub fn string(&self) -> Option<String> {
+        match self.value() {
+            Value::Str(s) => Some(decode_string(s.of(self.arena.bytes))),
+            _ => None,
+        }
+    }
+    /// An enumeration name without dots.
+    pub fn enumeration(&self) -> Option<&'a str> {
+        match self.value() {
+            Value::Enum(s) => Some(ascii(s.of(self.arena.bytes))),
+            _ => None,
+        }
+    }
+    /// A logical: `.T.` → `Some(true)`, `.F.` → `Some(false)`, `.U.` or anything else → `None`.
+    pub fn logical(&self) -> Option<bool> {
+        match self.enumeration() {
+            Some(e) if e.eq_ignore_ascii_case("T") || e.eq_ignore_ascii_case("TRUE") => Some(true),
+            Some(e) if e.eq_ignore_ascii_case("F") || e.eq_ignore_ascii_case("FALSE") => Some(false),
+            _ => None,
+        }
+    }
+    /// A list.
+    pub fn list(&self) -> Option<Args<'r, 'a>> {
+        let p = self.untyped();
+        match p.vals[p.i] {
+            Value::List { .. } => Some(Args { arena: p.arena, vals: p.vals, list: p.i }),
+            _ => None,
+        }
+    }
+    /// True for `$`.
+    pub fn is_null(&self) -> bool {
+        matches!(self.value(), Value::Null)
+    }
+}

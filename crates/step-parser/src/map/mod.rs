@@ -1,0 +1,132 @@
+//! Mapping the entity arena to the `nurbs` model: units, geometry, topology, the assembly
+//! tree and presentation. Every item that cannot be mapped is skipped with a [`Warning`] naming
+//! it; the rest of the file is still read.
+
+mod assembly;
+mod geometry;
+mod presentation;
+mod tessellated;
+mod topology;
+mod units;
+
+use crate::arena::{Arena, Entity, Param};
+use crate::error::Warning;
+use nurbs::Model;
+
+/// Nesting depth beyond which an item is treated as malformed (cyclic references).
+const MAX_DEPTH: u32 = 96;
+
+/// What a record slot has been mapped to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Memo {
+    None,
+    InProgress,
+    Failed,
+    Curve(u32),
+    Surface(u32),
+    Vertex(u32),
+    Edge(u32),
+    Face(u32),
+    Shell(u32),
+    Solid(u32),
+    Mesh(u32),
+}
+
+/// Result of mapping one item; the message becomes a warning on the item that gave up.
+pub(crate) type MapResult<T> = Result<T, String>;
+
+pub(crate) struct Ctx<'r, 'a> {
+    pub ar: &'r Arena<'a>,
+    pub model: Model,
+    pub memo: Vec<Memo>,
+    pub warnings: Vec<Warning>,
+    /// Factor from the current representation's length unit to the model's.
+    pub scale: f64,
+    /// Radians per plane-angle unit of the current representation.
+    pub angle: f64,
+    depth: u32,
+}
+
+impl<'r, 'a> Ctx<'r, 'a> {
+    pub fn warn(&mut self, e: Entity<'_, '_>, message: impl Into<String>) {
+        self.warnings.push(Warning {
+            entity: e.id(),
+            line: e.line(),
+            entity_type: entity_type_label(&e),
+            message: message.into(),
+        });
+    }
+
+    /// Runs `f` for slot `s` unless it is already mapped; guards against cycles and deep nesting.
+    pub fn memoized(
+        &mut self,
+        e: Entity<'r, 'a>,
+        f: impl FnOnce(&mut Self, Entity<'r, 'a>) -> MapResult<Memo>,
+    ) -> MapResult<Memo> {
+        let s = e.slot() as usize;
+        match self.memo[s] {
+            Memo::None => {}
+            Memo::InProgress => return Err(format!("{} refers to itself", e.id())),
+            Memo::Failed => return Err(format!("{} could not be read", e.id())),
+            m => return Ok(m),
+        }
+        if self.depth > MAX_DEPTH {
+            return Err("nested too deeply".into());
+        }
+        self.memo[s] = Memo::InProgress;
+        self.depth += 1;
+        let r = f(self, e);
+        self.depth -= 1;
+        self.memo[s] = match &r {
+            Ok(m) => *m,
+            Err(_) => Memo::Failed,
+        };
+        r
+    }
+}
+
+/// Type label for messages: the simple name, or the parts joined by '+'.
+pub(crate) fn entity_type_label(e: &Entity<'_, '_>) -> String {
+    if e.is_complex() {
+        e.parts().map(|(n, _)| n).collect::<Vec<_>>().join("+")
+    } else {
+        e.type_name().to_string()
+    }
+}
+
+/// Follows a reference parameter.
+pub(crate) fn deref<'r, 'a>(p: Option<Param<'r, 'a>>, what: &str) -> MapResult<Entity<'r, 'a>> {
+    let p = p.ok_or_else(|| format!("missing {what}"))?;
+    match p.reference() {
+        Some(id) => p.entity().ok_or_else(|| format!("{what} refers to #{id}, which does not exist")),
+        None => Err(format!("{what} is not a reference")),
+    }
+}
+
+/// Reads a real parameter.
+pub(crate) fn real(p: Option<Param<'_, '_>>, what: &str) -> MapResult<f64> {
+    let v = p.and_then(|p| p.real()).ok_or_else(|| format!("{what} is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{what} is not finite"))
+    }
+}
+
+/// Builds the model from the arena.
+pub(crate) fn map_model(ar: &Arena<'_>, header: nurbs::Header) -> (Model, Vec<Warning>) {
+    let mut cx = Ctx {
+        ar,
+        model: Model { header, ..Model::default() },
+        memo: vec![Memo::None; ar.len()],
+        warnings: Vec::new(),
+        scale: 1.0,
+        angle: 1.0,
+        depth: 0,
+    };
+    let mut units = units::Units::collect(&mut cx);
+    assembly::build(&mut cx, &mut units);
+    cx.model.units = units.model_units();
+    presentation::apply(&mut cx);
+    (cx.model, cx.warnings)
+}

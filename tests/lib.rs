@@ -1,0 +1,45 @@
+//! End-to-end tests across the cadto3d crates, on generated fixtures (`CADTO3D_FIXTURES`) and on
+//! the real corpus (`CADTO3D_CORPUS`). Tests skip, saying so, when a folder is absent.
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
+use std::path::PathBuf;
+
+/// The corpus folder, if `CADTO3D_CORPUS` names one that exists.
+pub fn corpus_dir() -> Option<PathBuf> {
+    std::env::var_os("CADTO3D_CORPUS").map(PathBuf::from).filter(|p| p.is_dir())
+}
+
+/// The generated fixtures folder, if `CADTO3D_FIXTURES` names one that exists.
+pub fn fixtures_dir() -> Option<PathBuf> {
+    std::env::var_os("CADTO3D_FIXTURES").map(PathBuf::from).filter(|p| p.is_dir())
+}
+
+/// STEP files in a folder, sorted.
+pub fn step_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.extension()
+                        .and_then(|e| e.to_str())
+                        .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "stp" | "step" | "p21"))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// Faces, shells and solids of a read model, counted per placed instance.
+pub fn totals(m: &nurbs::Model) -> (usize, usize, usize) {
+    let mut t = (0, 0, 0);
+    for i in m.instances() {
+        let s = m.part_stats(i.part);
+        t.0 += s.faces;
+        t.1 += s.shells;
+        t.2 += s.solids;
+    }
+    t
+}
