@@ -1,6 +1,6 @@
 //! The model: header, units, parts, the assembly tree, presentation, and what the reader skipped.
 
-use crate::ids::{ColourId, EntityId, MeshId, PartId, ShellId, SolidId};
+use crate::ids::{ColourId, EntityId, FaceId, MeshId, PartId, ShellId, SolidId};
 use crate::math::Transform;
 use crate::{Geometry, Topology};
 
@@ -114,6 +114,9 @@ pub enum ShapeKind {
     Shell(ShellId),
     /// A tessellated item.
     Mesh(MeshId),
+    /// A face on its own: a bare surface in a `GEOMETRIC_SET` (bounded by its natural
+    /// boundary or, for a `CURVE_BOUNDED_SURFACE`, by its boundary curves), or a lone face item.
+    Face(FaceId),
 }
 
 /// One use of a child part inside a parent part.

@@ -33,6 +33,10 @@ impl Model {
                 }
                 ShapeKind::Shell(s) => vec![s],
                 ShapeKind::Mesh(_) => Vec::new(),
+                ShapeKind::Face(f) => {
+                    out.push(f);
+                    Vec::new()
+                }
             };
             for sh in shells {
                 out.extend(topo.shell_faces(sh).iter().map(|f| f.face));
@@ -66,8 +70,14 @@ impl Model {
                         b.union(&face_bbox(&self.geometry, topo, f.face));
                     }
                 }
+                ShapeKind::Face(f) => {
+                    st.faces += 1;
+                    b.union(&face_bbox(&self.geometry, topo, f));
+                }
                 ShapeKind::Mesh(m) => {
                     let m = &topo.meshes[m.index()];
+                    st.shells += 1;
+                    st.solids += usize::from(m.is_solid);
                     st.faces += m.num_faces as usize;
                     st.tessellated_triangles += m.triangles.len();
                     m.positions.iter().for_each(|&p| b.add(p));

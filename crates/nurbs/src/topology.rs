@@ -159,6 +159,8 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Number of STEP faces the mesh came from.
     pub num_faces: u32,
+    /// True for a `TESSELLATED_SOLID` (a closed volume), false for shells and face sets.
+    pub is_solid: bool,
     /// Colour.
     pub colour: Option<ColourId>,
 }

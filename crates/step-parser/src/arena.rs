@@ -38,45 +38,69 @@ pub struct Arena<'a> {
     records: Vec<Record>,
     index: IdIndex,
     lines: OnceLock<LineIndex>,
+    skipped: Vec<SkippedRecord>,
 }
 
-/// Decodes the data records. `parallel` chooses rayon over the current thread only.
-pub fn build_arena<'a>(bytes: &'a [u8], spans: &[Span], parallel: bool) -> Result<Arena<'a>, ParseError> {
-    let decode =
-        |(ci, chunk): (usize, &[Span])| -> Result<(Vec<Record>, Vec<Value>), (usize, &'static str, Option<u64>)> {
-            let mut values = Vec::with_capacity(chunk.len() * 8);
-            let mut recs = Vec::with_capacity(chunk.len());
-            for s in chunk {
-                let start = values.len() as u32;
-                let id = parse_record(bytes, *s, &mut values).map_err(|(at, m)| (at, m, leading_id(bytes, *s)))?;
-                recs.push(Record { id, offset: s.start, end: s.end, chunk: ci as u32, start });
+/// A data record that could not be decoded and was left out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkippedRecord {
+    /// Its instance number, when the `#n` prefix was readable.
+    pub entity: Option<EntityId>,
+    /// Where decoding failed.
+    pub location: Location,
+    /// Why.
+    pub message: String,
+}
+
+type ChunkOut = (Vec<Record>, Vec<Value>, Vec<(usize, &'static str, Option<u64>)>);
+
+/// Decodes the data records. `parallel` chooses rayon over the current thread only. With
+/// `strict`, the first malformed record is an error; otherwise it is skipped and listed in
+/// [`Arena::skipped`].
+pub fn build_arena<'a>(bytes: &'a [u8], spans: &[Span], parallel: bool, strict: bool) -> Result<Arena<'a>, ParseError> {
+    let decode = |(ci, chunk): (usize, &[Span])| -> ChunkOut {
+        let mut values = Vec::with_capacity(chunk.len() * 8);
+        let mut recs = Vec::with_capacity(chunk.len());
+        let mut errs = Vec::new();
+        for s in chunk {
+            let start = values.len() as u32;
+            match parse_record(bytes, *s, &mut values) {
+                Ok(id) => recs.push(Record { id, offset: s.start, end: s.end, chunk: ci as u32, start }),
+                Err((at, m)) => {
+                    values.truncate(start as usize);
+                    errs.push((at, m, leading_id(bytes, *s)));
+                }
             }
-            Ok((recs, values))
-        };
-    let decoded: Vec<_> = if parallel {
+        }
+        (recs, values, errs)
+    };
+    let decoded: Vec<ChunkOut> = if parallel {
         spans.par_chunks(CHUNK_RECORDS).enumerate().map(decode).collect()
     } else {
         spans.chunks(CHUNK_RECORDS).enumerate().map(decode).collect()
     };
     let mut chunks = Vec::with_capacity(decoded.len());
     let mut records = Vec::with_capacity(spans.len());
-    for d in decoded {
-        match d {
-            Ok((r, v)) => {
-                records.extend(r);
-                chunks.push(v);
+    let mut failed = Vec::new();
+    for (r, v, e) in decoded {
+        records.extend(r);
+        chunks.push(v);
+        failed.extend(e);
+    }
+    let lines = OnceLock::new();
+    let mut skipped = Vec::with_capacity(failed.len());
+    if !failed.is_empty() {
+        let li: &LineIndex = lines.get_or_init(|| LineIndex::new(bytes));
+        for (at, message, id) in failed {
+            let location = li.location(at as u32);
+            if strict {
+                return Err(ParseError::Syntax { location, entity: id.map(EntityId), message: message.to_string() });
             }
-            Err((at, message, id)) => {
-                return Err(ParseError::Syntax {
-                    location: LineIndex::new(bytes).location(at as u32),
-                    entity: id.map(EntityId),
-                    message: message.to_string(),
-                })
-            }
+            skipped.push(SkippedRecord { entity: id.map(EntityId), location, message: message.to_string() });
         }
     }
     let index = build_index(bytes, &records)?;
-    Ok(Arena { bytes, chunks, records, index, lines: OnceLock::new() })
+    Ok(Arena { bytes, chunks, records, index, lines, skipped })
 }
 
 /// Decodes header records into an arena of their own (instance numbers 1, 2, …).
@@ -93,7 +117,7 @@ pub fn build_arena_from_header<'a>(bytes: &'a [u8], spans: &[Span]) -> Result<Ar
         records.push(Record { id: i as u64 + 1, offset: s.start, end: s.end, chunk: 0, start });
     }
     let index = build_index(bytes, &records)?;
-    Ok(Arena { bytes, chunks: vec![values], records, index, lines: OnceLock::new() })
+    Ok(Arena { bytes, chunks: vec![values], records, index, lines: OnceLock::new(), skipped: Vec::new() })
 }
 
 /// The `#n` at the start of a span, if it parses, for error messages.
@@ -139,6 +163,10 @@ fn build_index(bytes: &[u8], records: &[Record]) -> Result<IdIndex, ParseError> 
 pub type Slot = u32;
 
 impl<'a> Arena<'a> {
+    /// Malformed records that were left out (lenient mode).
+    pub fn skipped(&self) -> &[SkippedRecord] {
+        &self.skipped
+    }
     /// Number of records.
     pub fn len(&self) -> usize {
         self.records.len()

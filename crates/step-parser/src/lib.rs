@@ -56,7 +56,7 @@ mod report;
 mod string;
 mod value;
 
-pub use arena::{Arena, Args, Entity, Param};
+pub use arena::{Arena, Args, Entity, Param, SkippedRecord};
 pub use error::{Location, ParseError, Warning};
 pub use report::{RawRecord, ReadReport};
 pub use string::decode_string;
@@ -91,11 +91,14 @@ pub struct Timings {
 pub struct ReadOptions {
     /// Decode records on all rayon threads (default `true`).
     pub parallel: bool,
+    /// Fail on the first malformed data record (default `false`: skip it with a warning that
+    /// names its line, column and `#id`, and read the rest).
+    pub strict: bool,
 }
 
 impl Default for ReadOptions {
     fn default() -> Self {
-        ReadOptions { parallel: true }
+        ReadOptions { parallel: true, strict: false }
     }
 }
 
@@ -103,6 +106,11 @@ impl ReadOptions {
     /// Sets [`ReadOptions::parallel`].
     pub fn with_parallel(mut self, parallel: bool) -> Self {
         self.parallel = parallel;
+        self
+    }
+    /// Sets [`ReadOptions::strict`].
+    pub fn with_strict(mut self, strict: bool) -> Self {
+        self.strict = strict;
         self
     }
 }
@@ -118,9 +126,16 @@ pub fn read_with(bytes: &[u8], options: &ReadOptions) -> Result<StepModel, Parse
     let sections = lexer::split(bytes)?;
     let t1 = Instant::now();
     let header = header::read_header(bytes, &sections.header)?;
-    let arena = arena::build_arena(bytes, &sections.data, options.parallel)?;
+    let arena = arena::build_arena(bytes, &sections.data, options.parallel, options.strict)?;
     let t2 = Instant::now();
-    let (model, warnings) = map::map_model(&arena, header);
+    let (model, mut warnings) = map::map_model(&arena, header);
+    let skipped = arena.skipped().iter().map(|s| Warning {
+        entity: s.entity.unwrap_or_default(),
+        line: s.location.line,
+        entity_type: String::new(),
+        message: format!("malformed record skipped at {}: {}", s.location, s.message),
+    });
+    warnings.splice(0..0, skipped);
     let report = report::count(&arena, bytes.len(), warnings);
     let t3 = Instant::now();
     Ok(StepModel { model, report, timings: Timings { lex: t1 - t0, arena: t2 - t1, model: t3 - t2 } })
@@ -130,6 +145,6 @@ pub fn read_with(bytes: &[u8], options: &ReadOptions) -> Result<StepModel, Parse
 /// entities. This is what the throughput benchmark measures.
 pub fn decode_only(bytes: &[u8], parallel: bool) -> Result<usize, ParseError> {
     let sections = lexer::split(bytes)?;
-    let arena = arena::build_arena(bytes, &sections.data, parallel)?;
+    let arena = arena::build_arena(bytes, &sections.data, parallel, false)?;
     Ok(arena.len())
 }

@@ -360,12 +360,65 @@ fn add_rep_items(
                 Ok(m) => push(cx, ShapeKind::Mesh(m)),
                 Err(m) => cx.warn(item, format!("tessellated item skipped: {m}")),
             }
+        } else if item.is("ADVANCED_FACE") || item.is("FACE_SURFACE") {
+            match cx.face(item) {
+                Ok(f) => push(cx, ShapeKind::Face(f)),
+                Err(m) => cx.warn(item, format!("face skipped: {m}")),
+            }
+        } else if item.is("GEOMETRIC_SET") || item.is("GEOMETRIC_CURVE_SET") {
+            // Wireframe sets carry curves and points (not shape for a mesh); surfaces in them
+            // become faces bounded by their natural or curve boundaries.
+            let Some(list) = item.args().get(1).and_then(|p| p.list()) else { continue };
+            for el in list.iter() {
+                let Some(se) = el.entity() else { continue };
+                if !is_surface_entity(&se) {
+                    continue;
+                }
+                match cx.surface_entity(se) {
+                    Ok(s) => {
+                        let name = se.args().get(0).and_then(|p| p.string()).unwrap_or_default();
+                        let faces = &mut cx.model.topology.faces;
+                        faces.push(nurbs::Face {
+                            entity: se.id(),
+                            name,
+                            surface: Some(s),
+                            same_sense: true,
+                            bounds: Vec::new(),
+                            colour: None,
+                        });
+                        let f = nurbs::FaceId::from_index(faces.len() - 1);
+                        push(cx, ShapeKind::Face(f));
+                    }
+                    Err(m) => cx.warn(se, format!("surface skipped: {m}")),
+                }
+            }
         } else if item.is("MAPPED_ITEM") {
             if let Err(m) = mapped_item(cx, units, g, part, &item, t, depth) {
                 cx.warn(item, format!("mapped item skipped: {m}"));
             }
         }
     }
+}
+
+/// Surface entities that can stand as a face of their own.
+fn is_surface_entity(e: &Entity<'_, '_>) -> bool {
+    const SURFACES: [&str; 14] = [
+        "PLANE",
+        "CYLINDRICAL_SURFACE",
+        "CONICAL_SURFACE",
+        "SPHERICAL_SURFACE",
+        "TOROIDAL_SURFACE",
+        "DEGENERATE_TOROIDAL_SURFACE",
+        "SURFACE_OF_REVOLUTION",
+        "SURFACE_OF_LINEAR_EXTRUSION",
+        "OFFSET_SURFACE",
+        "B_SPLINE_SURFACE_WITH_KNOTS",
+        "B_SPLINE_SURFACE",
+        "BEZIER_SURFACE",
+        "RECTANGULAR_TRIMMED_SURFACE",
+        "CURVE_BOUNDED_SURFACE",
+    ];
+    SURFACES.iter().any(|t| e.is(t)) || e.is("QUASI_UNIFORM_SURFACE") || e.is("UNIFORM_SURFACE")
 }
 
 fn mapped_item<'r, 'a>(

@@ -1,6 +1,42 @@
 //! Points, directions, placements, curves and surfaces.
 
-use super::{deref, real, Ctx, MapResult, Memo};
+use super::{deref, principal, real, Attrs, Ctx, MapResult, Memo};
+
+/// Curve entity types read by [`Ctx::curve`] (besides the B-spline family).
+const CURVE_TYPES: &[&str] = &[
+    "LINE",
+    "CIRCLE",
+    "ELLIPSE",
+    "PARABOLA",
+    "HYPERBOLA",
+    "POLYLINE",
+    "TRIMMED_CURVE",
+    "COMPOSITE_CURVE",
+    "BOUNDARY_CURVE",
+    "OUTER_BOUNDARY_CURVE",
+    "COMPOSITE_CURVE_ON_SURFACE",
+    "SURFACE_CURVE",
+    "SEAM_CURVE",
+    "INTERSECTION_CURVE",
+    "BOUNDED_SURFACE_CURVE",
+    "PCURVE",
+    "OFFSET_CURVE_3D",
+];
+
+/// Surface entity types read by [`Ctx::surface`] (besides the B-spline family).
+const SURFACE_TYPES: &[&str] = &[
+    "PLANE",
+    "CYLINDRICAL_SURFACE",
+    "CONICAL_SURFACE",
+    "SPHERICAL_SURFACE",
+    "TOROIDAL_SURFACE",
+    "DEGENERATE_TOROIDAL_SURFACE",
+    "SURFACE_OF_REVOLUTION",
+    "SURFACE_OF_LINEAR_EXTRUSION",
+    "OFFSET_SURFACE",
+    "RECTANGULAR_TRIMMED_SURFACE",
+    "CURVE_BOUNDED_SURFACE",
+];
 use crate::arena::{Args, Entity, Param};
 use nurbs::{
     BSplineCurve, BSplineSurface, CompositeSegment, Curve, CurveId, Frame, Pcurve, Point3, Surface, SurfaceCurve,
@@ -143,8 +179,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
     }
 
     fn read_curve(&mut self, e: Entity<'r, 'a>) -> MapResult<Curve> {
-        if e.is_complex()
-            || e.is("B_SPLINE_CURVE_WITH_KNOTS")
+        if e.is("B_SPLINE_CURVE_WITH_KNOTS")
             || e.is("BEZIER_CURVE")
             || e.is("QUASI_UNIFORM_CURVE")
             || e.is("UNIFORM_CURVE")
@@ -152,8 +187,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
         {
             return self.bspline_curve(e).map(Curve::BSpline);
         }
-        let a = e.args();
-        let t = e.type_name().to_ascii_uppercase();
+        let (t, a) = principal(&e, CURVE_TYPES).ok_or("complex curve of no supported type")?;
         Ok(match t.as_str() {
             "LINE" => {
                 let origin = self.point_param(a.get(1), "line point")?;
@@ -233,7 +267,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
                 let ref_dir = self.direction(a.get(4), "offset ref_direction")?;
                 Curve::Offset { basis, distance, ref_dir }
             }
-            _ => return Err(format!("unsupported curve type {}", e.type_name())),
+            _ => return Err(format!("unsupported curve type {t}")),
         })
     }
 
@@ -256,7 +290,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
         Ok(Some(Pcurve { surface, curve: c? }))
     }
 
-    fn trimmed_curve(&mut self, a: Args<'r, 'a>) -> MapResult<Curve> {
+    fn trimmed_curve(&mut self, a: Attrs<'r, 'a>) -> MapResult<Curve> {
         let basis_e = deref(a.get(1), "trimmed basis")?;
         let basis = self.curve_entity(basis_e)?;
         let sense = a.get(4).and_then(|p| p.logical()).unwrap_or(true);
@@ -391,22 +425,21 @@ impl<'r, 'a> Ctx<'r, 'a> {
     }
 
     fn read_surface(&mut self, e: Entity<'r, 'a>) -> MapResult<Surface> {
-        if e.is_complex()
-            || [
-                "B_SPLINE_SURFACE_WITH_KNOTS",
-                "BEZIER_SURFACE",
-                "QUASI_UNIFORM_SURFACE",
-                "UNIFORM_SURFACE",
-                "B_SPLINE_SURFACE",
-            ]
-            .iter()
-            .any(|t| e.is(t))
+        if [
+            "B_SPLINE_SURFACE_WITH_KNOTS",
+            "BEZIER_SURFACE",
+            "QUASI_UNIFORM_SURFACE",
+            "UNIFORM_SURFACE",
+            "B_SPLINE_SURFACE",
+        ]
+        .iter()
+        .any(|t| e.is(t))
         {
             return self.bspline_surface(e).map(Surface::BSpline);
         }
-        let a = e.args();
+        let (t, a) = principal(&e, SURFACE_TYPES).ok_or("complex surface of no supported type")?;
         let s = self.scale;
-        Ok(match e.type_name().to_ascii_uppercase().as_str() {
+        Ok(match t.as_str() {
             "PLANE" => Surface::Plane { frame: self.placement(a.get(1), "plane position")? },
             "CYLINDRICAL_SURFACE" => Surface::Cylinder {
                 frame: self.placement(a.get(1), "cylinder position")?,
@@ -478,7 +511,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
                 let implicit_outer = a.get(3).and_then(|p| p.logical()).unwrap_or(false);
                 Surface::CurveBounded { basis, boundaries, implicit_outer }
             }
-            _ => return Err(format!("unsupported surface type {}", e.type_name())),
+            _ => return Err(format!("unsupported surface type {t}")),
         })
     }
 

@@ -94,6 +94,37 @@ pub(crate) fn entity_type_label(e: &Entity<'_, '_>) -> String {
     }
 }
 
+/// An entity's attributes in ISO order, attribute 0 being the name. For a complex instance they
+/// are those of its principal part, whose own list lacks the name (that lives in the
+/// `REPRESENTATION_ITEM` part), so indices shift by one.
+#[derive(Clone, Copy)]
+pub(crate) struct Attrs<'r, 'a> {
+    args: crate::arena::Args<'r, 'a>,
+    shift: bool,
+}
+
+impl<'r, 'a> Attrs<'r, 'a> {
+    pub fn get(&self, k: usize) -> Option<Param<'r, 'a>> {
+        if self.shift {
+            k.checked_sub(1).and_then(|k| self.args.get(k))
+        } else {
+            self.args.get(k)
+        }
+    }
+}
+
+/// The principal type of an entity among `types` (its simple type, or the first matching part of
+/// a complex instance), in upper case, with its attributes.
+pub(crate) fn principal<'r, 'a>(e: &Entity<'r, 'a>, types: &[&str]) -> Option<(String, Attrs<'r, 'a>)> {
+    if e.is_complex() {
+        e.parts()
+            .find(|(n, _)| types.iter().any(|t| t.eq_ignore_ascii_case(n)))
+            .map(|(n, a)| (n.to_ascii_uppercase(), Attrs { args: a, shift: true }))
+    } else {
+        Some((e.type_name().to_ascii_uppercase(), Attrs { args: e.args(), shift: false }))
+    }
+}
+
 /// Follows a reference parameter.
 pub(crate) fn deref<'r, 'a>(p: Option<Param<'r, 'a>>, what: &str) -> MapResult<Entity<'r, 'a>> {
     let p = p.ok_or_else(|| format!("missing {what}"))?;

@@ -124,7 +124,10 @@ pub(crate) fn apply(cx: &mut Ctx<'_, '_>) {
     }
     for s in styled.into_iter().chain(overriding) {
         let e = ar.at(s);
-        let a = e.args();
+        if e.is("ANNOTATION_OCCURRENCE") || e.is("DRAUGHTING_ANNOTATION_OCCURRENCE") {
+            continue; // PMI presentation, not the shape's colour
+        }
+        let Some((_, a)) = super::principal(&e, &["OVER_RIDING_STYLED_ITEM", "STYLED_ITEM"]) else { continue };
         let Some(target) = a.get(2).and_then(|p| p.entity()) else {
             cx.warn(e, "styled item without a target skipped");
             continue;
@@ -151,6 +154,7 @@ pub(crate) fn apply(cx: &mut Ctx<'_, '_>) {
                     ShapeKind::Solid(s) => topo.solids[s.index()].entity,
                     ShapeKind::Shell(s) => topo.shells[s.index()].entity,
                     ShapeKind::Mesh(m) => topo.meshes[m.index()].entity,
+                    ShapeKind::Face(f) => topo.faces[f.index()].entity,
                 };
                 if hidden_entities.contains(&entity) {
                     item.invisible = true;
@@ -171,6 +175,12 @@ fn assign(cx: &mut Ctx<'_, '_>, target: Entity<'_, '_>, id: ColourId, depth: u32
         Memo::Shell(i) => topo.shells[i as usize].colour = Some(id),
         Memo::Face(i) => topo.faces[i as usize].colour = Some(id),
         Memo::Mesh(i) => topo.meshes[i as usize].colour = Some(id),
+        Memo::Surface(i) => {
+            // A bare surface placed as a face (GEOMETRIC_SET): colour the faces on it.
+            for f in topo.faces.iter_mut().filter(|f| f.bounds.is_empty() && f.surface == Some(nurbs::SurfaceId(i))) {
+                f.colour = Some(id);
+            }
+        }
         _ => {
             // Containers: a surface model's shells, an oriented shell or face, a mapped item's
             // representation items.

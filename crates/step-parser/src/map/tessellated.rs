@@ -33,6 +33,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
                 name: a.get(0).and_then(|p| p.string()).unwrap_or_default(),
                 ..Default::default()
             };
+            mesh.is_solid = e.is("TESSELLATED_SOLID");
             let mut bases = CoordBases::new();
             if e.is("TESSELLATED_SOLID") || e.is("TESSELLATED_SHELL") {
                 let list = a.get(1).and_then(|p| p.list()).ok_or("no items")?;
