@@ -88,7 +88,7 @@ fn fixture_geometry_kinds_units_and_boxes() -> Result<(), Box<dyn std::error::Er
     );
 
     let holes = read(&dir, "cylinder_cross_holes.step")?.model;
-    assert_eq!(holes.topology.faces.iter().filter(|f| f.bounds.len() > 1).count() >= 1, true);
+    assert!(holes.topology.faces.iter().any(|f| f.bounds.len() > 1), "the cylinder wall has hole loops");
     Ok(())
 }
 

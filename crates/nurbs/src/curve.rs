@@ -144,7 +144,7 @@ impl BSplineCurve {
                 n1 + p + 1
             ));
         }
-        if self.knots.windows(2).any(|w| !(w[0] <= w[1])) || self.knots.iter().any(|k| !k.is_finite()) {
+        if self.knots.iter().any(|k| !k.is_finite()) || self.knots.windows(2).any(|w| w[0] > w[1]) {
             return Err("knots not non-decreasing".into());
         }
         if self.knots[p] >= self.knots[n1] {
@@ -154,7 +154,7 @@ impl BSplineCurve {
             if w.len() != n1 {
                 return Err(format!("{} weights for {n1} control points", w.len()));
             }
-            if w.iter().any(|w| !(*w > 0.0) || !w.is_finite()) {
+            if w.iter().any(|w| !w.is_finite() || *w <= 0.0) {
                 return Err("non-positive weight".into());
             }
         }
@@ -189,8 +189,9 @@ impl BSplineCurve {
                 let i = k - p + j;
                 let den = self.knots[i + p + 1 - r] - self.knots[i];
                 let alpha = if den > 0.0 { (t - self.knots[i]) / den } else { 0.0 };
-                for c in 0..4 {
-                    d[j][c] = (1.0 - alpha) * d[j - 1][c] + alpha * d[j][c];
+                let prev = d[j - 1];
+                for (c, p) in d[j].iter_mut().zip(prev) {
+                    *c = (1.0 - alpha) * p + alpha * *c;
                 }
             }
         }

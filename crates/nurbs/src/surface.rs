@@ -163,7 +163,7 @@ impl BSplineSurface {
             if k.len() != n + p + 1 {
                 return Err(format!("{} {dir} knots for {n} points of degree {p} (need {})", k.len(), n + p + 1));
             }
-            if k.windows(2).any(|w| !(w[0] <= w[1])) || k.iter().any(|x| !x.is_finite()) {
+            if k.iter().any(|x| !x.is_finite()) || k.windows(2).any(|w| w[0] > w[1]) {
                 return Err(format!("{dir} knots not non-decreasing"));
             }
             if k[p] >= k[n] {
@@ -171,7 +171,7 @@ impl BSplineSurface {
             }
         }
         if let Some(w) = &self.weights {
-            if w.len() != nu * nv || w.iter().any(|w| !(*w > 0.0) || !w.is_finite()) {
+            if w.len() != nu * nv || w.iter().any(|w| !w.is_finite() || *w <= 0.0) {
                 return Err("bad weights".into());
             }
         }

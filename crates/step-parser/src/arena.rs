@@ -17,7 +17,6 @@ const NO_SLOT: u32 = u32::MAX;
 
 #[derive(Clone, Copy, Debug)]
 struct Record {
-    id: u64,
     offset: u32,
     end: u32,
     chunk: u32,
@@ -39,6 +38,83 @@ pub struct Arena<'a> {
     index: IdIndex,
     lines: OnceLock<LineIndex>,
     skipped: Vec<SkippedRecord>,
+    types: TypeIndex,
+}
+
+/// FNV-1a: type names are short, so this beats SipHash for the type index.
+#[derive(Default, Clone, Copy)]
+struct Fnv(u64);
+
+impl std::hash::Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = if self.0 == 0 { 0xcbf2_9ce4_8422_2325 } else { self.0 };
+        for &b in bytes {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+        self.0 = h;
+    }
+}
+
+type FnvMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<Fnv>>;
+
+/// Slots of every simple record by (upper-case) type name, and of every complex record, also by
+/// each of its part names.
+#[derive(Debug, Default)]
+struct TypeIndex {
+    simple: FnvMap<Box<[u8]>, Vec<Slot>>,
+    complex: Vec<Slot>,
+    complex_parts: FnvMap<Box<[u8]>, Vec<Slot>>,
+}
+
+impl TypeIndex {
+    fn build(chunks: &[Vec<Value>], records: &[Record], bytes: &[u8]) -> TypeIndex {
+        let mut t = TypeIndex::default();
+        let mut lists: Vec<Vec<Slot>> = Vec::new();
+        let mut ids: FnvMap<Box<[u8]>, usize> = FnvMap::default();
+        // Consecutive records often share a type: the last name saves a hash lookup.
+        let mut last: (&[u8], usize) = (&[], usize::MAX);
+        for (slot, r) in records.iter().enumerate() {
+            let vals = &chunks[r.chunk as usize];
+            match vals[r.start as usize] {
+                Value::Typed { name, .. } => {
+                    let raw = name.of(bytes);
+                    if last.1 == usize::MAX || last.0 != raw {
+                        let key = raw.to_ascii_uppercase();
+                        let id = match ids.get(key.as_slice()) {
+                            Some(&id) => id,
+                            None => {
+                                lists.push(Vec::new());
+                                ids.insert(key.into_boxed_slice(), lists.len() - 1);
+                                lists.len() - 1
+                            }
+                        };
+                        last = (raw, id);
+                    }
+                    lists[last.1].push(slot as Slot);
+                }
+                Value::List { len, .. } => {
+                    t.complex.push(slot as Slot);
+                    for i in (Siblings { vals, next: r.start as usize + 1, left: len as usize }) {
+                        if let Value::Typed { name, .. } = vals[i] {
+                            let key = name.of(bytes).to_ascii_uppercase().into_boxed_slice();
+                            t.complex_parts.entry(key).or_default().push(slot as Slot);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut lists: Vec<Option<Vec<Slot>>> = lists.into_iter().map(Some).collect();
+        t.simple = ids.into_iter().map(|(k, id)| (k, lists[id].take().unwrap_or_default())).collect();
+        t
+    }
+}
+
+fn slots_in<'m>(m: &'m FnvMap<Box<[u8]>, Vec<Slot>>, key: &str) -> &'m [Slot] {
+    m.get(key.as_bytes()).map_or(&[], |v| v.as_slice())
 }
 
 /// A data record that could not be decoded and was left out.
@@ -52,27 +128,33 @@ pub struct SkippedRecord {
     pub message: String,
 }
 
-type ChunkOut = (Vec<Record>, Vec<Value>, Vec<(usize, &'static str, Option<u64>)>);
+type ChunkOut = (Vec<Record>, Vec<u64>, Vec<Value>, Vec<(usize, &'static str, Option<u64>)>);
 
 /// Decodes the data records. `parallel` chooses rayon over the current thread only. With
 /// `strict`, the first malformed record is an error; otherwise it is skipped and listed in
 /// [`Arena::skipped`].
 pub fn build_arena<'a>(bytes: &'a [u8], spans: &[Span], parallel: bool, strict: bool) -> Result<Arena<'a>, ParseError> {
     let decode = |(ci, chunk): (usize, &[Span])| -> ChunkOut {
-        let mut values = Vec::with_capacity(chunk.len() * 8);
+        // About one value per 6 bytes of record text in real files.
+        let text: usize = chunk.iter().map(|s| (s.end - s.start) as usize).sum();
+        let mut values = Vec::with_capacity(text / 6 + chunk.len());
         let mut recs = Vec::with_capacity(chunk.len());
+        let mut ids = Vec::with_capacity(chunk.len());
         let mut errs = Vec::new();
         for s in chunk {
             let start = values.len() as u32;
             match parse_record(bytes, *s, &mut values) {
-                Ok(id) => recs.push(Record { id, offset: s.start, end: s.end, chunk: ci as u32, start }),
+                Ok(id) => {
+                    recs.push(Record { offset: s.start, end: s.end, chunk: ci as u32, start });
+                    ids.push(id);
+                }
                 Err((at, m)) => {
                     values.truncate(start as usize);
                     errs.push((at, m, leading_id(bytes, *s)));
                 }
             }
         }
-        (recs, values, errs)
+        (recs, ids, values, errs)
     };
     let decoded: Vec<ChunkOut> = if parallel {
         spans.par_chunks(CHUNK_RECORDS).enumerate().map(decode).collect()
@@ -82,8 +164,11 @@ pub fn build_arena<'a>(bytes: &'a [u8], spans: &[Span], parallel: bool, strict: 
     let mut chunks = Vec::with_capacity(decoded.len());
     let mut records = Vec::with_capacity(spans.len());
     let mut failed = Vec::new();
-    for (r, v, e) in decoded {
+    // Instance numbers are needed only to build the index; `Entity::id` reads them from the text.
+    let mut ids = Vec::with_capacity(spans.len());
+    for (r, i, v, e) in decoded {
         records.extend(r);
+        ids.extend(i);
         chunks.push(v);
         failed.extend(e);
     }
@@ -99,25 +184,30 @@ pub fn build_arena<'a>(bytes: &'a [u8], spans: &[Span], parallel: bool, strict: 
             skipped.push(SkippedRecord { entity: id.map(EntityId), location, message: message.to_string() });
         }
     }
-    let index = build_index(bytes, &records)?;
-    Ok(Arena { bytes, chunks, records, index, lines, skipped })
+    let index = build_index(bytes, &records, &ids)?;
+    drop(ids);
+    let types = TypeIndex::build(&chunks, &records, bytes);
+    Ok(Arena { bytes, chunks, records, index, lines, skipped, types })
 }
 
 /// Decodes header records into an arena of their own (instance numbers 1, 2, …).
 pub fn build_arena_from_header<'a>(bytes: &'a [u8], spans: &[Span]) -> Result<Arena<'a>, ParseError> {
     let mut values = Vec::new();
     let mut records = Vec::with_capacity(spans.len());
-    for (i, s) in spans.iter().enumerate() {
+    for s in spans {
         let start = values.len() as u32;
         parse_header_record(bytes, *s, &mut values).map_err(|(at, m)| ParseError::Syntax {
             location: LineIndex::new(bytes).location(at as u32),
             entity: None,
             message: format!("in the header: {m}"),
         })?;
-        records.push(Record { id: i as u64 + 1, offset: s.start, end: s.end, chunk: 0, start });
+        records.push(Record { offset: s.start, end: s.end, chunk: 0, start });
     }
-    let index = build_index(bytes, &records)?;
-    Ok(Arena { bytes, chunks: vec![values], records, index, lines: OnceLock::new(), skipped: Vec::new() })
+    let ids: Vec<u64> = (1..=records.len() as u64).collect();
+    let index = build_index(bytes, &records, &ids)?;
+    let chunks = vec![values];
+    let types = TypeIndex::build(&chunks, &records, bytes);
+    Ok(Arena { bytes, chunks, records, index, lines: OnceLock::new(), skipped: Vec::new(), types })
 }
 
 /// The `#n` at the start of a span, if it parses, for error messages.
@@ -128,20 +218,20 @@ fn leading_id(bytes: &[u8], s: Span) -> Option<u64> {
     std::str::from_utf8(&digits[..n]).ok()?.parse().ok()
 }
 
-fn build_index(bytes: &[u8], records: &[Record]) -> Result<IdIndex, ParseError> {
-    let max = records.iter().map(|r| r.id).max().unwrap_or(0);
+fn build_index(bytes: &[u8], records: &[Record], ids: &[u64]) -> Result<IdIndex, ParseError> {
+    let max = ids.iter().copied().max().unwrap_or(0);
     let dup = |slot: usize, first: usize| {
         let li = LineIndex::new(bytes);
         ParseError::DuplicateEntity {
-            entity: EntityId(records[slot].id),
+            entity: EntityId(ids[slot]),
             location: li.location(records[slot].offset),
             first: li.location(records[first].offset),
         }
     };
     if max <= 4 * records.len() as u64 + 1024 {
         let mut dense = vec![NO_SLOT; max as usize + 1];
-        for (slot, r) in records.iter().enumerate() {
-            let e = &mut dense[r.id as usize];
+        for (slot, &id) in ids.iter().enumerate() {
+            let e = &mut dense[id as usize];
             if *e != NO_SLOT {
                 return Err(dup(slot, *e as usize));
             }
@@ -150,8 +240,8 @@ fn build_index(bytes: &[u8], records: &[Record]) -> Result<IdIndex, ParseError> 
         Ok(IdIndex::Dense(dense))
     } else {
         let mut map = HashMap::with_capacity(records.len());
-        for (slot, r) in records.iter().enumerate() {
-            if let Some(first) = map.insert(r.id, slot as u32) {
+        for (slot, &id) in ids.iter().enumerate() {
+            if let Some(first) = map.insert(id, slot as u32) {
                 return Err(dup(slot, first as usize));
             }
         }
@@ -166,6 +256,29 @@ impl<'a> Arena<'a> {
     /// Malformed records that were left out (lenient mode).
     pub fn skipped(&self) -> &[SkippedRecord] {
         &self.skipped
+    }
+    /// Entities that are of type `name` (case-insensitive): simple instances of it and complex
+    /// instances with such a part, in file order.
+    pub fn of_type(&self, name: &str) -> Vec<Entity<'_, 'a>> {
+        let key = name.to_ascii_uppercase();
+        let (simple, complex) = (slots_in(&self.types.simple, &key), slots_in(&self.types.complex_parts, &key));
+        let mut slots: Vec<Slot> = simple.iter().chain(complex).copied().collect();
+        if !simple.is_empty() && !complex.is_empty() {
+            slots.sort_unstable();
+        }
+        slots.into_iter().map(|s| self.at(s)).collect()
+    }
+    /// The distinct simple type names (upper case) with their record counts.
+    pub fn simple_type_counts(&self) -> impl Iterator<Item = (&str, usize)> + '_ {
+        self.types.simple.iter().map(|(k, v)| (std::str::from_utf8(k).unwrap_or(""), v.len()))
+    }
+    /// Slots of the simple records of an (upper-case) type.
+    pub fn slots_of_simple_type(&self, name: &str) -> &[Slot] {
+        self.types.simple.get(name.as_bytes()).map_or(&[], |v| v.as_slice())
+    }
+    /// Every complex instance, in file order.
+    pub fn complex(&self) -> impl Iterator<Item = Entity<'_, 'a>> + '_ {
+        self.types.complex.iter().map(move |&s| self.at(s))
     }
     /// Number of records.
     pub fn len(&self) -> usize {
@@ -237,7 +350,8 @@ impl<'r, 'a> Entity<'r, 'a> {
     }
     /// The instance name.
     pub fn id(&self) -> EntityId {
-        EntityId(self.rec().id)
+        let r = self.rec();
+        EntityId(leading_id(self.arena.bytes, Span { start: r.offset, end: r.end }).unwrap_or(0))
     }
     /// The record's line.
     pub fn line(&self) -> u32 {
@@ -254,13 +368,27 @@ impl<'r, 'a> Entity<'r, 'a> {
             _ => "",
         }
     }
-    /// True when the simple type name is `name`, or a complex instance has a part `name`.
+    /// True when the simple type name is `name`, or a complex instance has a part `name`
+    /// (case-insensitive).
     pub fn is(&self, name: &str) -> bool {
-        if self.is_complex() {
-            self.part(name).is_some()
-        } else {
-            self.type_name().eq_ignore_ascii_case(name)
+        match self.vals()[self.rec().start as usize] {
+            Value::Typed { name: n, .. } => n.of(self.arena.bytes).eq_ignore_ascii_case(name.as_bytes()),
+            _ => self.part_index(name).is_some(),
         }
+    }
+    /// Index of the `Typed` value of part `name` (simple instances: the record itself).
+    fn part_index(&self, name: &str) -> Option<usize> {
+        let vals = self.vals();
+        let start = self.rec().start as usize;
+        let (first, count) = match vals[start] {
+            Value::List { len, .. } => (start + 1, len as usize),
+            _ => (start, 1),
+        };
+        let bytes = self.arena.bytes;
+        Siblings { vals, next: first, left: count }.find(|&i| match vals[i] {
+            Value::Typed { name: n, .. } => n.of(bytes).eq_ignore_ascii_case(name.as_bytes()),
+            _ => false,
+        })
     }
     /// The parts of the instance: one for a simple instance, several for a complex one.
     pub fn parts(&self) -> impl Iterator<Item = (&'a str, Args<'r, 'a>)> + 'r {
@@ -272,14 +400,14 @@ impl<'r, 'a> Entity<'r, 'a> {
             _ => (start, 1),
         };
         Siblings { vals, next: first, left: count }.filter_map(move |i| match vals[i] {
-            Value::Typed { name, .. } => Some((ascii(name.of(arena.bytes)), Args { arena, vals, list: i + 1 })),
+            Value::Typed { name, .. } => Some((ascii(name.of(arena.bytes)), Args { arena, vals, list: i })),
             _ => None,
         })
     }
     /// The arguments of the part named `name` of a complex instance (or of a simple instance of
     /// that type).
     pub fn part(&self, name: &str) -> Option<Args<'r, 'a>> {
-        self.parts().find(|(n, _)| n.eq_ignore_ascii_case(name)).map(|(_, a)| a)
+        self.part_index(name).map(|i| Args { arena: self.arena, vals: self.vals(), list: i })
     }
     /// The arguments of a simple instance (the first part of a complex one).
     pub fn args(&self) -> Args<'r, 'a> {
@@ -289,7 +417,7 @@ impl<'r, 'a> Entity<'r, 'a> {
             Value::List { .. } => start + 1,
             _ => start,
         };
-        Args { arena: self.arena, vals, list: typed + 1 }
+        Args { arena: self.arena, vals, list: typed }
     }
     /// The arena.
     pub fn arena(&self) -> &'r Arena<'a> {
@@ -329,7 +457,7 @@ impl Iterator for Siblings<'_> {
 pub struct Args<'r, 'a> {
     arena: &'r Arena<'a>,
     vals: &'r [Value],
-    /// Index of the `List` value.
+    /// Index of the `List` or `Typed` value whose children are the parameters.
     list: usize,
 }
 
@@ -338,6 +466,7 @@ impl<'r, 'a> Args<'r, 'a> {
     pub fn len(&self) -> usize {
         match self.vals[self.list] {
             Value::List { len, .. } => len as usize,
+            Value::Typed { len, .. } => len as usize,
             _ => 0,
         }
     }
@@ -367,17 +496,15 @@ pub struct Param<'r, 'a> {
 impl<'r, 'a> Param<'r, 'a> {
     /// The raw value, with a typed parameter `NAME(x)` unwrapped to `x`.
     pub fn value(&self) -> Value {
-        self.untyped().vals[self.untyped().i]
+        let p = self.untyped();
+        p.vals[p.i]
     }
     fn untyped(&self) -> Param<'r, 'a> {
         let mut p = *self;
         for _ in 0..8 {
             match p.vals[p.i] {
-                // Typed(name) is followed by its argument list; take the list's first element.
-                Value::Typed { .. } => match p.vals.get(p.i + 1) {
-                    Some(Value::List { len, .. }) if *len >= 1 => p.i += 2,
-                    _ => return p,
-                },
+                // Typed(name) is followed by its parameters; take the first.
+                Value::Typed { len, .. } if len >= 1 => p.i += 1,
                 _ => return p,
             }
         }

@@ -257,38 +257,47 @@ const MAX_RAW_RECORDS: usize = 10_000;
 
 pub(crate) fn count(arena: &Arena<'_>, bytes: usize, warnings: Vec<Warning>) -> ReadReport {
     let mut r = ReadReport { bytes, num_entities: arena.len(), warnings, ..ReadReport::default() };
-    for e in arena.iter() {
-        let complex = e.is_complex();
-        let label = if complex { entity_type_label(&e) } else { e.type_name().to_string() };
-        r.num_complex += usize::from(complex);
-        // A complex instance is read when any of its parts is (units, rational B-splines, contexts).
-        let read = if complex {
-            e.parts().any(|(n, _)| {
-                is_read_type(n)
-                    || n.ends_with("_UNIT")
-                    || n.ends_with("_CONTEXT")
-                    || n.starts_with("B_SPLINE")
-                    || n.ends_with("REPRESENTATION_RELATIONSHIP")
-            })
+    let mut unsupported_slots = Vec::new();
+    // Simple records: one decision per distinct type.
+    for (name, n) in arena.simple_type_counts() {
+        *r.entity_counts.entry(name.to_string()).or_default() += n;
+        if is_read_type(name) {
+            continue;
+        }
+        if is_ignored_type(name) {
+            *r.ignored.entry(name.to_string()).or_default() += n;
         } else {
-            is_read_type(&label)
-        };
+            *r.unsupported.entry(name.to_string()).or_default() += n;
+            unsupported_slots.extend_from_slice(arena.slots_of_simple_type(name));
+        }
+    }
+    // Complex instances are read when any part is (units, rational B-splines, contexts, relations).
+    for e in arena.complex() {
+        let label = entity_type_label(&e);
+        r.num_complex += 1;
+        let read = e.parts().any(|(n, _)| {
+            is_read_type(n)
+                || n.ends_with("_UNIT")
+                || n.ends_with("_CONTEXT")
+                || n.starts_with("B_SPLINE")
+                || n.ends_with("REPRESENTATION_RELATIONSHIP")
+                || n.ends_with("STYLED_ITEM")
+        });
         if !read {
-            if !complex && is_ignored_type(&label) {
-                *r.ignored.entry(label.clone()).or_default() += 1;
-            } else {
-                *r.unsupported.entry(label.clone()).or_default() += 1;
-                if r.unsupported_records.len() < MAX_RAW_RECORDS {
-                    r.unsupported_records.push(RawRecord {
-                        entity: e.id(),
-                        line: e.line(),
-                        entity_type: label.clone(),
-                        text: String::from_utf8_lossy(arena.text_of(e.slot())).into_owned(),
-                    });
-                }
-            }
+            *r.unsupported.entry(label.clone()).or_default() += 1;
+            unsupported_slots.push(e.slot());
         }
         *r.entity_counts.entry(label).or_default() += 1;
+    }
+    unsupported_slots.sort_unstable();
+    for &s in unsupported_slots.iter().take(MAX_RAW_RECORDS) {
+        let e = arena.at(s);
+        r.unsupported_records.push(RawRecord {
+            entity: e.id(),
+            line: e.line(),
+            entity_type: entity_type_label(&e),
+            text: String::from_utf8_lossy(arena.text_of(s)).into_owned(),
+        });
     }
     r
 }

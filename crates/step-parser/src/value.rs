@@ -33,13 +33,30 @@ pub enum Value {
         /// One past the last value of the subtree.
         end: u32,
     },
-    /// A typed parameter or an entity part: `NAME(…)`; followed by its argument list.
+    /// A typed parameter or an entity part: `NAME(…)`, followed directly by its `len`
+    /// parameters (no separate list value, which saves 16 bytes per record).
     Typed {
         /// The type name.
-        name: Span,
+        name: Name,
+        /// Number of parameters.
+        len: u16,
         /// One past the last value of the subtree.
         end: u32,
     },
+}
+
+/// A type name's position in the input (names are at most 64 KiB long).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Name {
+    start: u32,
+    len: u16,
+}
+
+impl Name {
+    /// The name's bytes.
+    pub fn of<'a>(&self, bytes: &'a [u8]) -> &'a [u8] {
+        &bytes[self.start as usize..self.start as usize + self.len as usize]
+    }
 }
 
 /// A parse failure at a byte offset.
@@ -143,27 +160,34 @@ impl Parser<'_, '_> {
         while q < end && is_name_char(b[q]) {
             q += 1;
         }
-        let name = Span { start: p as u32, end: q as u32 };
+        let name = Name { start: p as u32, len: u16::try_from(q - p).map_err(|_| (p, "type name too long"))? };
         let at = self.out.len();
-        self.out.push(Value::Typed { name, end: 0 });
+        self.out.push(Value::Typed { name, len: 0, end: 0 });
         let q = skip_ws(b, q);
         if q >= end || b[q] != b'(' {
             return Err((q, "expected '(' after a type name"));
         }
-        let q = self.list(q)?;
-        self.out[at] = Value::Typed { name, end: self.out.len() as u32 };
+        let (q, n) = self.params(q)?;
+        let len = u16::try_from(n).map_err(|_| (p, "more than 65535 parameters"))?;
+        self.out[at] = Value::Typed { name, len, end: self.out.len() as u32 };
         Ok(q)
     }
 
-    /// `( params )` at `p` (which holds `(`); returns the offset after `)`.
+    /// `( params )` at `p` (which holds `(`) as a `List`; returns the offset after `)`.
     fn list(&mut self, p: usize) -> Result<usize, ValueError> {
-        let (b, end) = (self.bytes, self.end);
         let at = self.begin_list();
+        let (q, n) = self.params(p)?;
+        self.end_list(at, n);
+        Ok(q)
+    }
+
+    /// The parameters of `( params )` at `p`, appended; returns the offset after `)` and the count.
+    fn params(&mut self, p: usize) -> Result<(usize, u32), ValueError> {
+        let (b, end) = (self.bytes, self.end);
         let mut q = skip_ws(b, p + 1);
         let mut n = 0u32;
         if q < end && b[q] == b')' {
-            self.end_list(at, 0);
-            return Ok(q + 1);
+            return Ok((q + 1, 0));
         }
         loop {
             q = self.param(q)?;
@@ -178,8 +202,7 @@ impl Parser<'_, '_> {
                 _ => return Err((q, "expected ',' or ')' in a list")),
             }
         }
-        self.end_list(at, n);
-        Ok(q + 1)
+        Ok((q + 1, n))
     }
 
     fn param(&mut self, p: usize) -> Result<usize, ValueError> {
@@ -302,13 +325,12 @@ mod tests {
     fn simple_record() -> Result<(), ValueError> {
         let (id, v) = parse("#12 = CARTESIAN_POINT ( 'p', (1., -2.5E-3, 3) )")?;
         assert_eq!(id, 12);
-        assert!(matches!(v[0], Value::Typed { end: 7, .. }));
-        assert_eq!(v[1], Value::List { len: 2, end: 7 });
-        assert!(matches!(v[2], Value::Str(_)));
-        assert_eq!(v[3], Value::List { len: 3, end: 7 });
-        assert_eq!(v[4], Value::Real(1.0));
-        assert_eq!(v[5], Value::Real(-2.5e-3));
-        assert_eq!(v[6], Value::Int(3));
+        assert!(matches!(v[0], Value::Typed { len: 2, end: 6, .. }));
+        assert!(matches!(v[1], Value::Str(_)));
+        assert_eq!(v[2], Value::List { len: 3, end: 6 });
+        assert_eq!(v[3], Value::Real(1.0));
+        assert_eq!(v[4], Value::Real(-2.5e-3));
+        assert_eq!(v[5], Value::Int(3));
         Ok(())
     }
 

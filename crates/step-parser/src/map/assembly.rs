@@ -14,18 +14,19 @@ use crate::arena::{Args, Entity, Slot};
 use nurbs::{Occurrence, Part, PartId, ShapeItem, ShapeKind, Transform};
 use std::collections::{HashMap, HashSet};
 
-/// Representation types that carry no shape geometry.
+/// Shape representation types (those that can hold geometry), by upper-case name.
+fn is_geometric_rep_name(n: &str) -> bool {
+    n.ends_with("SHAPE_REPRESENTATION")
+        && n != "SHAPE_DIMENSION_REPRESENTATION"
+        && n != "CONTEXT_DEPENDENT_SHAPE_REPRESENTATION"
+}
+
+/// True for a shape representation, simple or complex.
 fn is_shape_representation(e: &Entity<'_, '_>) -> bool {
-    let geometric = |n: &str| {
-        let n = n.to_ascii_uppercase();
-        n.ends_with("SHAPE_REPRESENTATION")
-            && n != "SHAPE_DIMENSION_REPRESENTATION"
-            && n != "CONTEXT_DEPENDENT_SHAPE_REPRESENTATION"
-    };
     if e.is_complex() {
-        e.parts().any(|(n, _)| geometric(n))
+        e.parts().any(|(n, _)| is_geometric_rep_name(&n.to_ascii_uppercase()))
     } else {
-        geometric(e.type_name())
+        is_geometric_rep_name(&e.type_name().to_ascii_uppercase())
     }
 }
 
@@ -51,34 +52,32 @@ struct Graph {
 
 pub(crate) fn build(cx: &mut Ctx<'_, '_>, units: &mut Units) {
     let ar = cx.ar;
-    let mut reps = Vec::new();
-    let mut pds = Vec::new();
-    let mut sdrs = Vec::new();
-    let mut srrs = Vec::new();
-    let mut nauos = Vec::new();
-    let mut cdsrs = Vec::new();
-    let mut mapped_sources = HashSet::new();
-    for e in ar.iter() {
-        if is_shape_representation(&e) {
-            reps.push(e.slot());
-        } else if e.is("PRODUCT_DEFINITION") || e.is("PRODUCT_DEFINITION_WITH_ASSOCIATED_DOCUMENTS") {
-            pds.push(e.slot());
-        } else if e.is("SHAPE_DEFINITION_REPRESENTATION") {
-            sdrs.push(e.slot());
-        } else if e.is("NEXT_ASSEMBLY_USAGE_OCCURRENCE") {
-            nauos.push(e.slot());
-        } else if e.is("REPRESENTATION_MAP") {
-            if let Some(r) = e.args().get(1).and_then(|p| p.entity()) {
-                mapped_sources.insert(r.slot());
-            }
-        } else if e.is("CONTEXT_DEPENDENT_SHAPE_REPRESENTATION") {
-            cdsrs.push(e.slot());
-        } else if (e.is("SHAPE_REPRESENTATION_RELATIONSHIP") || e.is("REPRESENTATION_RELATIONSHIP"))
-            && !e.is("REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION")
-        {
-            srrs.push(e.slot());
-        }
-    }
+    let slots = |name: &str| ar.of_type(name).iter().map(|e| e.slot()).collect::<Vec<_>>();
+    let mut reps: Vec<Slot> = ar
+        .simple_type_counts()
+        .map(|(n, _)| n)
+        .filter(|n| is_geometric_rep_name(n))
+        .flat_map(|n| ar.slots_of_simple_type(n).iter().copied())
+        .chain(ar.complex().filter(|e| is_shape_representation(e)).map(|e| e.slot()))
+        .collect();
+    reps.sort_unstable();
+    let mut pds = slots("PRODUCT_DEFINITION");
+    pds.extend(slots("PRODUCT_DEFINITION_WITH_ASSOCIATED_DOCUMENTS"));
+    pds.sort_unstable();
+    let sdrs = slots("SHAPE_DEFINITION_REPRESENTATION");
+    let nauos = slots("NEXT_ASSEMBLY_USAGE_OCCURRENCE");
+    let cdsrs = slots("CONTEXT_DEPENDENT_SHAPE_REPRESENTATION");
+    let mapped_sources: HashSet<Slot> = ar
+        .of_type("REPRESENTATION_MAP")
+        .iter()
+        .filter_map(|e| e.args().get(1).and_then(|p| p.entity()))
+        .map(|r| r.slot())
+        .collect();
+    let mut srrs: Vec<Slot> = slots("SHAPE_REPRESENTATION_RELATIONSHIP");
+    srrs.extend(slots("REPRESENTATION_RELATIONSHIP"));
+    srrs.sort_unstable();
+    srrs.dedup();
+    srrs.retain(|&s| !ar.at(s).is("REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION"));
 
     // The model's length unit: that of the first representation with shape items.
     let first_geometric = reps.iter().map(|&s| ar.at(s)).find(|r| {

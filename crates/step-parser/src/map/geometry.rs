@@ -598,7 +598,7 @@ fn positive(v: f64, what: &str) -> MapResult<f64> {
 fn conic_angle(frame: &Frame, a: f64, b: f64, p: Point3) -> Option<f64> {
     let d = p - frame.origin;
     let t = (d.dot(frame.y) / b).atan2(d.dot(frame.x) / a);
-    t.is_finite().then(|| if t < 0.0 { t + std::f64::consts::TAU } else { t })
+    t.is_finite().then_some(if t < 0.0 { t + std::f64::consts::TAU } else { t })
 }
 
 /// Expands `(multiplicities, knots)` into a full knot vector.

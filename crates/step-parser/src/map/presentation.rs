@@ -91,22 +91,17 @@ pub(crate) fn apply(cx: &mut Ctx<'_, '_>) {
     let mut invisible: HashSet<u32> = HashSet::new();
     let mut layer_of: HashMap<u32, usize> = HashMap::new();
     // Styled items first, then overriding ones, so that overrides win.
-    let mut styled = Vec::new();
-    let mut overriding = Vec::new();
-    for e in ar.iter() {
-        if e.is("OVER_RIDING_STYLED_ITEM") {
-            overriding.push(e.slot());
-        } else if e.is("STYLED_ITEM") {
-            styled.push(e.slot());
-        } else if e.is("PRESENTATION_LAYER_ASSIGNMENT") {
-            let a = e.args();
-            let name = a.get(0).and_then(|p| p.string()).unwrap_or_default();
-            let n = a.get(2).and_then(|p| p.list()).map_or(0, |l| l.len());
-            layer_of.insert(e.slot(), cx.model.layers.len());
-            cx.model.layers.push(Layer { name, num_items: n, invisible: false });
-        }
+    let overriding: Vec<_> = ar.of_type("OVER_RIDING_STYLED_ITEM").iter().map(|e| e.slot()).collect();
+    let styled: Vec<_> =
+        ar.of_type("STYLED_ITEM").iter().map(|e| e.slot()).filter(|s| !overriding.contains(s)).collect();
+    for e in ar.of_type("PRESENTATION_LAYER_ASSIGNMENT") {
+        let a = e.args();
+        let name = a.get(0).and_then(|p| p.string()).unwrap_or_default();
+        let n = a.get(2).and_then(|p| p.list()).map_or(0, |l| l.len());
+        layer_of.insert(e.slot(), cx.model.layers.len());
+        cx.model.layers.push(Layer { name, num_items: n, invisible: false });
     }
-    for e in ar.iter().filter(|e| e.is("INVISIBILITY")) {
+    for e in ar.of_type("INVISIBILITY") {
         let Some(list) = e.args().get(0).and_then(|p| p.list()) else { continue };
         for p in list.iter() {
             let Some(t) = p.entity() else { continue };

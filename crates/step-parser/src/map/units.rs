@@ -95,7 +95,7 @@ fn unit(e: Entity<'_, '_>, depth: u32) -> MapResult<(Kind, f64, String)> {
     if let Some(cb) = e.part("CONVERSION_BASED_UNIT") {
         let name = cb.get(0).and_then(|p| p.string()).unwrap_or_default();
         let m = super::deref(cb.get(1), "conversion factor")?;
-        let args = m.parts().find(|(n, _)| n.ends_with("MEASURE_WITH_UNIT")).map(|(n, a)| (n, a));
+        let args = m.parts().find(|(n, _)| n.ends_with("MEASURE_WITH_UNIT"));
         let (mname, margs) = args.ok_or("conversion factor is not a MEASURE_WITH_UNIT")?;
         let value = super::real(margs.get(0), "conversion value")?;
         let base = super::deref(margs.get(1), "conversion base unit")?;
@@ -118,7 +118,7 @@ impl Units {
     pub fn collect(cx: &mut Ctx<'_, '_>) -> Units {
         let ar = cx.ar;
         let mut by_context = HashMap::new();
-        for e in ar.iter() {
+        for e in ar.of_type("GLOBAL_UNIT_ASSIGNED_CONTEXT") {
             let Some(gua) = e.part("GLOBAL_UNIT_ASSIGNED_CONTEXT") else { continue };
             let mut u = ContextUnits::default();
             if let Some(list) = gua.get(0).and_then(|p| p.list()) {
