@@ -1,0 +1,62 @@
+//! `cadto3d info` as a user runs it: text and JSON on the bundled example, and a clean failure
+//! on a malformed file.
+
+use std::process::Command;
+
+fn cadto3d() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cadto3d"))
+}
+
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/bracket.step");
+
+#[test]
+fn info_json_has_versioned_totals() -> Result<(), Box<dyn std::error::Error>> {
+    let out = cadto3d().args(["info", "--json", EXAMPLE]).output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    assert_eq!(v["schema"], "cadto3d.info/1");
+    assert_eq!(v["faces"], 26);
+    assert_eq!(v["shells"], 1);
+    assert_eq!(v["solids"], 1);
+    assert_eq!(v["units"]["length"], "millimetre");
+    assert!(v["entities"].as_u64().unwrap_or(0) > 1000);
+    assert!(v["surface_types"]["PLANE"].as_u64().unwrap_or(0) > 0);
+    assert!(v["surface_types"]["CYLINDRICAL_SURFACE"].as_u64().unwrap_or(0) > 0);
+    let bbox = &v["bbox"];
+    assert!(bbox["max"][0].as_f64().unwrap_or(0.0) > bbox["min"][0].as_f64().unwrap_or(0.0));
+    assert_eq!(v["parts"].as_array().map(Vec::len), Some(1));
+    assert_eq!(v["assembly"].as_array().map(Vec::len), Some(1));
+    assert_eq!(v["num_warnings"], 0);
+    Ok(())
+}
+
+#[test]
+fn info_text_lists_totals_and_assembly() -> Result<(), Box<dyn std::error::Error>> {
+    let out = cadto3d().args(["info", EXAMPLE]).output()?;
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout)?;
+    assert!(text.contains("1 solids, 1 shells, 26 faces"), "{text}");
+    assert!(text.contains("units:       millimetre"), "{text}");
+    assert!(text.contains("assembly:"), "{text}");
+    Ok(())
+}
+
+#[test]
+fn info_fails_cleanly_on_bad_input() -> Result<(), Box<dyn std::error::Error>> {
+    let dir = std::env::temp_dir().join(format!("cadto3d-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let bad = dir.join("bad.step");
+    std::fs::write(
+        &bad,
+        "ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#1=CARTESIAN_POINT('',(0.,0.,0.));\n#2=FOO('oops);\n",
+    )?;
+    let out = cadto3d().args(["info", bad.to_str().ok_or("path")?]).output()?;
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr)?;
+    assert!(err.contains("line 6") && err.contains("unterminated string"), "{err}");
+    let missing = cadto3d().args(["info", "/nonexistent/x.step"]).output()?;
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(String::from_utf8(missing.stderr)?.contains("cannot read"));
+    std::fs::remove_dir_all(&dir)?;
+    Ok(())
+}
