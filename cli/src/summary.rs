@@ -249,7 +249,14 @@ pub fn summarize(read: &StepModel) -> Summary {
         tessellated_triangles: tris,
         surface_types,
         parts,
-        assembly: m.roots.iter().map(|&p| tree(m, p, None, 0)).collect(),
+        assembly: {
+            let mut children = vec![Vec::new(); m.parts.len()];
+            for o in &m.occurrences {
+                children[o.parent.index()].push(o);
+            }
+            let mut budget = MAX_TREE_NODES;
+            m.roots.iter().map(|&p| tree(m, &children, p, None, 0, &mut budget)).collect()
+        },
         colours: m
             .colours
             .iter()
@@ -276,13 +283,28 @@ pub fn summarize(read: &StepModel) -> Summary {
     }
 }
 
-fn tree(m: &Model, part: PartId, name: Option<&str>, depth: usize) -> NodeSummary {
-    let children = if depth > 64 {
-        Vec::new()
-    } else {
-        m.occurrences.iter().filter(|o| o.parent == part).map(|o| tree(m, o.child, Some(&o.name), depth + 1)).collect()
-    };
+/// Most nodes the summary's assembly tree lists.
+const MAX_TREE_NODES: usize = 100_000;
+
+fn tree(
+    m: &Model,
+    children: &[Vec<&nurbs::Occurrence>],
+    part: PartId,
+    name: Option<&str>,
+    depth: usize,
+    budget: &mut usize,
+) -> NodeSummary {
+    *budget = budget.saturating_sub(1);
+    let mut kids = Vec::new();
+    if depth <= 64 {
+        for o in &children[part.index()] {
+            if *budget == 0 {
+                break;
+            }
+            kids.push(tree(m, children, o.child, Some(&o.name), depth + 1, budget));
+        }
+    }
     let pname = &m.parts[part.index()].name;
     let name = name.filter(|n| !n.is_empty()).unwrap_or(pname).to_string();
-    NodeSummary { name, part: part.index(), children }
+    NodeSummary { name, part: part.index(), children: kids }
 }

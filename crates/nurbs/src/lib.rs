@@ -52,7 +52,9 @@ pub use bounds::{edge_bbox, face_bbox};
 pub use curve::{BSplineCurve, CompositeSegment, Curve, Pcurve, SurfaceCurve};
 pub use ids::{ColourId, CurveId, EdgeId, EntityId, FaceId, MeshId, PartId, ShellId, SolidId, SurfaceId, VertexId};
 pub use math::{BBox, Frame, Point3, Transform, Vec3};
-pub use model::{Colour, Header, Instance, Layer, Model, Occurrence, Part, ShapeItem, ShapeKind, Unit, Units};
+pub use model::{
+    Colour, Header, Instance, Layer, Model, Occurrence, Part, ShapeItem, ShapeKind, Unit, Units, MAX_INSTANCES,
+};
 pub use stats::PartStats;
 pub use surface::{BSplineSurface, Surface};
 pub use topology::{

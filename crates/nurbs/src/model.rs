@@ -156,6 +156,9 @@ pub struct Layer {
     pub invisible: bool,
 }
 
+/// Most instances [`Model::instances`] returns.
+pub const MAX_INSTANCES: usize = 1 << 22;
+
 /// A placed instance of a part: the part and its world transform (see [`Model::instances`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Instance {
@@ -169,7 +172,8 @@ pub struct Instance {
 
 impl Model {
     /// Every placed instance of every part, walking the assembly tree from the roots.
-    /// A part used N times appears N times. Cycles (malformed files) are cut.
+    /// A part used N times appears N times. Cycles (malformed files) are cut, and so is the
+    /// walk past [`MAX_INSTANCES`] (a malformed file can describe exponentially many).
     pub fn instances(&self) -> Vec<Instance> {
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); self.parts.len()];
         for (i, o) in self.occurrences.iter().enumerate() {
@@ -181,6 +185,9 @@ impl Model {
         let mut stack: Vec<(PartId, Transform, Vec<usize>)> =
             self.roots.iter().rev().map(|&r| (r, Transform::IDENTITY, Vec::new())).collect();
         while let Some((part, t, path)) = stack.pop() {
+            if out.len() >= MAX_INSTANCES {
+                break;
+            }
             out.push(Instance { part, transform: t, path: path.clone() });
             if path.len() > 64 {
                 continue; // deeper than any real assembly: a cycle

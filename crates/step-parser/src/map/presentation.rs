@@ -92,8 +92,9 @@ pub(crate) fn apply(cx: &mut Ctx<'_, '_>) {
     let mut layer_of: HashMap<u32, usize> = HashMap::new();
     // Styled items first, then overriding ones, so that overrides win.
     let overriding: Vec<_> = ar.of_type("OVER_RIDING_STYLED_ITEM").iter().map(|e| e.slot()).collect();
+    let is_override: HashSet<u32> = overriding.iter().copied().collect();
     let styled: Vec<_> =
-        ar.of_type("STYLED_ITEM").iter().map(|e| e.slot()).filter(|s| !overriding.contains(s)).collect();
+        ar.of_type("STYLED_ITEM").iter().map(|e| e.slot()).filter(|s| !is_override.contains(s)).collect();
     for e in ar.of_type("PRESENTATION_LAYER_ASSIGNMENT") {
         let a = e.args();
         let name = a.get(0).and_then(|p| p.string()).unwrap_or_default();
