@@ -35,11 +35,12 @@ pub fn step_files(dir: &std::path::Path) -> Vec<PathBuf> {
 /// Faces, shells and solids of a read model, counted per placed instance.
 pub fn totals(m: &nurbs::Model) -> (usize, usize, usize) {
     let mut t = (0, 0, 0);
-    for i in m.instances() {
-        let s = m.part_stats(i.part);
-        t.0 += s.faces;
-        t.1 += s.shells;
-        t.2 += s.solids;
+    for (i, n) in m.instance_counts().into_iter().enumerate() {
+        let s = m.part_stats(nurbs::PartId::from_index(i));
+        let n = n as usize;
+        t.0 += s.faces * n;
+        t.1 += s.shells * n;
+        t.2 += s.solids * n;
     }
     t
 }

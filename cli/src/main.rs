@@ -2,6 +2,7 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,6 +33,10 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            // A closed pipe (`cadto3d info x.step | head`) is not a failure.
+            if e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) {
+                return ExitCode::SUCCESS;
+            }
             eprintln!("error: {e:#}");
             ExitCode::from(1)
         }
@@ -45,54 +50,72 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let read =
                 cadto3d::read(&bytes).with_context(|| format!("{} is not a readable STEP file", file.display()))?;
             let s = cadto3d::summarize(&read);
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
             if json {
-                println!("{}", serde_json::to_string_pretty(&s)?);
+                serde_json::to_writer_pretty(&mut out, &s)?;
+                writeln!(out)?;
             } else {
-                print_text(&file, &s, &read, all_warnings);
+                print_text(&mut out, &file, &s, &read, all_warnings)?;
             }
+            out.flush()?;
             Ok(())
         }
     }
 }
 
-fn print_text(file: &std::path::Path, s: &cadto3d::Summary, read: &cadto3d::StepModel, all_warnings: bool) {
-    println!(
+fn print_text(
+    out: &mut impl Write,
+    file: &std::path::Path,
+    s: &cadto3d::Summary,
+    read: &cadto3d::StepModel,
+    all_warnings: bool,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
         "{}  ({:.1} kB, {} entities, {} complex)",
         file.display(),
         s.bytes as f64 / 1e3,
         s.entities,
         s.complex_entities
-    );
-    println!("schema:      {}", s.step_schemas.join(", "));
-    println!("system:      {} | {}", s.originating_system, s.preprocessor);
-    println!(
+    )?;
+    writeln!(out, "schema:      {}", s.step_schemas.join(", "))?;
+    writeln!(out, "system:      {} | {}", s.originating_system, s.preprocessor)?;
+    writeln!(
+        out,
         "units:       {} ({} m{}), angles {}",
         s.units.length,
         s.units.length_in_metres,
         if s.units.length_declared { "" } else { ", assumed" },
         s.units.plane_angle
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "totals:      {} instances, {} solids, {} shells, {} faces (per placed instance)",
         s.instances, s.solids, s.shells, s.faces
-    );
+    )?;
     if s.tessellated_triangles > 0 {
-        println!("tessellated: {} triangles", s.tessellated_triangles);
+        writeln!(out, "tessellated: {} triangles", s.tessellated_triangles)?;
     }
     if let Some(b) = &s.bbox {
-        println!(
+        writeln!(
+            out,
             "bbox:        [{:.4}, {:.4}, {:.4}] .. [{:.4}, {:.4}, {:.4}]",
             b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]
-        );
+        )?;
     }
-    println!("surfaces:    {}", s.surface_types.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(" "));
-    println!("assembly:");
+    writeln!(
+        out,
+        "surfaces:    {}",
+        s.surface_types.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(" ")
+    )?;
+    writeln!(out, "assembly:")?;
     for n in &s.assembly {
-        print_node(n, s, 1);
+        print_node(out, n, s, 1)?;
     }
-    println!("parts:");
+    writeln!(out, "parts:")?;
     for p in &s.parts {
-        println!(
+        writeln!(
+            out,
             "  [{}] {:<32} x{:<3} solids {:<3} shells {:<3} faces {:<5}{}",
             p.index,
             p.name,
@@ -101,51 +124,61 @@ fn print_text(file: &std::path::Path, s: &cadto3d::Summary, read: &cadto3d::Step
             p.shells,
             p.faces,
             if p.invisible_items > 0 { format!(" ({} hidden)", p.invisible_items) } else { String::new() }
-        );
+        )?;
     }
     if !s.colours.is_empty() {
-        println!("colours:");
+        writeln!(out, "colours:")?;
         for c in &s.colours {
-            println!(
+            writeln!(
+                out,
                 "  rgb({:.3}, {:.3}, {:.3}) transparency {:.2} {}",
                 c.rgb[0], c.rgb[1], c.rgb[2], c.transparency, c.name
-            );
+            )?;
         }
     }
     if !s.layers.is_empty() {
-        println!(
+        writeln!(
+            out,
             "layers:      {}",
             s.layers
                 .iter()
                 .map(|l| format!("{}({}{})", l.name, l.items, if l.invisible { ", hidden" } else { "" }))
                 .collect::<Vec<_>>()
                 .join(" ")
-        );
+        )?;
     }
     if !s.unsupported.is_empty() {
-        println!(
+        writeln!(
+            out,
             "unsupported: {}",
             s.unsupported.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(" ")
-        );
+        )?;
     }
     let ignored: usize = s.ignored.values().sum();
     if ignored > 0 {
-        println!("ignored:     {ignored} records of {} metadata/PMI types", s.ignored.len());
+        writeln!(out, "ignored:     {ignored} records of {} metadata/PMI types", s.ignored.len())?;
     }
-    println!("warnings:    {}", s.num_warnings);
+    writeln!(out, "warnings:    {}", s.num_warnings)?;
     let limit = if all_warnings { usize::MAX } else { 20 };
     for w in read.report.warnings.iter().take(limit) {
-        println!("  {w}");
+        writeln!(out, "  {w}")?;
     }
     if read.report.warnings.len() > limit {
-        println!("  … {} more (--all-warnings)", read.report.warnings.len() - limit);
+        writeln!(out, "  … {} more (--all-warnings)", read.report.warnings.len() - limit)?;
     }
+    Ok(())
 }
 
-fn print_node(n: &cadto3d::NodeSummary, s: &cadto3d::Summary, depth: usize) {
+fn print_node(
+    out: &mut impl Write,
+    n: &cadto3d::NodeSummary,
+    s: &cadto3d::Summary,
+    depth: usize,
+) -> std::io::Result<()> {
     let p = &s.parts[n.part];
-    println!("{}{}  [part {}: {} faces]", "  ".repeat(depth), n.name, n.part, p.faces);
+    writeln!(out, "{}{}  [part {}: {} faces]", "  ".repeat(depth), n.name, n.part, p.faces)?;
     for c in &n.children {
-        print_node(c, s, depth + 1);
+        print_node(out, c, s, depth + 1)?;
     }
+    Ok(())
 }

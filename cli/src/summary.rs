@@ -171,20 +171,16 @@ const MAX_WARNINGS: usize = 1000;
 pub fn summarize(read: &StepModel) -> Summary {
     let m = &read.model;
     let r = &read.report;
-    let instances = m.instances();
+    let counts = m.instance_counts();
     let stats: Vec<_> = (0..m.parts.len()).map(|i| m.part_stats(PartId::from_index(i))).collect();
-    let mut count = vec![0usize; m.parts.len()];
-    let (mut faces, mut shells, mut solids, mut tris) = (0, 0, 0, 0);
-    let mut model_box = BBox::EMPTY;
-    for inst in &instances {
-        let s = &stats[inst.part.index()];
-        count[inst.part.index()] += 1;
-        faces += s.faces;
-        shells += s.shells;
-        solids += s.solids;
-        tris += s.tessellated_triangles;
-        model_box.union(&s.bbox.transformed(&inst.transform));
-    }
+    let count: Vec<usize> = counts.iter().map(|&c| usize::try_from(c).unwrap_or(usize::MAX)).collect();
+    let total = |f: &dyn Fn(&nurbs::PartStats) -> usize| {
+        stats.iter().zip(&count).fold(0usize, |acc, (s, &n)| acc.saturating_add(f(s).saturating_mul(n)))
+    };
+    let (faces, shells, solids) = (total(&|s| s.faces), total(&|s| s.shells), total(&|s| s.solids));
+    let tris = total(&|s| s.tessellated_triangles);
+    let num_instances = count.iter().fold(0usize, |a, &n| a.saturating_add(n));
+    let model_box = m.model_bbox();
     let mut surface_types = BTreeMap::new();
     for (pi, &n) in count.iter().enumerate() {
         if n == 0 {
@@ -197,7 +193,8 @@ pub fn summarize(read: &StepModel) -> Summary {
                 None if face.bounds.iter().any(|b| matches!(b.lp, nurbs::Loop::Poly(_))) => "POLYGON (faceted)",
                 None => "NONE (unreadable surface)",
             };
-            *surface_types.entry(t.to_string()).or_default() += n;
+            let e: &mut usize = surface_types.entry(t.to_string()).or_default();
+            *e = e.saturating_add(n);
         }
         for item in &m.parts[pi].items {
             if let ShapeKind::Mesh(me) = item.kind {
@@ -245,7 +242,7 @@ pub fn summarize(read: &StepModel) -> Summary {
         faces,
         shells,
         solids,
-        instances: instances.len(),
+        instances: num_instances,
         tessellated_triangles: tris,
         surface_types,
         parts,

@@ -60,3 +60,20 @@ fn info_fails_cleanly_on_bad_input() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::remove_dir_all(&dir)?;
     Ok(())
 }
+
+/// Regression: `cadto3d info x.step | head -1` must not panic on the closed pipe.
+#[test]
+fn info_survives_a_closed_pipe() -> Result<(), Box<dyn std::error::Error>> {
+    use std::io::Read;
+    let mut child = cadto3d()
+        .args(["info", "--all-warnings", EXAMPLE])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()?;
+    let mut first = [0u8; 8];
+    child.stdout.take().ok_or("no stdout")?.read_exact(&mut first)?; // then the pipe closes
+    let out = child.wait_with_output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    Ok(())
+}

@@ -15,12 +15,13 @@ fn has_surface(m: &nurbs::Model, f: impl Fn(&Surface) -> bool) -> bool {
     m.topology.faces.iter().filter_map(|fc| fc.surface).any(|s| f(&m.geometry.surfaces[s.index()]))
 }
 
-/// Model box over all instances.
+/// Model box over all instances, enumerated (cross-checks `Model::model_bbox`).
 fn model_box(m: &nurbs::Model) -> nurbs::BBox {
     let mut b = nurbs::BBox::EMPTY;
     for i in m.instances() {
         b.union(&m.part_stats(i.part).bbox.transformed(&i.transform));
     }
+    assert_eq!(b, m.model_bbox());
     b
 }
 

@@ -157,7 +157,10 @@ pub struct Layer {
 }
 
 /// Most instances [`Model::instances`] returns.
-pub const MAX_INSTANCES: usize = 1 << 22;
+pub const MAX_INSTANCES: usize = 1 << 20;
+
+/// Deepest assembly nesting followed; deeper paths can only come from cycles.
+const MAX_DEPTH: usize = 64;
 
 /// A placed instance of a part: the part and its world transform (see [`Model::instances`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -166,43 +169,122 @@ pub struct Instance {
     pub part: PartId,
     /// Part coordinates → model coordinates.
     pub transform: Transform,
-    /// Occurrence path from a root (empty for a root part).
-    pub path: Vec<usize>,
+    /// The instance this one is placed in (an index into the same list), `None` for a root.
+    pub parent: Option<u32>,
+    /// The occurrence (index into [`Model::occurrences`]) that places it, `None` for a root.
+    pub occurrence: Option<u32>,
 }
 
 impl Model {
-    /// Every placed instance of every part, walking the assembly tree from the roots.
-    /// A part used N times appears N times. Cycles (malformed files) are cut, and so is the
-    /// walk past [`MAX_INSTANCES`] (a malformed file can describe exponentially many).
-    pub fn instances(&self) -> Vec<Instance> {
+    /// Occurrences by parent part.
+    fn children(&self) -> Vec<Vec<usize>> {
         let mut children: Vec<Vec<usize>> = vec![Vec::new(); self.parts.len()];
         for (i, o) in self.occurrences.iter().enumerate() {
-            if let Some(c) = children.get_mut(o.parent.index()) {
-                c.push(i);
+            if o.child.index() < self.parts.len() {
+                if let Some(c) = children.get_mut(o.parent.index()) {
+                    c.push(i);
+                }
             }
         }
-        let mut out = Vec::new();
-        let mut stack: Vec<(PartId, Transform, Vec<usize>)> =
-            self.roots.iter().rev().map(|&r| (r, Transform::IDENTITY, Vec::new())).collect();
-        while let Some((part, t, path)) = stack.pop() {
+        children
+    }
+
+    /// Every placed instance of every part, walking the assembly tree from the roots, parents
+    /// before children. A part used N times appears N times. Cycles (malformed files) are cut,
+    /// and the walk stops after [`MAX_INSTANCES`]: a malformed file can describe exponentially
+    /// many. For counts use [`Model::instance_counts`], which never enumerates.
+    pub fn instances(&self) -> Vec<Instance> {
+        let children = self.children();
+        let mut out: Vec<Instance> = Vec::new();
+        // (part, transform, parent instance, occurrence, depth)
+        let mut stack: Vec<(PartId, Transform, Option<u32>, Option<u32>, usize)> =
+            self.roots.iter().rev().map(|&r| (r, Transform::IDENTITY, None, None, 0)).collect();
+        while let Some((part, t, parent, occurrence, depth)) = stack.pop() {
             if out.len() >= MAX_INSTANCES {
                 break;
             }
-            out.push(Instance { part, transform: t, path: path.clone() });
-            if path.len() > 64 {
-                continue; // deeper than any real assembly: a cycle
+            let me = out.len() as u32;
+            out.push(Instance { part, transform: t, parent, occurrence });
+            if depth >= MAX_DEPTH {
+                continue;
             }
             for &oi in children[part.index()].iter().rev() {
                 let o = &self.occurrences[oi];
-                if path.iter().any(|&p| self.occurrences[p].child == o.child) {
+                if self.is_ancestor_part(&out, me, o.child) {
                     continue;
                 }
-                let mut p = path.clone();
-                p.push(oi);
-                stack.push((o.child, t.then_after(&o.transform), p));
+                stack.push((o.child, t.then_after(&o.transform), Some(me), Some(oi as u32), depth + 1));
             }
         }
         out
+    }
+
+    fn is_ancestor_part(&self, list: &[Instance], mut at: u32, part: PartId) -> bool {
+        loop {
+            let i = &list[at as usize];
+            if i.part == part {
+                return true;
+            }
+            match i.parent {
+                Some(p) => at = p,
+                None => return false,
+            }
+        }
+    }
+
+    /// Parts reachable from the roots in DFS post-order (children before parents; edges that
+    /// would close a cycle are left out), and each part's position in it (`usize::MAX` when
+    /// unreachable).
+    pub(crate) fn assembly_order(&self) -> (Vec<usize>, Vec<usize>, Vec<Vec<usize>>) {
+        let n = self.parts.len();
+        let children = self.children();
+        let mut order = Vec::with_capacity(n);
+        let mut state = vec![0u8; n]; // 0 new, 1 on the stack, 2 done
+        for &r in &self.roots {
+            if state[r.index()] != 0 {
+                continue;
+            }
+            let mut stack = vec![(r.index(), 0usize)];
+            state[r.index()] = 1;
+            while let Some((p, k)) = stack.pop() {
+                if k < children[p].len() {
+                    stack.push((p, k + 1));
+                    let c = self.occurrences[children[p][k]].child.index();
+                    if state[c] == 0 {
+                        state[c] = 1;
+                        stack.push((c, 0));
+                    }
+                } else {
+                    state[p] = 2;
+                    order.push(p);
+                }
+            }
+        }
+        let mut pos = vec![usize::MAX; n];
+        for (i, &p) in order.iter().enumerate() {
+            pos[p] = i;
+        }
+        (order, pos, children)
+    }
+
+    /// How many times each part is placed (saturating), by dynamic programming over the
+    /// assembly graph: linear in parts and occurrences, however many instances there are.
+    pub fn instance_counts(&self) -> Vec<u64> {
+        let (order, pos, children) = self.assembly_order();
+        let mut count = vec![0u64; self.parts.len()];
+        for &r in &self.roots {
+            count[r.index()] = count[r.index()].saturating_add(1);
+        }
+        // Parents come after their children in post-order: walk it backwards.
+        for &p in order.iter().rev() {
+            for &oi in &children[p] {
+                let c = self.occurrences[oi].child.index();
+                if pos[c] < pos[p] {
+                    count[c] = count[c].saturating_add(count[p]);
+                }
+            }
+        }
+        count
     }
 
     /// The colour with this id.

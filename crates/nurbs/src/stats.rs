@@ -88,3 +88,29 @@ impl Model {
         st
     }
 }
+
+impl Model {
+    /// Box of the whole model over every placed instance, in model units, computed per part and
+    /// combined up the assembly graph (never enumerating instances). See [`crate::face_bbox`]
+    /// for what a face's box covers.
+    pub fn model_bbox(&self) -> BBox {
+        let (order, pos, children) = self.assembly_order();
+        let mut boxes: Vec<BBox> = vec![BBox::EMPTY; self.parts.len()];
+        for &p in &order {
+            let mut b = self.part_stats(PartId::from_index(p)).bbox;
+            for &oi in &children[p] {
+                let o = &self.occurrences[oi];
+                let c = o.child.index();
+                if pos[c] < pos[p] {
+                    b.union(&boxes[c].transformed(&o.transform));
+                }
+            }
+            boxes[p] = b;
+        }
+        let mut out = BBox::EMPTY;
+        for r in &self.roots {
+            out.union(&boxes[r.index()]);
+        }
+        out
+    }
+}

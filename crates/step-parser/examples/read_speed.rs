@@ -50,7 +50,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (lex_parallel, _) = best(repeat, || step_parser::decode_only(&bytes, true));
     let (model_s, read) = best(repeat, || step_parser::read(&bytes));
     let read = read?;
-    let faces: usize = read.model.instances().iter().map(|i| read.model.part_stats(i.part).faces).sum();
+    let m = &read.model;
+    let faces: u64 = m
+        .instance_counts()
+        .iter()
+        .enumerate()
+        .map(|(i, n)| n * m.part_stats(nurbs::PartId::from_index(i)).faces as u64)
+        .sum();
     let out = serde_json::json!({
         "bytes": bytes.len(),
         "entities": entities,

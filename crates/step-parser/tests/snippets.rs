@@ -390,3 +390,32 @@ fn voids_oriented_shells_and_faceted_breps() -> Result<(), ParseError> {
     assert!(matches!(&faceted.bounds[0].lp, nurbs::Loop::Poly(p) if p.len() == 3));
     Ok(())
 }
+
+/// Regression: 41 products each using the next twice describe 2^40 instances. Counting must
+/// not enumerate them (the fuzzer's `timeout-instances-dag40`).
+#[test]
+fn exponential_assembly_is_counted_not_enumerated() -> Result<(), ParseError> {
+    let mut data = String::from(SPHERE);
+    for i in 0..41u32 {
+        data += &product(1000 + 20 * i, &format!("level{i}"), if i == 40 { "#9" } else { "" });
+    }
+    let mut id = 5000;
+    for i in 0..40u32 {
+        for k in 0..2 {
+            data += &format!(
+                "#{id}=NEXT_ASSEMBLY_USAGE_OCCURRENCE('{i}.{k}','','',#{},#{},$);\n",
+                1004 + 20 * i,
+                1024 + 20 * i
+            );
+            id += 1;
+        }
+    }
+    let r = read(&file(&data))?;
+    let m = &r.model;
+    assert_eq!(m.roots.len(), 1);
+    let counts = m.instance_counts();
+    assert_eq!(counts[40], 1 << 40);
+    assert!(m.instances().len() <= nurbs::MAX_INSTANCES);
+    assert!(!m.model_bbox().is_empty());
+    Ok(())
+}
