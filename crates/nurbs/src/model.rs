@@ -196,10 +196,15 @@ impl Model {
     pub fn instances(&self) -> Vec<Instance> {
         let children = self.children();
         let mut out: Vec<Instance> = Vec::new();
-        // (part, transform, parent instance, occurrence, depth)
-        let mut stack: Vec<(PartId, Transform, Option<u32>, Option<u32>, usize)> =
-            self.roots.iter().rev().map(|&r| (r, Transform::IDENTITY, None, None, 0)).collect();
-        while let Some((part, t, parent, occurrence, depth)) = stack.pop() {
+        /// An instance waiting to be listed, with its nesting depth.
+        type Pending = (Instance, usize);
+        let mut stack: Vec<Pending> = self
+            .roots
+            .iter()
+            .rev()
+            .map(|&r| (Instance { part: r, transform: Transform::IDENTITY, parent: None, occurrence: None }, 0))
+            .collect();
+        while let Some((Instance { part, transform: t, parent, occurrence }, depth)) = stack.pop() {
             if out.len() >= MAX_INSTANCES {
                 break;
             }
@@ -213,7 +218,13 @@ impl Model {
                 if self.is_ancestor_part(&out, me, o.child) {
                     continue;
                 }
-                stack.push((o.child, t.then_after(&o.transform), Some(me), Some(oi as u32), depth + 1));
+                let child = Instance {
+                    part: o.child,
+                    transform: t.then_after(&o.transform),
+                    parent: Some(me),
+                    occurrence: Some(oi as u32),
+                };
+                stack.push((child, depth + 1));
             }
         }
         out
