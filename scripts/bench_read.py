@@ -15,7 +15,8 @@ For each file it reports:
   * OpenCascade STEPControl_Reader ReadFile time, and ReadFile+TransferRoots time, each in a
     fresh subprocess of the venv's python (${CADTO3D_VENV:-~/.cache/cadto3d/venv});
   * the speed ratio OCCT(ReadFile+TransferRoots) / cadto3d(full model build);
-  * peak RSS of the cadto3d process (wait4 rusage of that one child) and peak RSS / file size.
+  * peak RSS of one full cadto3d read (`read_speed FILE --memory`, its own process; wait4 rusage
+    of that one child) and peak RSS / file size.
 
 and checks the targets: >= 200 MB/s single-threaded lexing, >= 30x faster than OCCT
 ReadFile+TransferRoots, peak memory <= 4x the file size (PASS / FAIL / SKIP per line).
@@ -181,8 +182,15 @@ def run_cadto3d(path, timeout):
                            "threads") if k not in data]
     if missing:
         return {"error": f"read_speed JSON lacks keys: {', '.join(missing)}"}
-    data["peak_rss"] = rss
     data["wall_s"] = wall
+    # Peak memory of one full read, in a process of its own (the timing run repeats reads).
+    try:
+        rc, _, err, rss, _ = run_measured([binary, path, "--json", "--memory"], timeout)
+    except subprocess.TimeoutExpired:
+        return {"error": f"read_speed --memory timed out after {timeout} s"}
+    if rc != 0:
+        return {"error": f"read_speed --memory exited with {rc}:\n    {last_lines(err)}"}
+    data["peak_rss"] = rss
     return data
 
 
