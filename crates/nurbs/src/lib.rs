@@ -40,23 +40,36 @@
 #![deny(rustdoc::broken_intra_doc_links)]
 
 mod bounds;
+mod bspline_basis;
+mod bspline_eval;
 mod curve;
+mod curve_eval;
+mod eval_error;
 mod ids;
+mod inversion;
 mod math;
 mod model;
 mod stats;
 mod surface;
+mod surface_eval;
 mod topology;
+
+#[cfg(test)]
+mod eval_tests;
 
 pub use bounds::{edge_bbox, face_bbox};
 pub use curve::{BSplineCurve, CompositeSegment, Curve, Pcurve, SurfaceCurve};
+pub use curve_eval::{CurveDomain, CurvePoint};
+pub use eval_error::EvalError;
 pub use ids::{ColourId, CurveId, EdgeId, EntityId, FaceId, MeshId, PartId, ShellId, SolidId, SurfaceId, VertexId};
+pub use inversion::{CurveInversion, InversionOptions, SurfaceInversion};
 pub use math::{BBox, Frame, Point3, Transform, Vec3};
 pub use model::{
     Colour, Header, Instance, Layer, Model, Occurrence, Part, ShapeItem, ShapeKind, Unit, Units, MAX_INSTANCES,
 };
 pub use stats::PartStats;
 pub use surface::{BSplineSurface, Surface};
+pub use surface_eval::{MetricScale, SurfaceDomain, SurfacePoint};
 pub use topology::{
     Bound, Edge, Face, Loop, OrientedEdge, Shell, ShellFace, Solid, SolidKind, Topology, TriangleMesh, Vertex,
 };

@@ -1,0 +1,377 @@
+//! Point inversion: the parameter of the closest point of a curve or surface to a 3D point.
+//!
+//! Elementary surfaces (plane, cylinder, cone, sphere, torus) are inverted in closed form.
+//! Everything else starts from the hint and the best points of a coarse grid over the domain
+//! (several starts, so a B-spline with several local minima still finds the global one) and
+//! refines by Newton's method on the gradient of the squared distance, clamped to the domain.
+//! On periodic parameters the answer is the representative nearest the hint.
+
+use crate::eval_error::EvalError;
+use crate::ids::{CurveId, SurfaceId};
+use crate::math::Vec3;
+use crate::surface::Surface;
+use crate::Geometry;
+
+/// Options of [`Geometry::invert_surface`] and [`Geometry::invert_curve`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InversionOptions {
+    /// Convergence: Newton stops when a step moves the surface point less than this, in model
+    /// units. Default `1e-12`.
+    pub tolerance: f64,
+    /// Newton iterations per start. Default 40.
+    pub max_iterations: u32,
+    /// Grid samples per direction for the coarse search (per knot span for B-splines, at least
+    /// this over the whole domain otherwise). Default 8.
+    pub grid: u32,
+}
+
+impl Default for InversionOptions {
+    fn default() -> Self {
+        InversionOptions { tolerance: 1e-12, max_iterations: 40, grid: 8 }
+    }
+}
+
+impl InversionOptions {
+    /// Sets [`InversionOptions::tolerance`].
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+}
+
+/// The result of a surface inversion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceInversion {
+    /// Parameter u of the closest point found.
+    pub u: f64,
+    /// Parameter v.
+    pub v: f64,
+    /// The surface point there.
+    pub point: Vec3,
+    /// Its distance to the query point.
+    pub distance: f64,
+    /// Newton iterations used by the winning start (0 for closed forms).
+    pub iterations: u32,
+    /// False when Newton hit the iteration limit without meeting the tolerance.
+    pub converged: bool,
+}
+
+/// The result of a curve inversion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CurveInversion {
+    /// Parameter of the closest point found.
+    pub t: f64,
+    /// The curve point there.
+    pub point: Vec3,
+    /// Its distance to the query point.
+    pub distance: f64,
+    /// Newton iterations used.
+    pub iterations: u32,
+    /// False when Newton hit the iteration limit.
+    pub converged: bool,
+}
+
+/// Half-width of the parameter window searched on unbounded curves other than lines.
+const UNBOUNDED_WINDOW: f64 = 8.0;
+
+/// Moves `x` by whole periods to lie nearest `near`.
+fn nearest_period(x: f64, period: f64, near: f64) -> f64 {
+    x + ((near - x) / period).round() * period
+}
+
+impl Geometry {
+    /// The closest point of surface `s` to `p`, starting from `hint` if given.
+    pub fn invert_surface(
+        &self,
+        s: SurfaceId,
+        p: Vec3,
+        hint: Option<(f64, f64)>,
+        opts: &InversionOptions,
+    ) -> Result<SurfaceInversion, EvalError> {
+        if !p.is_finite() {
+            return Err(EvalError::NotFinite);
+        }
+        let dom = self.surface_domain(s)?;
+        let base = self.elementary_base(s, 0)?;
+        let closed = match base {
+            Some(b) => self.closed_form(b, p),
+            None => None,
+        };
+        let (mut u, mut v, iterations, converged) = match closed {
+            Some((u, v)) => (u, v, 0, true),
+            None => {
+                let r = self.newton_multistart(s, p, hint, &dom, opts)?;
+                (r.0, r.1, r.2, r.3)
+            }
+        };
+        // Periodic parameters: the representative nearest the hint, else inside the domain.
+        if let Some(per) = dom.u_period {
+            let near = hint.map_or(dom.u.0 + 0.5 * per, |h| h.0);
+            u = nearest_period(u, per, near);
+        }
+        if let Some(per) = dom.v_period {
+            let near = hint.map_or(dom.v.0 + 0.5 * per, |h| h.1);
+            v = nearest_period(v, per, near);
+        }
+        if closed.is_some() && dom.u_period.is_none() && dom.u.0.is_finite() {
+            // Rectangular trims of elementary surfaces: clamp into the trimmed box.
+            u = u.clamp(dom.u.0, dom.u.1);
+        }
+        if closed.is_some() && dom.v.0.is_finite() {
+            v = v.clamp(dom.v.0, dom.v.1);
+        }
+        let sp = self.surface_point(s, u, v)?;
+        Ok(SurfaceInversion { u, v, point: sp.point, distance: (sp.point - p).length(), iterations, converged })
+    }
+
+    /// The elementary surface under trims and bounds, if it is one.
+    fn elementary_base(&self, s: SurfaceId, depth: u32) -> Result<Option<SurfaceId>, EvalError> {
+        if depth > crate::curve_eval::MAX_NESTING {
+            return Err(EvalError::TooDeep);
+        }
+        Ok(match self.surfaces.get(s.index()).ok_or(EvalError::NoSurface(s))? {
+            Surface::Plane { .. }
+            | Surface::Cylinder { .. }
+            | Surface::Cone { .. }
+            | Surface::Sphere { .. }
+            | Surface::Torus { .. } => Some(s),
+            Surface::RectangularTrimmed { basis, .. } | Surface::CurveBounded { basis, .. } => {
+                self.elementary_base(*basis, depth + 1)?
+            }
+            _ => None,
+        })
+    }
+
+    /// Closed-form closest point on an elementary surface.
+    fn closed_form(&self, s: SurfaceId, p: Vec3) -> Option<(f64, f64)> {
+        let local = |f: &crate::math::Frame| {
+            let d = p - f.origin;
+            (d.dot(f.x), d.dot(f.y), d.dot(f.z))
+        };
+        match &self.surfaces[s.index()] {
+            Surface::Plane { frame } => {
+                let (x, y, _) = local(frame);
+                Some((x, y))
+            }
+            Surface::Cylinder { frame, .. } => {
+                let (x, y, z) = local(frame);
+                Some((y.atan2(x), z))
+            }
+            Surface::Sphere { frame, .. } => {
+                let (x, y, z) = local(frame);
+                Some((y.atan2(x), z.atan2((x * x + y * y).sqrt())))
+            }
+            Surface::Torus { frame, major_radius, .. } => {
+                let (x, y, z) = local(frame);
+                let rho = (x * x + y * y).sqrt();
+                Some((y.atan2(x), z.atan2(rho - major_radius)))
+            }
+            Surface::Cone { frame, radius, semi_angle } => {
+                let (x, y, z) = local(frame);
+                let rho = (x * x + y * y).sqrt();
+                let t = semi_angle.tan();
+                let u = y.atan2(x);
+                // In the half-plane at angle u the generatrix is (R + v t, v); project onto it,
+                // and onto the opposite half-plane's (beyond the apex), keeping the closer.
+                let proj = |r: f64| {
+                    let v = ((r - radius) * t + z) / (1.0 + t * t);
+                    let d = ((radius + v * t - r).powi(2) + (v - z).powi(2)).sqrt();
+                    (v, d)
+                };
+                let (v1, d1) = proj(rho);
+                let (v2, d2) = proj(-rho);
+                Some(if d1 <= d2 { (u, v1) } else { (u + std::f64::consts::PI, v2) })
+            }
+            _ => None,
+        }
+    }
+
+    fn newton_multistart(
+        &self,
+        s: SurfaceId,
+        p: Vec3,
+        hint: Option<(f64, f64)>,
+        dom: &crate::surface_eval::SurfaceDomain,
+        opts: &InversionOptions,
+    ) -> Result<(f64, f64, u32, bool), EvalError> {
+        // Finite search box: infinite directions get a box around the hint or the origin.
+        let fin = |(a, b): (f64, f64), h: f64| {
+            if a.is_finite() && b.is_finite() {
+                (a, b)
+            } else {
+                (h - 1e3, h + 1e3)
+            }
+        };
+        let (hu, hv) = hint.unwrap_or((0.0, 0.0));
+        let (ur, vr) = (fin(dom.u, hu), fin(dom.v, hv));
+        let (gu, gv) = self.grid_size(s, opts.grid);
+        let mut starts: Vec<(f64, f64, f64)> = Vec::with_capacity((gu * gv) as usize + 1);
+        for i in 0..=gu {
+            for j in 0..=gv {
+                let u = ur.0 + (ur.1 - ur.0) * f64::from(i) / f64::from(gu);
+                let v = vr.0 + (vr.1 - vr.0) * f64::from(j) / f64::from(gv);
+                let d = (self.surface_point(s, u, v)?.point - p).length();
+                starts.push((d, u, v));
+            }
+        }
+        starts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        starts.truncate(4);
+        if let Some((u, v)) = hint {
+            starts.insert(0, (0.0, u, v));
+        }
+        let mut best: Option<(f64, f64, f64, u32, bool)> = None;
+        for &(_, u, v) in &starts {
+            let (u, v, it, ok) = self.newton_surface(s, p, u, v, dom, opts)?;
+            let d = (self.surface_point(s, u, v)?.point - p).length();
+            if best.is_none_or(|b| d < b.0) {
+                best = Some((d, u, v, it, ok));
+            }
+        }
+        let b = best.ok_or(EvalError::Degenerate("no start point"))?;
+        Ok((b.1, b.2, b.3, b.4))
+    }
+
+    fn grid_size(&self, s: SurfaceId, grid: u32) -> (u32, u32) {
+        match &self.surfaces[s.index()] {
+            Surface::BSpline(b) => {
+                let spans = |k: &[f64], p: u32| {
+                    k.windows(2).skip(p as usize).take(k.len() - 2 * p as usize - 1).filter(|w| w[1] > w[0]).count()
+                        as u32
+                };
+                let su = spans(&b.knots_u, b.degree_u).max(1);
+                let sv = spans(&b.knots_v, b.degree_v).max(1);
+                ((grid * su).min(64), (grid * sv).min(64))
+            }
+            _ => (grid.max(8), grid.max(8)),
+        }
+    }
+
+    fn newton_surface(
+        &self,
+        s: SurfaceId,
+        p: Vec3,
+        mut u: f64,
+        mut v: f64,
+        dom: &crate::surface_eval::SurfaceDomain,
+        opts: &InversionOptions,
+    ) -> Result<(f64, f64, u32, bool), EvalError> {
+        let clamp = |x: f64, (a, b): (f64, f64), periodic: bool| if periodic { x } else { x.clamp(a, b) };
+        for it in 1..=opts.max_iterations {
+            let sp = self.surface_point(s, u, v)?;
+            let r = sp.point - p;
+            let f = (sp.du.dot(r), sp.dv.dot(r));
+            let a11 = sp.du.dot(sp.du) + sp.duu.dot(r);
+            let a12 = sp.du.dot(sp.dv) + sp.duv.dot(r);
+            let a22 = sp.dv.dot(sp.dv) + sp.dvv.dot(r);
+            let det = a11 * a22 - a12 * a12;
+            let (mut du, mut dv) = if det.abs() > 0.0 && det.is_finite() && a11 > 0.0 && a22 > 0.0 && det > 0.0 {
+                ((-f.0 * a22 + f.1 * a12) / det, (f.0 * a12 - f.1 * a11) / det)
+            } else {
+                // Not a minimum locally: a gradient step of the size Newton's diagonal suggests.
+                let gu = sp.du.dot(sp.du).max(f64::MIN_POSITIVE);
+                let gv = sp.dv.dot(sp.dv).max(f64::MIN_POSITIVE);
+                (-f.0 / gu, -f.1 / gv)
+            };
+            // Damp steps that make things worse.
+            let d0 = r.length();
+            let mut accepted = false;
+            for _ in 0..20 {
+                let nu = clamp(u + du, dom.u, dom.u_period.is_some());
+                let nv = clamp(v + dv, dom.v, dom.v_period.is_some());
+                let q = self.surface_point(s, nu, nv)?;
+                if (q.point - p).length() <= d0 * (1.0 + 1e-15) + opts.tolerance {
+                    let moved = (q.point - sp.point).length();
+                    u = nu;
+                    v = nv;
+                    accepted = true;
+                    if moved <= opts.tolerance {
+                        return Ok((u, v, it, true));
+                    }
+                    break;
+                }
+                du *= 0.5;
+                dv *= 0.5;
+            }
+            if !accepted {
+                return Ok((u, v, it, true)); // no descent possible: a (constrained) minimum
+            }
+        }
+        Ok((u, v, opts.max_iterations, false))
+    }
+
+    /// The closest point of curve `c` to `p`, starting from `hint` if given.
+    pub fn invert_curve(
+        &self,
+        c: CurveId,
+        p: Vec3,
+        hint: Option<f64>,
+        opts: &InversionOptions,
+    ) -> Result<CurveInversion, EvalError> {
+        if !p.is_finite() {
+            return Err(EvalError::NotFinite);
+        }
+        if let Some(crate::curve::Curve::Line { origin, dir }) = self.curves.get(c.index()) {
+            let t = (p - *origin).dot(*dir) / dir.dot(*dir).max(f64::MIN_POSITIVE);
+            let point = *origin + *dir * t;
+            return Ok(CurveInversion { t, point, distance: (point - p).length(), iterations: 0, converged: true });
+        }
+        let dom = self.curve_domain(c)?;
+        let (a, b) = if dom.start.is_finite() && dom.end.is_finite() {
+            (dom.start, dom.end)
+        } else {
+            // Open conics: a window around the foot of the perpendicular from the tangent at the
+            // hint (parameters grow exponentially or quadratically, so the window stays modest).
+            let t0 = hint.unwrap_or(0.0);
+            let cp = self.curve_point(c, t0)?;
+            let t = t0 + (p - cp.point).dot(cp.d1) / cp.d1.dot(cp.d1).max(f64::MIN_POSITIVE);
+            let t = if t.is_finite() { t } else { t0 };
+            (t - UNBOUNDED_WINDOW, t + UNBOUNDED_WINDOW)
+        };
+        let n = (opts.grid * 8).max(16);
+        let mut starts: Vec<(f64, f64)> = Vec::new();
+        for i in 0..=n {
+            let t = a + (b - a) * f64::from(i) / f64::from(n);
+            if let Ok(cp) = self.curve_point(c, t) {
+                if cp.point.is_finite() {
+                    starts.push(((cp.point - p).length(), t));
+                }
+            }
+        }
+        starts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        starts.truncate(3);
+        if let Some(h) = hint {
+            starts.insert(0, (0.0, h));
+        }
+        let mut best: Option<CurveInversion> = None;
+        for &(_, t0) in &starts {
+            let mut t = t0;
+            let mut iterations = opts.max_iterations;
+            let mut converged = false;
+            for it in 1..=opts.max_iterations {
+                let cp = self.curve_point(c, t)?;
+                let r = cp.point - p;
+                let f = cp.d1.dot(r);
+                let fp = cp.d1.dot(cp.d1) + cp.d2.dot(r);
+                let step = if fp > 0.0 { -f / fp } else { -f / cp.d1.dot(cp.d1).max(f64::MIN_POSITIVE) };
+                let nt = if dom.period.is_some() { t + step } else { (t + step).clamp(a, b) };
+                let moved = (nt - t).abs() * cp.d1.length();
+                t = nt;
+                if moved <= opts.tolerance {
+                    iterations = it;
+                    converged = true;
+                    break;
+                }
+            }
+            let cp = self.curve_point(c, t)?;
+            let d = (cp.point - p).length();
+            if best.is_none_or(|bst| d < bst.distance) {
+                best = Some(CurveInversion { t, point: cp.point, distance: d, iterations, converged });
+            }
+        }
+        let mut r = best.ok_or(EvalError::Degenerate("no start point"))?;
+        if let Some(per) = dom.period {
+            r.t = nearest_period(r.t, per, hint.unwrap_or(dom.start + 0.5 * per));
+        }
+        Ok(r)
+    }
+}
