@@ -71,6 +71,9 @@ pub struct CurveInversion {
     pub converged: bool,
 }
 
+/// Grid points, best first, from which Newton is started on a surface (besides the hint).
+const SURFACE_STARTS: usize = 8;
+
 /// Half-width of the parameter window searched on unbounded curves other than lines.
 const UNBOUNDED_WINDOW: f64 = 8.0;
 
@@ -117,7 +120,7 @@ impl Geometry {
             // Rectangular trims of elementary surfaces: clamp into the trimmed box.
             u = u.clamp(dom.u.0, dom.u.1);
         }
-        if closed.is_some() && dom.v.0.is_finite() {
+        if closed.is_some() && dom.v_period.is_none() && dom.v.0.is_finite() {
             v = v.clamp(dom.v.0, dom.v.1);
         }
         let sp = self.surface_point(s, u, v)?;
@@ -161,10 +164,17 @@ impl Geometry {
                 let (x, y, z) = local(frame);
                 Some((y.atan2(x), z.atan2((x * x + y * y).sqrt())))
             }
-            Surface::Torus { frame, major_radius, .. } => {
+            Surface::Torus { frame, major_radius: big, .. } => {
+                // The tube circle in the point's half-plane, and the one in the opposite
+                // half-plane (which can be nearer when R < r, or R < 0).
                 let (x, y, z) = local(frame);
                 let rho = (x * x + y * y).sqrt();
-                Some((y.atan2(x), z.atan2(rho - major_radius)))
+                let u = y.atan2(x);
+                let near = (u, z.atan2(rho - big));
+                let far = (u + std::f64::consts::PI, z.atan2(-rho - big));
+                let dist =
+                    |(u, v): (f64, f64)| self.surface_point(s, u, v).map_or(f64::INFINITY, |q| (q.point - p).length());
+                Some(if dist(near) <= dist(far) { near } else { far })
             }
             Surface::Cone { frame, radius, semi_angle } => {
                 let (x, y, z) = local(frame);
@@ -215,7 +225,7 @@ impl Geometry {
             }
         }
         starts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        starts.truncate(4);
+        starts.truncate(SURFACE_STARTS);
         if let Some((u, v)) = hint {
             starts.insert(0, (0.0, u, v));
         }
@@ -228,6 +238,13 @@ impl Geometry {
             }
         }
         let b = best.ok_or(EvalError::Degenerate("no start point"))?;
+        // Polish: a fresh Newton run from the winner (a start that was damped near a pole can
+        // stop short of the minimum).
+        let (u, v, it, ok) = self.newton_surface(s, p, b.1, b.2, dom, opts)?;
+        let d = (self.surface_point(s, u, v)?.point - p).length();
+        if d < b.0 {
+            return Ok((u, v, b.3 + it, ok));
+        }
         Ok((b.1, b.2, b.3, b.4))
     }
 
@@ -255,7 +272,29 @@ impl Geometry {
         dom: &crate::surface_eval::SurfaceDomain,
         opts: &InversionOptions,
     ) -> Result<(f64, f64, u32, bool), EvalError> {
-        let clamp = |x: f64, (a, b): (f64, f64), periodic: bool| if periodic { x } else { x.clamp(a, b) };
+        // Periodic parameters wrap into their first period (far from it, f64 loses the digits
+        // that matter); the others clamp to the domain.
+        let wrap = |x: f64, (a, b): (f64, f64), period: Option<f64>| match period {
+            Some(p) => a + (x - a).rem_euclid(p),
+            None => x.clamp(a, b),
+        };
+        let clamp = |x: f64, range: (f64, f64), periodic: bool| {
+            if periodic {
+                wrap(x, range, Some(range.1 - range.0))
+            } else {
+                x.clamp(range.0, range.1)
+            }
+        };
+        // A step never spans more than a quarter of a period or of a finite domain: at a pole
+        // (|S_u| → 0) Newton's u step is unbounded.
+        let limit = |step: f64, (a, b): (f64, f64), period: Option<f64>| {
+            let w = period.unwrap_or(b - a);
+            if w.is_finite() && w > 0.0 {
+                step.clamp(-0.25 * w, 0.25 * w)
+            } else {
+                step
+            }
+        };
         for it in 1..=opts.max_iterations {
             let sp = self.surface_point(s, u, v)?;
             let r = sp.point - p;
@@ -272,10 +311,32 @@ impl Geometry {
                 let gv = sp.dv.dot(sp.dv).max(f64::MIN_POSITIVE);
                 (-f.0 / gu, -f.1 / gv)
             };
-            // Damp steps that make things worse.
+            // On a bound with the step pointing out: hold that parameter and slide along the
+            // boundary (1D Newton in the other one).
+            let at_bound = |x: f64, (a, b): (f64, f64), step: f64, periodic: bool| {
+                !periodic && ((x <= a && step < 0.0) || (x >= b && step > 0.0))
+            };
+            if at_bound(u, dom.u, du, dom.u_period.is_some()) {
+                du = 0.0;
+                dv = if a22 > 0.0 { -f.1 / a22 } else { -f.1 / sp.dv.dot(sp.dv).max(f64::MIN_POSITIVE) };
+            }
+            du = limit(du, dom.u, dom.u_period);
+            dv = limit(dv, dom.v, dom.v_period);
+            if at_bound(v, dom.v, dv, dom.v_period.is_some()) {
+                dv = 0.0;
+                du = if at_bound(u, dom.u, -f.0, dom.u_period.is_some()) {
+                    0.0
+                } else if a11 > 0.0 {
+                    -f.0 / a11
+                } else {
+                    -f.0 / sp.du.dot(sp.du).max(f64::MIN_POSITIVE)
+                };
+            }
+            // Damp steps that make things worse; a step counts towards convergence only when
+            // it was taken whole (a heavily damped step is small for the wrong reason).
             let d0 = r.length();
             let mut accepted = false;
-            for _ in 0..20 {
+            for halvings in 0..20 {
                 let nu = clamp(u + du, dom.u, dom.u_period.is_some());
                 let nv = clamp(v + dv, dom.v, dom.v_period.is_some());
                 let q = self.surface_point(s, nu, nv)?;
@@ -284,7 +345,7 @@ impl Geometry {
                     u = nu;
                     v = nv;
                     accepted = true;
-                    if moved <= opts.tolerance {
+                    if moved <= opts.tolerance && halvings == 0 {
                         return Ok((u, v, it, true));
                     }
                     break;
