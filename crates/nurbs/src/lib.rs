@@ -6,6 +6,13 @@
 //!   [`Part`]s with their shape items, assembly [`Occurrence`]s, [`Colour`]s and [`Layer`]s.
 //! - [`Curve`] and [`Surface`]: closed sets of the ISO 10303-42 geometry kinds.
 //! - [`Vec3`], [`Frame`], [`Transform`], [`BBox`]: the f64 vocabulary.
+//! - Evaluation on [`Geometry`]: [`Geometry::curve_point`] (point, first and second derivative),
+//!   [`Geometry::curve_domain`], [`Geometry::curvature_bound`]; [`Geometry::surface_point`]
+//!   (point, first and second partials, unit normal), [`Geometry::surface_domain`] (periods and
+//!   collapsed boundaries), [`Geometry::metric_scale`]; and point inversion,
+//!   [`Geometry::invert_surface`] / [`Geometry::invert_curve`] with [`InversionOptions`].
+//!   The evaluation matches OpenCascade's to ~1e-15 of the model size on every surface and curve
+//!   kind of the test corpus (`tests/tests/kernel_vs_occt.rs`).
 //!
 //! # Conventions
 //! - Right-handed frames; a [`Frame`] is an `AXIS2_PLACEMENT_3D` with `x` made perpendicular
@@ -17,6 +24,14 @@
 //! - Parameterisations follow ISO 10303-42 for every entity; each variant's doc gives its formula.
 //!   Cylinder, cone, sphere and torus are periodic in u with period 2π.
 //! - A pcurve is a [`Curve`] in its surface's (u,v) plane stored with z = 0.
+//! - Parameters are ISO 10303-42's, which differ from OpenCascade's in places: a `LINE`'s
+//!   parameter is scaled by its vector's magnitude (OCCT: arc length); a cone's v runs along the
+//!   axis (OCCT: along the generatrix); an extrusion's v is scaled by the vector's magnitude
+//!   (OCCT: unit direction); a composite curve gives each segment a unit interval.
+//! - Normals are `normalize(S_u × S_v)`, before any face's `same_sense`; they are defined at
+//!   poles and apexes too (closed forms, or the limit a step inside the domain).
+//! - Trimmed and bounded surfaces evaluate their basis at the same (u, v); their domain is the
+//!   trim box.
 //! - B-spline knot vectors are stored expanded (each knot repeated by its multiplicity).
 //! - Ids are typed ([`FaceId`], [`EntityId`], …); the `EntityId` of every item names its `#n`.
 //! - Tolerances are always parameters; the crate has no global epsilon.
