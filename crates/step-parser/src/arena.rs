@@ -73,7 +73,10 @@ impl TypeIndex {
     fn build(chunks: &[Vec<Value>], records: &[Record], bytes: &[u8]) -> TypeIndex {
         let mut t = TypeIndex::default();
         let mut lists: Vec<Vec<Slot>> = Vec::new();
-        let mut ids: FnvMap<Box<[u8]>, usize> = FnvMap::default();
+        // Raw spelling → list (no allocation per record); upper-case name → list, to merge
+        // spellings that differ only in case.
+        let mut by_raw: FnvMap<&[u8], usize> = FnvMap::default();
+        let mut by_upper: FnvMap<Box<[u8]>, usize> = FnvMap::default();
         // Consecutive records often share a type: the last name saves a hash lookup.
         let mut last: (&[u8], usize) = (&[], usize::MAX);
         for (slot, r) in records.iter().enumerate() {
@@ -82,13 +85,16 @@ impl TypeIndex {
                 Value::Typed { name, .. } => {
                     let raw = name.of(bytes);
                     if last.1 == usize::MAX || last.0 != raw {
-                        let key = raw.to_ascii_uppercase();
-                        let id = match ids.get(key.as_slice()) {
+                        let id = match by_raw.get(raw) {
                             Some(&id) => id,
                             None => {
-                                lists.push(Vec::new());
-                                ids.insert(key.into_boxed_slice(), lists.len() - 1);
-                                lists.len() - 1
+                                let upper = raw.to_ascii_uppercase().into_boxed_slice();
+                                let id = *by_upper.entry(upper).or_insert_with(|| {
+                                    lists.push(Vec::new());
+                                    lists.len() - 1
+                                });
+                                by_raw.insert(raw, id);
+                                id
                             }
                         };
                         last = (raw, id);
@@ -108,7 +114,7 @@ impl TypeIndex {
             }
         }
         let mut lists: Vec<Option<Vec<Slot>>> = lists.into_iter().map(Some).collect();
-        t.simple = ids.into_iter().map(|(k, id)| (k, lists[id].take().unwrap_or_default())).collect();
+        t.simple = by_upper.into_iter().map(|(k, id)| (k, lists[id].take().unwrap_or_default())).collect();
         t
     }
 }
