@@ -169,7 +169,7 @@ def run_cadto3d(path, timeout):
         return {"error": f"cadto3d read_speed binary not found at {binary} (build it with "
                          "`cargo build --release -p step-parser --example read_speed`)"}
     try:
-        rc, out, err, rss, wall = run_measured([binary, path, "--json"], timeout)
+        rc, out, err, rss, wall = run_measured([binary, path, "--json", "--repeat", "5"], timeout)
     except subprocess.TimeoutExpired:
         return {"error": f"read_speed timed out after {timeout} s"}
     if rc != 0:

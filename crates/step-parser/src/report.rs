@@ -4,7 +4,7 @@ use crate::arena::Arena;
 use crate::error::Warning;
 use crate::map::entity_type_label;
 use nurbs::EntityId;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// Entity types the mapping stage reads (geometry, topology, structure and presentation).
 const READ_TYPES: &[&str] = &[
@@ -271,23 +271,37 @@ pub(crate) fn count(arena: &Arena<'_>, bytes: usize, warnings: Vec<Warning>) -> 
             unsupported_slots.extend_from_slice(arena.slots_of_simple_type(name));
         }
     }
-    // Complex instances are read when any part is (units, rational B-splines, contexts, relations).
+    // Complex instances are read when any part is (units, rational B-splines, contexts,
+    // relations). Decided once per distinct sequence of part names.
+    let mut kinds: HashMap<Vec<&str>, (String, bool, usize)> = HashMap::new();
+    let mut names: Vec<&str> = Vec::new();
     for e in arena.complex() {
-        let label = entity_type_label(&e);
+        names.clear();
+        names.extend(e.parts().map(|(n, _)| n));
         r.num_complex += 1;
-        let read = e.parts().any(|(n, _)| {
-            is_read_type(n)
-                || n.ends_with("_UNIT")
-                || n.ends_with("_CONTEXT")
-                || n.starts_with("B_SPLINE")
-                || n.ends_with("REPRESENTATION_RELATIONSHIP")
-                || n.ends_with("STYLED_ITEM")
-        });
-        if !read {
-            *r.unsupported.entry(label.clone()).or_default() += 1;
-            unsupported_slots.push(e.slot());
+        if !kinds.contains_key(names.as_slice()) {
+            let read = names.iter().any(|n| {
+                is_read_type(n)
+                    || n.ends_with("_UNIT")
+                    || n.ends_with("_CONTEXT")
+                    || n.starts_with("B_SPLINE")
+                    || n.ends_with("REPRESENTATION_RELATIONSHIP")
+                    || n.ends_with("STYLED_ITEM")
+            });
+            kinds.insert(names.clone(), (entity_type_label(&e), read, 0));
         }
-        *r.entity_counts.entry(label).or_default() += 1;
+        if let Some(k) = kinds.get_mut(names.as_slice()) {
+            k.2 += 1;
+            if !k.1 {
+                unsupported_slots.push(e.slot());
+            }
+        }
+    }
+    for (label, read, n) in kinds.into_values() {
+        if !read {
+            *r.unsupported.entry(label.clone()).or_default() += n;
+        }
+        *r.entity_counts.entry(label).or_default() += n;
     }
     unsupported_slots.sort_unstable();
     for &s in unsupported_slots.iter().take(MAX_RAW_RECORDS) {

@@ -188,7 +188,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
             return self.bspline_curve(e).map(Curve::BSpline);
         }
         let (t, a) = principal(&e, CURVE_TYPES).ok_or("complex curve of no supported type")?;
-        Ok(match t.as_str() {
+        Ok(match t {
             "LINE" => {
                 let origin = self.point_param(a.get(1), "line point")?;
                 let dir = self.vector(a.get(2), "line direction")?;
@@ -439,7 +439,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
         }
         let (t, a) = principal(&e, SURFACE_TYPES).ok_or("complex surface of no supported type")?;
         let s = self.scale;
-        Ok(match t.as_str() {
+        Ok(match t {
             "PLANE" => Surface::Plane { frame: self.placement(a.get(1), "plane position")? },
             "CYLINDRICAL_SURFACE" => Surface::Cylinder {
                 frame: self.placement(a.get(1), "cylinder position")?,

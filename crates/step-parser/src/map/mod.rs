@@ -114,14 +114,18 @@ impl<'r, 'a> Attrs<'r, 'a> {
 }
 
 /// The principal type of an entity among `types` (its simple type, or the first matching part of
-/// a complex instance), in upper case, with its attributes.
-pub(crate) fn principal<'r, 'a>(e: &Entity<'r, 'a>, types: &[&str]) -> Option<(String, Attrs<'r, 'a>)> {
+/// a complex instance), as spelled in `types`, with its attributes. A simple instance of a type
+/// not in `types` gives its own name (for the error message).
+pub(crate) fn principal<'r, 'a, 't>(e: &Entity<'r, 'a>, types: &[&'t str]) -> Option<(&'t str, Attrs<'r, 'a>)>
+where
+    'a: 't,
+{
+    let known = |n: &str| types.iter().copied().find(|t| t.eq_ignore_ascii_case(n));
     if e.is_complex() {
-        e.parts()
-            .find(|(n, _)| types.iter().any(|t| t.eq_ignore_ascii_case(n)))
-            .map(|(n, a)| (n.to_ascii_uppercase(), Attrs { args: a, shift: true }))
+        e.parts().find_map(|(n, a)| known(n).map(|t| (t, Attrs { args: a, shift: true })))
     } else {
-        Some((e.type_name().to_ascii_uppercase(), Attrs { args: e.args(), shift: false }))
+        let t = e.type_name();
+        Some((known(t).unwrap_or(t), Attrs { args: e.args(), shift: false }))
     }
 }
 
