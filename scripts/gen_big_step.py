@@ -25,27 +25,12 @@ import sys
 import tempfile
 import time
 
-DEFAULT_VENV = os.path.join(os.path.expanduser("~"), ".cache", "cadto3d", "venv")
+from script_common import ensure_cadquery
+
 FIXED_TIMESTAMP = "2000-01-01T00:00:00"
 ENTITY_RE = re.compile(rb"^#\d+\s*=", re.MULTILINE)
 CALIBRATION_PARTS = 12
 GRID_PITCH = 80.0  # mm between part origins; every part fits in 70 x 70
-
-
-def ensure_cadquery():
-    """Import cadquery, or re-exec this script with the venv's python if that has it."""
-    try:
-        import cadquery  # noqa: F401
-
-        return
-    except ImportError:
-        pass
-    venv = os.environ.get("CADTO3D_VENV", DEFAULT_VENV)
-    py = os.path.join(venv, "bin", "python")
-    in_venv = os.path.realpath(sys.prefix) == os.path.realpath(venv)
-    if os.path.isfile(py) and not in_venv:
-        os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
-    sys.exit(f"error: cadquery is not importable and no venv python at {py}")
 
 
 # --------------------------------------------------------------------------------------
@@ -211,7 +196,7 @@ def parse_args(argv):
 
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
-    ensure_cadquery()
+    ensure_cadquery(__file__)
     t_start = time.perf_counter()
     if args.parts:
         n_parts = args.parts

@@ -17,25 +17,10 @@ import os
 import re
 import sys
 
-DEFAULT_VENV = os.path.join(os.path.expanduser("~"), ".cache", "cadto3d", "venv")
+from script_common import ensure_cadquery
+
 FIXED_TIMESTAMP = "2000-01-01T00:00:00"
 MAX_BYTES = 100_000
-
-
-def ensure_cadquery():
-    """Import cadquery, or re-exec this script with the venv's python if that has it."""
-    try:
-        import cadquery  # noqa: F401
-
-        return
-    except ImportError:
-        pass
-    venv = os.environ.get("CADTO3D_VENV", DEFAULT_VENV)
-    py = os.path.join(venv, "bin", "python")
-    in_venv = os.path.realpath(sys.prefix) == os.path.realpath(venv)
-    if os.path.isfile(py) and not in_venv:
-        os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
-    sys.exit(f"error: cadquery is not importable and no venv python at {py}")
 
 
 def make_bracket(thickness):
@@ -97,7 +82,7 @@ def main():
     p.add_argument("out", help="output STEP file")
     p.add_argument("--thickness", type=float, default=5.0, help="plate thickness in mm")
     args = p.parse_args()
-    ensure_cadquery()
+    ensure_cadquery(__file__)
     shape = make_bracket(args.thickness)
     if not shape.isValid():
         sys.exit("error: the generated bracket is not a valid solid")

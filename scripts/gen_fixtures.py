@@ -37,25 +37,9 @@ import re
 import sys
 import time
 
-DEFAULT_VENV = os.path.join(os.path.expanduser("~"), ".cache", "cadto3d", "venv")
+from script_common import ensure_cadquery
+
 FIXED_TIMESTAMP = "2000-01-01T00:00:00"
-
-
-def ensure_cadquery():
-    """Import cadquery, or re-exec this script with the venv's python if that has it."""
-    try:
-        import cadquery  # noqa: F401
-
-        return
-    except ImportError:
-        pass
-    venv = os.environ.get("CADTO3D_VENV", DEFAULT_VENV)
-    py = os.path.join(venv, "bin", "python")
-    in_venv = os.path.realpath(sys.prefix) == os.path.realpath(venv)
-    if os.path.isfile(py) and not in_venv:
-        os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
-    sys.exit(f"error: cadquery is not importable and no venv python at {py} "
-             "(run scripts/test once to create the venv)")
 
 
 # --------------------------------------------------------------------------------------
@@ -307,7 +291,7 @@ def main(argv=None):
         for name, desc, *_ in FIXTURES:
             print(f"{name}\t{desc}")
         return 0
-    ensure_cadquery()
+    ensure_cadquery(__file__)
     os.makedirs(args.outdir, exist_ok=True)
     script_mtime = os.path.getmtime(os.path.abspath(__file__))
     wanted = set(args.only or [n for n, *_ in FIXTURES])

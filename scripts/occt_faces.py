@@ -30,8 +30,8 @@ import os
 import subprocess
 import sys
 
-DEFAULT_VENV = os.path.join(os.path.expanduser("~"), ".cache", "cadto3d", "venv")
-STEP_SUFFIXES = (".step", ".stp", ".p21")
+from script_common import DEFAULT_VENV, STEP_SUFFIXES, collect_files, find_python  # noqa: E402,F401
+
 COLUMNS = ("file", "status", "faces", "shells", "solids", "faces_without_surface")
 RESULT_MARK = "@@occt_faces@@ "
 
@@ -119,27 +119,6 @@ def child_main(path):
 # --------------------------------------------------------------------------------------
 # Parent side: plain python, no OCP needed
 # --------------------------------------------------------------------------------------
-
-def find_python(explicit):
-    if explicit:
-        return explicit
-    venv = os.environ.get("CADTO3D_VENV", DEFAULT_VENV)
-    py = os.path.join(venv, "bin", "python")
-    return py if os.path.isfile(py) else sys.executable
-
-
-def collect_files(inputs):
-    files = []
-    for item in inputs:
-        if os.path.isdir(item):
-            names = sorted(n for n in os.listdir(item) if n.lower().endswith(STEP_SUFFIXES))
-            files.extend(os.path.join(item, n) for n in names)
-        elif os.path.isfile(item):
-            files.append(item)
-        else:
-            raise SystemExit(f"error: no such file or directory: {item}")
-    return files
-
 
 def parse_child_output(stdout):
     for line in reversed(stdout.splitlines()):

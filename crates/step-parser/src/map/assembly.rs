@@ -401,23 +401,8 @@ fn add_rep_items(
 
 /// Surface entities that can stand as a face of their own.
 fn is_surface_entity(e: &Entity<'_, '_>) -> bool {
-    const SURFACES: [&str; 14] = [
-        "PLANE",
-        "CYLINDRICAL_SURFACE",
-        "CONICAL_SURFACE",
-        "SPHERICAL_SURFACE",
-        "TOROIDAL_SURFACE",
-        "DEGENERATE_TOROIDAL_SURFACE",
-        "SURFACE_OF_REVOLUTION",
-        "SURFACE_OF_LINEAR_EXTRUSION",
-        "OFFSET_SURFACE",
-        "B_SPLINE_SURFACE_WITH_KNOTS",
-        "B_SPLINE_SURFACE",
-        "BEZIER_SURFACE",
-        "RECTANGULAR_TRIMMED_SURFACE",
-        "CURVE_BOUNDED_SURFACE",
-    ];
-    SURFACES.iter().any(|t| e.is(t)) || e.is("QUASI_UNIFORM_SURFACE") || e.is("UNIFORM_SURFACE")
+    use super::geometry::{BSPLINE_SURFACE_TYPES, SURFACE_TYPES};
+    SURFACE_TYPES.iter().chain(BSPLINE_SURFACE_TYPES).any(|t| e.is(t))
 }
 
 fn mapped_item<'r, 'a>(

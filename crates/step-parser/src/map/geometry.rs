@@ -23,8 +23,12 @@ const CURVE_TYPES: &[&str] = &[
     "OFFSET_CURVE_3D",
 ];
 
+/// The B-spline surface family (simple types, or parts of a complex instance).
+pub(crate) const BSPLINE_SURFACE_TYPES: &[&str] =
+    &["B_SPLINE_SURFACE_WITH_KNOTS", "BEZIER_SURFACE", "QUASI_UNIFORM_SURFACE", "UNIFORM_SURFACE", "B_SPLINE_SURFACE"];
+
 /// Surface entity types read by [`Ctx::surface`] (besides the B-spline family).
-const SURFACE_TYPES: &[&str] = &[
+pub(crate) const SURFACE_TYPES: &[&str] = &[
     "PLANE",
     "CYLINDRICAL_SURFACE",
     "CONICAL_SURFACE",
@@ -425,16 +429,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
     }
 
     fn read_surface(&mut self, e: Entity<'r, 'a>) -> MapResult<Surface> {
-        if [
-            "B_SPLINE_SURFACE_WITH_KNOTS",
-            "BEZIER_SURFACE",
-            "QUASI_UNIFORM_SURFACE",
-            "UNIFORM_SURFACE",
-            "B_SPLINE_SURFACE",
-        ]
-        .iter()
-        .any(|t| e.is(t))
-        {
+        if BSPLINE_SURFACE_TYPES.iter().any(|t| e.is(t)) {
             return self.bspline_surface(e).map(Surface::BSpline);
         }
         let (t, a) = principal(&e, SURFACE_TYPES).ok_or("complex surface of no supported type")?;
