@@ -1,9 +1,67 @@
-//! `mesher` — tessellation of [`nurbs`] B-rep models: edge discretisation shared by the faces
-//! that use an edge, face meshing in (u,v) with spade's constrained Delaunay, refinement to the
-//! chordal and angular deflection, stitching, normals, per-face failure isolation.
+//! `mesher` — tessellation of [`nurbs`] B-rep models.
 //!
-//! **Status: not implemented yet.** This crate holds no code so far; the tessellation issue
-//! fills it. Nothing here pretends to mesh.
+//! **Status: edge discretisation only.** [`discretize_edges`] turns every edge of a model into
+//! a polyline within the chordal and angular bounds of [`MeshOptions`], once per edge, so that
+//! all faces sharing an edge will share its points. Face meshing in (u,v) with spade's
+//! constrained Delaunay, refinement, stitching and normals are not implemented yet.
+//!
+//! # Example
+//! ```
+//! use mesher::{discretize_edges, MeshOptions, Quality};
+//! # fn main() -> Result<(), mesher::MeshError> {
+//! let model = nurbs::Model::default();
+//! let edges = discretize_edges(&model, &MeshOptions::preset(Quality::High))?;
+//! assert!(edges.polylines.is_empty() && edges.failures.is_empty());
+//! # Ok(())
+//! # }
+//! ```
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 #![deny(rustdoc::broken_intra_doc_links)]
+
+mod edge_sampler;
+mod error;
+mod options;
+
+pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
+pub use error::MeshError;
+pub use options::{Chord, MeshOptions, Quality};
+
+use nurbs::EdgeId;
+use rayon::prelude::*;
+
+/// The discretisation of every edge of a model.
+#[derive(Clone, Debug, Default)]
+pub struct EdgeDiscretization {
+    /// One polyline per edge that could be discretised, indexed like `model.topology.edges`
+    /// (`None` where it failed).
+    pub polylines: Vec<Option<EdgePolyline>>,
+    /// The edges that failed, with their reasons.
+    pub failures: Vec<MeshError>,
+    /// The absolute chord used (model units).
+    pub chord: f64,
+}
+
+/// Discretises every edge of the model in parallel. A relative chord is taken of the model's
+/// bounding-box diagonal. One failing edge is reported and does not stop the others.
+pub fn discretize_edges(model: &nurbs::Model, options: &MeshOptions) -> Result<EdgeDiscretization, MeshError> {
+    options.validate()?;
+    let diagonal = model.model_bbox().diagonal();
+    let chord = options.absolute_chord(if diagonal > 0.0 { diagonal } else { 1.0 });
+    let bounds = EdgeBounds { chord, angle: options.angle, max_edge: options.max_edge };
+    let results: Vec<Result<EdgePolyline, MeshError>> = (0..model.topology.edges.len())
+        .into_par_iter()
+        .map(|i| discretize_edge(model, EdgeId::from_index(i), &bounds))
+        .collect();
+    let mut out = EdgeDiscretization { chord, ..Default::default() };
+    for r in results {
+        match r {
+            Ok(p) => out.polylines.push(Some(p)),
+            Err(e) => {
+                out.polylines.push(None);
+                out.failures.push(e);
+            }
+        }
+    }
+    Ok(out)
+}

@@ -75,6 +75,27 @@ pub enum Curve {
     },
 }
 
+impl Curve {
+    /// The STEP entity name this curve was read from (for histograms and messages).
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Curve::Line { .. } => "LINE",
+            Curve::Circle { .. } => "CIRCLE",
+            Curve::Ellipse { .. } => "ELLIPSE",
+            Curve::Parabola { .. } => "PARABOLA",
+            Curve::Hyperbola { .. } => "HYPERBOLA",
+            Curve::BSpline(b) if b.weights.is_some() => "RATIONAL_B_SPLINE_CURVE",
+            Curve::BSpline(_) => "B_SPLINE_CURVE",
+            Curve::Polyline(_) => "POLYLINE",
+            Curve::Trimmed { .. } => "TRIMMED_CURVE",
+            Curve::Composite(_) => "COMPOSITE_CURVE",
+            Curve::Surface(s) if s.is_seam => "SEAM_CURVE",
+            Curve::Surface(_) => "SURFACE_CURVE",
+            Curve::Offset { .. } => "OFFSET_CURVE_3D",
+        }
+    }
+}
+
 /// One segment of a [`Curve::Composite`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompositeSegment {

@@ -1,0 +1,275 @@
+//! Edge discretisation: every `EDGE_CURVE` once, in 3D, adaptively to the chordal and angular
+//! bounds. Every face that uses the edge will use exactly these points, which is what makes a
+//! closed shell watertight by construction.
+//!
+//! The parameter range comes from the edge's vertices (inverted onto the curve, in the curve's
+//! direction, a full period for a closed edge on a periodic curve). Sampling starts with one
+//! segment per B-spline knot span (polyline piece, composite segment). A segment is split at
+//! its middle while one of seven probes along it lies farther than the chord from the straight
+//! segment, the tangents at its ends turn by more than the angle, or it is longer than the
+//! maximum edge. The end points are the topological vertices' points exactly.
+
+use crate::MeshError;
+use nurbs::{CurveId, EdgeId, Geometry, InversionOptions, Model, Vec3};
+
+/// Where a segment is probed against its chord (fractions of its parameter span). Seven probes
+/// keep the measured worst case within the chord on the corpus; three let 3 % through.
+const PROBES: [f64; 7] = [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875];
+
+/// Probes must lie within this fraction of the chord, leaving room for the deviation between
+/// probes (measured on the corpus with 16 probes per segment: at most 1.003 × chord without it).
+const CHORD_MARGIN: f64 = 0.98;
+
+/// Deepest bisection of one initial segment (2^24 pieces: far beyond any sane tolerance).
+const MAX_DEPTH: u32 = 24;
+/// Initial segments for a full turn of a closed edge, so that a chord test cannot be fooled by
+/// a segment whose probes all happen to lie on its chord.
+const CLOSED_START_SEGMENTS: usize = 4;
+
+/// Bounds for one edge, resolved to model units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeBounds {
+    /// Chordal deflection in model units.
+    pub chord: f64,
+    /// Largest tangent turn per segment, radians.
+    pub angle: f64,
+    /// Longest segment, model units.
+    pub max_edge: Option<f64>,
+}
+
+/// The discretisation of one edge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EdgePolyline {
+    /// The edge.
+    pub edge: EdgeId,
+    /// Curve parameters, increasing along the curve. On an edge across the start of a closed,
+    /// non-periodic curve they run past the domain's end: subtract the domain's length there.
+    pub params: Vec<f64>,
+    /// Points in the edge's own direction (from its start vertex to its end vertex): the first
+    /// and the last are the vertices' points.
+    pub points: Vec<Vec3>,
+    /// True when `points` run against the curve's parameter (`same_sense` false).
+    pub reversed: bool,
+}
+
+fn angle_between(a: Vec3, b: Vec3) -> f64 {
+    let (la, lb) = (a.length(), b.length());
+    if la == 0.0 || lb == 0.0 {
+        return 0.0;
+    }
+    a.cross(b).length().atan2(a.dot(b))
+}
+
+fn distance_to_segment(p: Vec3, a: Vec3, b: Vec3) -> f64 {
+    let d = b - a;
+    let l2 = d.dot(d);
+    let t = if l2 > 0.0 { ((p - a).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    (a + d * t - p).length()
+}
+
+/// Parameters inside `(ta, tb)` where the curve's definition changes (B-spline knots, polyline
+/// corners, composite segment joints): the sampler starts with one segment per piece, so a
+/// wiggle inside a long piece cannot hide between its probes.
+fn breakpoints(geo: &Geometry, mut c: CurveId, ta: f64, tb: f64, wrap: f64) -> Vec<f64> {
+    use nurbs::Curve;
+    for _ in 0..32 {
+        match &geo.curves[c.index()] {
+            Curve::Surface(sc) => c = sc.curve_3d,
+            Curve::Trimmed { basis, .. } => c = *basis,
+            _ => break,
+        }
+    }
+    let inner: Vec<f64> = match &geo.curves[c.index()] {
+        Curve::BSpline(b) => {
+            let mut k: Vec<f64> = b.knots.clone();
+            k.dedup();
+            k
+        }
+        Curve::Polyline(p) => (1..p.len().saturating_sub(1)).map(|i| i as f64).collect(),
+        Curve::Composite(s) => (1..s.len()).map(|i| i as f64).collect(),
+        _ => Vec::new(),
+    };
+    // Knots of a closed curve also recur one domain length later (an edge across its seam).
+    let shifted = inner.iter().map(|k| k + wrap).filter(|_| wrap > 0.0);
+    let mut out: Vec<f64> = inner.iter().copied().chain(shifted).filter(|&k| k > ta && k < tb).collect();
+    out.sort_by(f64::total_cmp);
+    out
+}
+
+/// The parameter interval of an edge on its curve, in the curve's direction. For an edge that
+/// crosses the start of a closed, non-periodic curve (a closed B-spline), the end lies past the
+/// curve's domain by the domain's length: see [`EdgePolyline::params`].
+pub fn edge_range(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64), MeshError> {
+    edge_range_wrapped(model, edge).map(|(c, a, b, _)| (c, a, b))
+}
+
+/// [`edge_range`] and the length to subtract from parameters past the domain's end (0 if none).
+fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64, f64), MeshError> {
+    let topo = &model.topology;
+    let geo = &model.geometry;
+    let e = &topo.edges[edge.index()];
+    let err = |reason: String| MeshError::Edge { entity: e.entity, reason };
+    let c = e.curve.ok_or_else(|| err("no curve".into()))?;
+    let dom = geo.curve_domain(c).map_err(|x| err(x.to_string()))?;
+    let (p0, p1) = (topo.vertices[e.start.index()].point, topo.vertices[e.end.index()].point);
+    let (from, to) = if e.same_sense { (p0, p1) } else { (p1, p0) };
+    let opts = InversionOptions::default();
+    let finite = dom.start.is_finite() && dom.end.is_finite();
+    let closed_edge = e.start == e.end;
+    if closed_edge && finite && dom.period.is_none() {
+        return Ok((c, dom.start, dom.end, 0.0));
+    }
+    let hint_a = finite.then_some(dom.start);
+    let ta = geo.invert_curve(c, from, hint_a, &opts).map_err(|x| err(x.to_string()))?.t;
+    let tb = if closed_edge {
+        let p = dom.period.ok_or_else(|| err("closed edge on an open, unbounded curve".into()))?;
+        ta + p
+    } else {
+        let hint_b = finite.then_some(dom.end);
+        let mut tb = geo.invert_curve(c, to, hint_b, &opts).map_err(|x| err(x.to_string()))?.t;
+        if let Some(p) = dom.period {
+            while tb <= ta {
+                tb += p;
+            }
+            while tb - ta > p {
+                tb -= p;
+            }
+        }
+        tb
+    };
+    // A closed B-spline crossed at its start: continue one domain length further.
+    let wrap = if tb <= ta && dom.closed && finite && dom.period.is_none() { dom.end - dom.start } else { 0.0 };
+    let tb = tb + wrap;
+    if !ta.is_finite() || !tb.is_finite() || tb <= ta {
+        return Err(err(format!("empty parameter range [{ta}, {tb}]")));
+    }
+    Ok((c, ta, tb, wrap))
+}
+
+/// Discretises one edge to the bounds.
+pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Result<EdgePolyline, MeshError> {
+    let geo: &Geometry = &model.geometry;
+    let e = &model.topology.edges[edge.index()];
+    let err = |reason: String| MeshError::Edge { entity: e.entity, reason };
+    let (c, ta, tb, wrap) = edge_range_wrapped(model, edge)?;
+    let dom_end = geo.curve_domain(c).map_or(f64::INFINITY, |d| d.end);
+    let eval = |t: f64| {
+        let t = if wrap > 0.0 && t > dom_end { t - wrap } else { t };
+        geo.curve_point(c, t).map_err(|x| err(x.to_string()))
+    };
+    let n0 = if e.start == e.end { CLOSED_START_SEGMENTS } else { 1 };
+    let mut starts: Vec<f64> = (0..=n0).map(|k| ta + (tb - ta) * k as f64 / n0 as f64).collect();
+    starts.extend(breakpoints(geo, c, ta, tb, wrap));
+    starts.sort_by(f64::total_cmp);
+    starts.dedup();
+    let mut params = vec![ta];
+    // Depth-first bisection with an explicit stack: (t0, t1, depth).
+    for w in starts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let mut stack = vec![(a, b, 0u32)];
+        while let Some((t0, t1, depth)) = stack.pop() {
+            let (c0, c1) = (eval(t0)?, eval(t1)?);
+            let mut split = false;
+            if depth < MAX_DEPTH {
+                for s in PROBES {
+                    let q = eval(t0 + (t1 - t0) * s)?;
+                    if distance_to_segment(q.point, c0.point, c1.point) > CHORD_MARGIN * bounds.chord {
+                        split = true;
+                        break;
+                    }
+                }
+                split = split || angle_between(c0.d1, c1.d1) > bounds.angle;
+                split = split || bounds.max_edge.is_some_and(|m| (c1.point - c0.point).length() > m);
+            }
+            if split {
+                let tm = 0.5 * (t0 + t1);
+                // Right half first on the stack so the left one is finished first.
+                stack.push((tm, t1, depth + 1));
+                stack.push((t0, tm, depth + 1));
+            } else {
+                params.push(t1);
+            }
+        }
+    }
+    let mut points = params.iter().map(|&t| eval(t).map(|p| p.point)).collect::<Result<Vec<_>, _>>()?;
+    let topo = &model.topology;
+    let (p0, p1) = (topo.vertices[e.start.index()].point, topo.vertices[e.end.index()].point);
+    if !e.same_sense {
+        points.reverse();
+    }
+    // The ends are the vertices themselves, shared with every other edge that meets there.
+    if let Some(f) = points.first_mut() {
+        *f = p0;
+    }
+    if let Some(l) = points.last_mut() {
+        *l = p1;
+    }
+    Ok(EdgePolyline { edge, params, points, reversed: !e.same_sense })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nurbs::{Curve, Edge, EntityId, Frame, Vertex, VertexId};
+
+    fn circle_model(radius: f64) -> Model {
+        let mut m = Model::default();
+        m.geometry.curves.push(Curve::Circle { frame: Frame::default(), radius });
+        m.geometry.curve_entities.push(EntityId(1));
+        m.topology.vertices.push(Vertex { entity: EntityId(2), point: Vec3::new(radius, 0.0, 0.0) });
+        m.topology.vertices.push(Vertex { entity: EntityId(3), point: Vec3::new(-radius, 0.0, 0.0) });
+        // A full circle and a half circle run backwards.
+        m.topology.edges.push(Edge {
+            entity: EntityId(4),
+            start: VertexId(0),
+            end: VertexId(0),
+            curve: Some(CurveId(0)),
+            same_sense: true,
+        });
+        m.topology.edges.push(Edge {
+            entity: EntityId(5),
+            start: VertexId(1),
+            end: VertexId(0),
+            curve: Some(CurveId(0)),
+            same_sense: false,
+        });
+        m
+    }
+
+    #[test]
+    fn circle_segments_meet_chord_and_angle() -> Result<(), MeshError> {
+        let m = circle_model(10.0);
+        let b = EdgeBounds { chord: 0.01, angle: 0.5, max_edge: None };
+        let full = discretize_edge(&m, EdgeId(0), &b)?;
+        // A chord of 0.01 on radius 10 needs a segment angle of 2·acos(1 - 0.001) ≈ 0.0894 rad.
+        let n = full.points.len() - 1;
+        let expected = (std::f64::consts::TAU / (2.0 * (1.0f64 - 0.001).acos())).ceil() as usize;
+        assert!(n >= expected && n <= 2 * expected, "{n} segments, expected about {expected}");
+        assert_eq!(full.points.first(), full.points.last());
+        for w in full.points.windows(2) {
+            let mid = (w[0] + w[1]) * 0.5;
+            assert!(10.0 - mid.length() <= 0.01 + 1e-12);
+        }
+        let half = discretize_edge(&m, EdgeId(1), &b)?;
+        assert!(half.reversed);
+        assert_eq!(half.points[0], Vec3::new(-10.0, 0.0, 0.0), "starts at the edge's start vertex");
+        assert_eq!(*half.points.last().expect("points"), Vec3::new(10.0, 0.0, 0.0));
+        assert!(
+            (half.params[0] - 0.0).abs() < 1e-12
+                && (half.params.last().copied().unwrap_or(0.0) - std::f64::consts::PI).abs() < 1e-12
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn angle_and_max_edge_bound_segments() -> Result<(), MeshError> {
+        let m = circle_model(1.0);
+        let coarse = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 0.3, max_edge: None })?;
+        for (a, b) in coarse.params.windows(2).map(|w| (w[0], w[1])) {
+            assert!(b - a <= 0.3 + 1e-12, "tangent turn {} > 0.3", b - a);
+        }
+        let short = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 3.0, max_edge: Some(0.1) })?;
+        assert!(short.points.windows(2).all(|w| (w[1] - w[0]).length() <= 0.1 + 1e-12));
+        Ok(())
+    }
+}
