@@ -16,4 +16,12 @@ pub enum MeshError {
         /// Why.
         reason: String,
     },
+    /// A face could not be meshed.
+    #[error("face {entity}: {reason}")]
+    Face {
+        /// The face entity.
+        entity: EntityId,
+        /// Why.
+        reason: String,
+    },
 }

@@ -1,9 +1,11 @@
 //! `mesher` — tessellation of [`nurbs`] B-rep models.
 //!
-//! **Status: edge discretisation only.** [`discretize_edges`] turns every edge of a model into
+//! **Status: edges and planar faces.** [`discretize_edges`] turns every edge of a model into
 //! a polyline within the chordal and angular bounds of [`MeshOptions`], once per edge, so that
-//! all faces sharing an edge will share its points. Face meshing in (u,v) with spade's
-//! constrained Delaunay, refinement, stitching and normals are not implemented yet.
+//! all faces sharing an edge share its points. [`mesh_shell`] triangulates a shell's planar
+//! faces with spade's constrained Delaunay and welds vertices by topological identity. Curved
+//! faces (meshing in a metric-scaled (u,v), refinement to the bounds), normals and per-part
+//! output are not implemented yet: such faces are reported, not meshed.
 //!
 //! # Example
 //! ```
@@ -22,10 +24,12 @@
 mod edge_sampler;
 mod error;
 mod options;
+mod shell_mesh;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
 pub use error::MeshError;
 pub use options::{Chord, MeshOptions, Quality};
+pub use shell_mesh::{mesh_shell, ShellMesh};
 
 use nurbs::EdgeId;
 use rayon::prelude::*;
