@@ -3,7 +3,7 @@
 //! directions, and the enclosed volume is positive (outward normals).
 
 use cadto3d_tests::{corpus_dir, fixtures_dir, step_files};
-use mesher::{discretize_edges, mesh_shell, MeshOptions};
+use mesher::{discretize_edges, mesh_shell, EdgeBounds, MeshOptions};
 use nurbs::{ShellId, Surface};
 use std::collections::HashMap;
 
@@ -40,9 +40,11 @@ fn planar_closed_shells_are_watertight() -> Result<(), Box<dyn std::error::Error
             // Void shells bound the solid from inside: their sign depends on how the file orients
             // the shell it references, so only their consistency is checked.
             let voids: Vec<ShellId> = m.topology.solids.iter().flat_map(|so| so.voids.iter().copied()).collect();
-            let edges = discretize_edges(m, &MeshOptions::default())?;
+            let opts = MeshOptions::default();
+            let edges = discretize_edges(m, &opts)?;
+            let bounds = EdgeBounds { chord: edges.chord, angle: opts.angle, max_edge: None };
             for s in planar_closed {
-                let mesh = mesh_shell(m, s, &edges.polylines);
+                let mesh = mesh_shell(m, s, &edges.polylines, &bounds);
                 let entity = m.topology.shells[s.index()].entity;
                 assert!(mesh.failures.is_empty(), "{name} shell {entity}: {:?}", mesh.failures);
                 let mut uses: HashMap<(u32, u32), i32> = HashMap::new();

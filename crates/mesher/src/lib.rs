@@ -1,11 +1,12 @@
 //! `mesher` — tessellation of [`nurbs`] B-rep models.
 //!
-//! **Status: edges and planar faces.** [`discretize_edges`] turns every edge of a model into
+//! **Status: edges and most faces.** [`discretize_edges`] turns every edge of a model into
 //! a polyline within the chordal and angular bounds of [`MeshOptions`], once per edge, so that
-//! all faces sharing an edge share its points. [`mesh_shell`] triangulates a shell's planar
-//! faces with spade's constrained Delaunay and welds vertices by topological identity. Curved
-//! faces (meshing in a metric-scaled (u,v), refinement to the bounds), normals and per-part
-//! output are not implemented yet: such faces are reported, not meshed.
+//! all faces sharing an edge share its points. [`mesh_shell`] triangulates a shell's faces in
+//! their metric-scaled (u,v) domain with spade's constrained Delaunay, refines curved faces to
+//! the bounds, and welds vertices by topological identity. Faces through poles or apexes, loops
+//! winding around a periodic direction without a seam edge, and natural-boundary faces are
+//! reported, not meshed; normals and per-part output are not implemented yet.
 //!
 //! # Example
 //! ```
