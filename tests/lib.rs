@@ -44,3 +44,24 @@ pub fn totals(m: &nurbs::Model) -> (usize, usize, usize) {
     }
     t
 }
+
+/// Closure and orientation of a triangle mesh: edges not used by exactly two triangles, edges
+/// used twice in the same direction, and the signed enclosed volume (positive for outward
+/// normals). A closed, consistently oriented 2-manifold has `(0, 0, v > 0)`.
+pub fn closure(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> (usize, usize, f64) {
+    let mut count: std::collections::HashMap<(u32, u32), (usize, i32)> = std::collections::HashMap::new();
+    let mut volume = 0.0;
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let e = count.entry((a.min(b), a.max(b))).or_default();
+            e.0 += 1;
+            e.1 += if a < b { 1 } else { -1 };
+        }
+        let [p, q, r] = t.map(|i| positions[i as usize]);
+        volume += p.dot(q.cross(r)) / 6.0;
+    }
+    let open = count.values().filter(|c| c.0 != 2).count();
+    let misoriented = count.values().filter(|c| c.0 == 2 && c.1 != 0).count();
+    (open, misoriented, volume)
+}

@@ -3,7 +3,7 @@
 //! surface (centroids inverted onto the face's surface). Faces not meshed yet are counted by
 //! reason, so progress shows.
 
-use cadto3d_tests::{corpus_dir, fixtures_dir, step_files};
+use cadto3d_tests::{closure, corpus_dir, fixtures_dir, step_files};
 use mesher::{discretize_edges, mesh_shell, EdgeBounds, MeshOptions};
 use nurbs::{InversionOptions, ShellId};
 use std::collections::{BTreeMap, HashMap};
@@ -77,20 +77,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
                     continue;
                 }
                 let entity = sh.entity;
-                let mut count: HashMap<(u32, u32), (usize, i32)> = HashMap::new();
-                let mut volume = 0.0;
-                for t in &mesh.triangles {
-                    for k in 0..3 {
-                        let (a, b) = (t[k], t[(k + 1) % 3]);
-                        let e = count.entry((a.min(b), a.max(b))).or_default();
-                        e.0 += 1;
-                        e.1 += if a < b { 1 } else { -1 };
-                    }
-                    let [p, q, r] = t.map(|i| mesh.positions[i as usize]);
-                    volume += p.dot(q.cross(r)) / 6.0;
-                }
-                let open = count.values().filter(|c| c.0 != 2).count();
-                let misoriented = count.values().filter(|c| c.0 == 2 && c.1 != 0).count();
+                let (open, misoriented, volume) = closure(&mesh.positions, &mesh.triangles);
                 assert_eq!(
                     (open, misoriented),
                     (0, 0),

@@ -2,10 +2,9 @@
 //! 2-manifolds by construction: every mesh edge is used by exactly two triangles in opposite
 //! directions, and the enclosed volume is positive (outward normals).
 
-use cadto3d_tests::{corpus_dir, fixtures_dir, step_files};
+use cadto3d_tests::{closure, corpus_dir, fixtures_dir, step_files};
 use mesher::{discretize_edges, mesh_shell, EdgeBounds, MeshOptions};
 use nurbs::{ShellId, Surface};
-use std::collections::HashMap;
 
 #[test]
 fn planar_closed_shells_are_watertight() -> Result<(), Box<dyn std::error::Error>> {
@@ -47,26 +46,9 @@ fn planar_closed_shells_are_watertight() -> Result<(), Box<dyn std::error::Error
                 let mesh = mesh_shell(m, s, &edges.polylines, &bounds);
                 let entity = m.topology.shells[s.index()].entity;
                 assert!(mesh.failures.is_empty(), "{name} shell {entity}: {:?}", mesh.failures);
-                let mut uses: HashMap<(u32, u32), i32> = HashMap::new();
-                let mut volume = 0.0;
-                for t in &mesh.triangles {
-                    for k in 0..3 {
-                        let (a, b) = (t[k], t[(k + 1) % 3]);
-                        assert_ne!(a, b, "{name} shell {entity}: degenerate triangle");
-                        *uses.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
-                    }
-                    let [p, q, r] = t.map(|i| mesh.positions[i as usize]);
-                    volume += p.dot(q.cross(r)) / 6.0;
-                }
-                let mut count: HashMap<(u32, u32), usize> = HashMap::new();
-                for t in &mesh.triangles {
-                    for k in 0..3 {
-                        let (a, b) = (t[k], t[(k + 1) % 3]);
-                        *count.entry((a.min(b), a.max(b))).or_default() += 1;
-                    }
-                }
-                let open = count.values().filter(|&&c| c != 2).count();
-                let misoriented = uses.values().filter(|&&u| u != 0).count();
+                let degenerate = mesh.triangles.iter().any(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]);
+                assert!(!degenerate, "{name} shell {entity}: degenerate triangle");
+                let (open, misoriented, volume) = closure(&mesh.positions, &mesh.triangles);
                 assert_eq!(open, 0, "{name} shell {entity}: {open} edges not used exactly twice");
                 assert_eq!(misoriented, 0, "{name} shell {entity}: {misoriented} edges used twice in one direction");
                 if voids.contains(&s) {
