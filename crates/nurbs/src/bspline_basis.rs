@@ -32,12 +32,19 @@ pub(crate) fn find_span(num_ctrl: usize, p: usize, t: f64, knots: &[f64]) -> usi
     mid
 }
 
+/// Highest degree evaluated (OpenCascade's limit too); [`crate::BSplineCurve::validate`] and
+/// [`crate::BSplineSurface::validate`] reject higher ones. Fixed-size buffers keep evaluation
+/// free of allocations.
+pub const MAX_DEGREE: usize = 25;
+const N: usize = MAX_DEGREE + 1;
+
 /// Basis functions and their derivatives up to order `nd` at `t` in span `k`:
-/// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`. `nd <= 2` here.
-pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [Vec<f64>; 3] {
-    let mut ndu = vec![vec![0.0; p + 1]; p + 1];
-    let mut left = vec![0.0; p + 1];
-    let mut right = vec![0.0; p + 1];
+/// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p <= MAX_DEGREE`.
+pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; N]; 3] {
+    debug_assert!(p <= MAX_DEGREE);
+    let mut ndu = [[0.0; N]; N];
+    let mut left = [0.0; N];
+    let mut right = [0.0; N];
     ndu[0][0] = 1.0;
     for j in 1..=p {
         left[j] = t - knots[k + 1 - j];
@@ -51,12 +58,12 @@ pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -
         }
         ndu[j][j] = saved;
     }
-    let mut ders = [vec![0.0; p + 1], vec![0.0; p + 1], vec![0.0; p + 1]];
+    let mut ders = [[0.0; N]; 3];
     for j in 0..=p {
         ders[0][j] = ndu[j][p];
     }
     let nd = nd.min(p).min(2);
-    let mut a = [vec![0.0; p + 1], vec![0.0; p + 1]];
+    let mut a = [[0.0; N]; 2];
     for r in 0..=p {
         let (mut s1, mut s2) = (0usize, 1usize);
         a[0][0] = 1.0;
@@ -88,7 +95,7 @@ pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -
     }
     let mut f = p as f64;
     for (kk, row) in ders.iter_mut().enumerate().take(nd + 1).skip(1) {
-        for v in row.iter_mut() {
+        for v in row.iter_mut().take(p + 1) {
             *v *= f;
         }
         f *= (p - kk) as f64;
@@ -109,9 +116,9 @@ mod tests {
             let k = find_span(n, p, t, &knots);
             assert!(knots[k] <= t && (t < knots[k + 1] || t == 1.0));
             let d = ders_basis(k, t, p, 2, &knots);
-            let s0: f64 = d[0].iter().sum();
-            let s1: f64 = d[1].iter().sum();
-            let s2: f64 = d[2].iter().sum();
+            let s0: f64 = d[0][..=p].iter().sum();
+            let s1: f64 = d[1][..=p].iter().sum();
+            let s2: f64 = d[2][..=p].iter().sum();
             assert!((s0 - 1.0).abs() < 1e-14 && s1.abs() < 1e-11 && s2.abs() < 1e-9, "{t}: {s0} {s1} {s2}");
         }
     }

@@ -1,7 +1,7 @@
 //! Evaluation of B-spline and NURBS curves and surfaces with derivatives up to order 2
 //! (The NURBS Book A3.2, A3.6, with the rational quotient rule of A4.2 and A4.4).
 
-use crate::bspline_basis::{ders_basis, find_span};
+use crate::bspline_basis::{ders_basis, find_span, MAX_DEGREE};
 use crate::curve::BSplineCurve;
 use crate::math::Vec3;
 use crate::surface::BSplineSurface;
@@ -14,9 +14,16 @@ struct H {
 }
 
 impl BSplineCurve {
-    /// Point and first and second derivatives at `t` (clamped to the domain).
+    /// Point and first and second derivatives at `t` (clamped to the domain). NaN when the
+    /// degree or the counts of knots, points and weights are inconsistent (see
+    /// [`BSplineCurve::validate`], which the reader applies to every curve it reads).
     pub fn derivs(&self, t: f64) -> [Vec3; 3] {
         let p = self.degree as usize;
+        let n1 = self.control_points.len();
+        let shape_ok = self.knots.len() == n1 + p + 1 && n1 > p && self.weights.as_ref().is_none_or(|w| w.len() == n1);
+        if p == 0 || p > MAX_DEGREE || !shape_ok {
+            return [Vec3::new(f64::NAN, f64::NAN, f64::NAN); 3];
+        }
         let n1 = self.control_points.len();
         let (a, b) = self.domain();
         let t = t.clamp(a, b);
@@ -49,9 +56,20 @@ fn rational_curve(h: &[H; 3]) -> [Vec3; 3] {
 pub(crate) type SurfaceDerivs6 = [Vec3; 6];
 
 impl BSplineSurface {
-    /// `[S, S_u, S_v, S_uu, S_uv, S_vv]` at `(u, v)` (clamped to the domain).
+    /// `[S, S_u, S_v, S_uu, S_uv, S_vv]` at `(u, v)` (clamped to the domain). NaN when the
+    /// degrees or counts are inconsistent (see [`BSplineSurface::validate`]).
     pub fn derivs(&self, u: f64, v: f64) -> SurfaceDerivs6 {
         let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
+        let (nu_, nv_) = (self.num_u as usize, self.num_v as usize);
+        let shape_ok = self.control_points.len() == nu_ * nv_
+            && self.knots_u.len() == nu_ + pu + 1
+            && self.knots_v.len() == nv_ + pv + 1
+            && nu_ > pu
+            && nv_ > pv
+            && self.weights.as_ref().is_none_or(|w| w.len() == nu_ * nv_);
+        if pu == 0 || pv == 0 || pu > MAX_DEGREE || pv > MAX_DEGREE || !shape_ok {
+            return [Vec3::new(f64::NAN, f64::NAN, f64::NAN); 6];
+        }
         let (nu, nv) = (self.num_u as usize, self.num_v as usize);
         let (u0, u1, v0, v1) = self.domain();
         let (u, v) = (u.clamp(u0, u1), v.clamp(v0, v1));

@@ -152,8 +152,8 @@ impl BSplineCurve {
     pub fn validate(&self) -> Result<(), String> {
         let p = self.degree as usize;
         let n1 = self.control_points.len();
-        if p == 0 {
-            return Err("degree 0".into());
+        if p == 0 || p > crate::bspline_basis::MAX_DEGREE {
+            return Err(format!("degree {p} outside 1..={}", crate::bspline_basis::MAX_DEGREE));
         }
         if n1 < p + 1 {
             return Err(format!("{n1} control points for degree {p}"));

@@ -150,8 +150,9 @@ impl BSplineSurface {
     pub fn validate(&self) -> Result<(), String> {
         let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
         let (nu, nv) = (self.num_u as usize, self.num_v as usize);
-        if pu == 0 || pv == 0 {
-            return Err("degree 0".into());
+        let max = crate::bspline_basis::MAX_DEGREE;
+        if pu == 0 || pv == 0 || pu > max || pv > max {
+            return Err(format!("degrees {pu}×{pv} outside 1..={max}"));
         }
         if nu < pu + 1 || nv < pv + 1 {
             return Err(format!("{nu}×{nv} control points for degrees {pu}×{pv}"));
