@@ -48,37 +48,20 @@ fn angle(a: Vec3, b: Vec3) -> f64 {
     c.atan2(d)
 }
 
-/// The surface that fixes the parameterisation (trims and bounds keep their basis').
-fn base(g: &Geometry, mut s: SurfaceId) -> SurfaceId {
-    for _ in 0..32 {
-        match &g.surfaces[s.index()] {
-            Surface::RectangularTrimmed { basis, .. } | Surface::CurveBounded { basis, .. } => s = *basis,
-            _ => break,
-        }
-    }
-    s
-}
-
 /// OCCT's parameter of a curve → ours: a `LINE` in OCCT is by arc length (mm), ours by the
 /// vector magnitude in model units; other curves keep their parameter.
 fn map_t(g: &Geometry, c: nurbs::CurveId, t: f64, mm: f64) -> f64 {
-    let mut c = c;
-    for _ in 0..32 {
-        match &g.curves[c.index()] {
-            Curve::Surface(sc) => c = sc.curve_3d,
-            Curve::Trimmed { basis, .. } => c = *basis,
-            Curve::Line { dir, .. } => return t / (dir.length() * mm),
-            _ => return t,
-        }
+    match &g.curves[g.basis_curve(c).index()] {
+        Curve::Line { dir, .. } => t / (dir.length() * mm),
+        _ => t,
     }
-    t
 }
 
 /// OCCT's (u, v) → ours, for the surface classes whose parameterisations differ by a scale:
 /// planes and cylinder/cone axial parameters are in mm in OCCT; OCCT's cone v runs along the
 /// generatrix (ours along the axis); OCCT's extrusion direction is a unit vector.
 fn map_uv(g: &Geometry, s: SurfaceId, u: f64, v: f64, mm: f64) -> (f64, f64) {
-    match &g.surfaces[base(g, s).index()] {
+    match &g.surfaces[g.basis_surface(s).index()] {
         Surface::Plane { .. } => (u / mm, v / mm),
         Surface::Cylinder { .. } => (u, v / mm),
         Surface::Cone { semi_angle, .. } => (u, v * semi_angle.cos() / mm),
@@ -368,24 +351,8 @@ fn kernel_matches_opencascade() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-fn curve_kind(g: &Geometry, mut c: nurbs::CurveId) -> String {
-    for _ in 0..32 {
-        match &g.curves[c.index()] {
-            Curve::Surface(sc) => c = sc.curve_3d,
-            Curve::Trimmed { basis, .. } => c = *basis,
-            Curve::Line { .. } => return "LINE".into(),
-            Curve::Circle { .. } => return "CIRCLE".into(),
-            Curve::Ellipse { .. } => return "ELLIPSE".into(),
-            Curve::Parabola { .. } => return "PARABOLA".into(),
-            Curve::Hyperbola { .. } => return "HYPERBOLA".into(),
-            Curve::BSpline(b) if b.weights.is_some() => return "RATIONAL_B_SPLINE_CURVE".into(),
-            Curve::BSpline(_) => return "B_SPLINE_CURVE".into(),
-            Curve::Polyline(_) => return "POLYLINE".into(),
-            Curve::Composite(_) => return "COMPOSITE_CURVE".into(),
-            Curve::Offset { .. } => return "OFFSET_CURVE_3D".into(),
-        }
-    }
-    "nested".into()
+fn curve_kind(g: &Geometry, c: nurbs::CurveId) -> String {
+    g.curves[g.basis_curve(c).index()].type_name().to_string()
 }
 
 fn median(v: &[u32]) -> u32 {

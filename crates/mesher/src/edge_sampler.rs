@@ -70,15 +70,9 @@ fn distance_to_segment(p: Vec3, a: Vec3, b: Vec3) -> f64 {
 /// Parameters inside `(ta, tb)` where the curve's definition changes (B-spline knots, polyline
 /// corners, composite segment joints): the sampler starts with one segment per piece, so a
 /// wiggle inside a long piece cannot hide between its probes.
-fn breakpoints(geo: &Geometry, mut c: CurveId, ta: f64, tb: f64, wrap: f64) -> Vec<f64> {
+fn breakpoints(geo: &Geometry, c: CurveId, ta: f64, tb: f64, wrap: f64) -> Vec<f64> {
     use nurbs::Curve;
-    for _ in 0..32 {
-        match &geo.curves[c.index()] {
-            Curve::Surface(sc) => c = sc.curve_3d,
-            Curve::Trimmed { basis, .. } => c = *basis,
-            _ => break,
-        }
-    }
+    let c = geo.basis_curve(c);
     let inner: Vec<f64> = match &geo.curves[c.index()] {
         Curve::BSpline(b) => {
             let mut k: Vec<f64> = b.knots.clone();

@@ -118,6 +118,19 @@ impl Geometry {
         })
     }
 
+    /// The curve that carries `c`'s parameterisation: through surface curves (to the 3D curve)
+    /// and trimmed curves (to the basis), which evaluate their target at the same parameter.
+    pub fn basis_curve(&self, mut c: CurveId) -> CurveId {
+        for _ in 0..MAX_NESTING {
+            match self.curves.get(c.index()) {
+                Some(Curve::Surface(sc)) => c = sc.curve_3d,
+                Some(Curve::Trimmed { basis, .. }) => c = *basis,
+                _ => break,
+            }
+        }
+        c
+    }
+
     /// The parameter range of curve `c`.
     pub fn curve_domain(&self, c: CurveId) -> Result<CurveDomain, EvalError> {
         self.curve_domain_at(c, 0)

@@ -95,7 +95,7 @@ impl Geometry {
             return Err(EvalError::NotFinite);
         }
         let dom = self.surface_domain(s)?;
-        let base = self.elementary_base(s, 0)?;
+        let base = self.elementary_base(s)?;
         let closed = match base {
             Some(b) => self.closed_form(b, p),
             None => None,
@@ -128,19 +128,14 @@ impl Geometry {
     }
 
     /// The elementary surface under trims and bounds, if it is one.
-    fn elementary_base(&self, s: SurfaceId, depth: u32) -> Result<Option<SurfaceId>, EvalError> {
-        if depth > crate::curve_eval::MAX_NESTING {
-            return Err(EvalError::TooDeep);
-        }
-        Ok(match self.surfaces.get(s.index()).ok_or(EvalError::NoSurface(s))? {
+    fn elementary_base(&self, s: SurfaceId) -> Result<Option<SurfaceId>, EvalError> {
+        let b = self.basis_surface(s);
+        Ok(match self.surfaces.get(b.index()).ok_or(EvalError::NoSurface(b))? {
             Surface::Plane { .. }
             | Surface::Cylinder { .. }
             | Surface::Cone { .. }
             | Surface::Sphere { .. }
-            | Surface::Torus { .. } => Some(s),
-            Surface::RectangularTrimmed { basis, .. } | Surface::CurveBounded { basis, .. } => {
-                self.elementary_base(*basis, depth + 1)?
-            }
+            | Surface::Torus { .. } => Some(b),
             _ => None,
         })
     }

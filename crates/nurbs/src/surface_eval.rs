@@ -216,6 +216,20 @@ impl Geometry {
         Ok(p)
     }
 
+    /// The surface that carries `s`'s parameterisation: through rectangular-trimmed and
+    /// curve-bounded surfaces, which evaluate their basis at the same (u, v).
+    pub fn basis_surface(&self, mut s: SurfaceId) -> SurfaceId {
+        for _ in 0..MAX_NESTING {
+            match self.surfaces.get(s.index()) {
+                Some(Surface::RectangularTrimmed { basis, .. }) | Some(Surface::CurveBounded { basis, .. }) => {
+                    s = *basis
+                }
+                _ => break,
+            }
+        }
+        s
+    }
+
     /// The natural parameter domain of surface `s`.
     pub fn surface_domain(&self, s: SurfaceId) -> Result<SurfaceDomain, EvalError> {
         self.surface_domain_at(s, 0)
