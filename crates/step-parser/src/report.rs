@@ -7,6 +7,8 @@ use nurbs::EntityId;
 use std::collections::{BTreeMap, HashMap};
 
 /// Entity types the mapping stage reads (geometry, topology, structure and presentation).
+/// Entity types the mapping stage reads besides the curve and surface kinds, which
+/// [`crate::map::geometry`] lists (topology, structure, units and presentation).
 const READ_TYPES: &[&str] = &[
     "CARTESIAN_POINT",
     "DIRECTION",
@@ -14,42 +16,8 @@ const READ_TYPES: &[&str] = &[
     "AXIS1_PLACEMENT",
     "AXIS2_PLACEMENT_2D",
     "AXIS2_PLACEMENT_3D",
-    "LINE",
-    "CIRCLE",
-    "ELLIPSE",
-    "PARABOLA",
-    "HYPERBOLA",
-    "POLYLINE",
-    "B_SPLINE_CURVE_WITH_KNOTS",
-    "BEZIER_CURVE",
-    "QUASI_UNIFORM_CURVE",
-    "UNIFORM_CURVE",
-    "TRIMMED_CURVE",
-    "COMPOSITE_CURVE",
     "COMPOSITE_CURVE_SEGMENT",
-    "BOUNDARY_CURVE",
-    "OUTER_BOUNDARY_CURVE",
-    "SURFACE_CURVE",
-    "SEAM_CURVE",
-    "INTERSECTION_CURVE",
-    "PCURVE",
     "DEFINITIONAL_REPRESENTATION",
-    "OFFSET_CURVE_3D",
-    "PLANE",
-    "CYLINDRICAL_SURFACE",
-    "CONICAL_SURFACE",
-    "SPHERICAL_SURFACE",
-    "TOROIDAL_SURFACE",
-    "DEGENERATE_TOROIDAL_SURFACE",
-    "SURFACE_OF_REVOLUTION",
-    "SURFACE_OF_LINEAR_EXTRUSION",
-    "OFFSET_SURFACE",
-    "B_SPLINE_SURFACE_WITH_KNOTS",
-    "BEZIER_SURFACE",
-    "QUASI_UNIFORM_SURFACE",
-    "UNIFORM_SURFACE",
-    "RECTANGULAR_TRIMMED_SURFACE",
-    "CURVE_BOUNDED_SURFACE",
     "VERTEX_POINT",
     "EDGE_CURVE",
     "ORIENTED_EDGE",
@@ -245,7 +213,10 @@ pub struct RawRecord {
 }
 
 fn is_read_type(t: &str) -> bool {
-    READ_TYPES.iter().any(|r| r.eq_ignore_ascii_case(t))
+    use crate::map::geometry::{BSPLINE_CURVE_TYPES, BSPLINE_SURFACE_TYPES, CURVE_TYPES, SURFACE_TYPES};
+    [READ_TYPES, CURVE_TYPES, BSPLINE_CURVE_TYPES, SURFACE_TYPES, BSPLINE_SURFACE_TYPES]
+        .iter()
+        .any(|list| list.iter().any(|r| r.eq_ignore_ascii_case(t)))
 }
 
 fn is_ignored_type(t: &str) -> bool {

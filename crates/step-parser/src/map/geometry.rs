@@ -2,8 +2,12 @@
 
 use super::{deref, principal, real, Attrs, Ctx, MapResult, Memo};
 
+/// The B-spline curve family (simple types, or parts of a complex instance).
+pub(crate) const BSPLINE_CURVE_TYPES: &[&str] =
+    &["B_SPLINE_CURVE_WITH_KNOTS", "BEZIER_CURVE", "QUASI_UNIFORM_CURVE", "UNIFORM_CURVE", "B_SPLINE_CURVE"];
+
 /// Curve entity types read by [`Ctx::curve`] (besides the B-spline family).
-const CURVE_TYPES: &[&str] = &[
+pub(crate) const CURVE_TYPES: &[&str] = &[
     "LINE",
     "CIRCLE",
     "ELLIPSE",
@@ -183,12 +187,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
     }
 
     fn read_curve(&mut self, e: Entity<'r, 'a>) -> MapResult<Curve> {
-        if e.is("B_SPLINE_CURVE_WITH_KNOTS")
-            || e.is("BEZIER_CURVE")
-            || e.is("QUASI_UNIFORM_CURVE")
-            || e.is("UNIFORM_CURVE")
-            || e.is("B_SPLINE_CURVE")
-        {
+        if BSPLINE_CURVE_TYPES.iter().any(|t| e.is(t)) {
             return self.bspline_curve(e).map(Curve::BSpline);
         }
         let (t, a) = principal(&e, CURVE_TYPES).ok_or("complex curve of no supported type")?;

@@ -3,7 +3,7 @@
 //! it; the rest of the file is still read.
 
 mod assembly;
-mod geometry;
+pub(crate) mod geometry;
 mod presentation;
 mod tessellated;
 mod topology;
