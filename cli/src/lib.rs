@@ -1,7 +1,8 @@
 //! `cadto3d` — STEP to game-engine meshes. This facade is the one crate an embedder needs: it
-//! re-exports the reader and the model, and offers [`summarize`] (what `cadto3d info` prints).
+//! re-exports the reader, the model, the mesher and the writers, and offers [`convert`] (what
+//! `cadto3d convert` does) and [`summarize`] (what `cadto3d info` prints).
 //!
-//! Tessellation, UVs and export are not implemented yet; this crate exposes only what works.
+//! UVs are not implemented yet.
 //!
 //! # Example
 //! ```
@@ -18,9 +19,18 @@
 #![forbid(unsafe_code)]
 #![deny(rustdoc::broken_intra_doc_links)]
 
+mod convert;
+mod scene_build;
 mod summary;
 
+pub use convert::{
+    convert, convert_with_progress, report, write_scene, ConvertError, Converted, FailureReport, Format, Options,
+    PartReport, PhaseTimes, Progress, Report, REPORT_SCHEMA,
+};
+pub use export;
+pub use mesher;
 pub use nurbs;
+pub use scene_build::build_scene;
 pub use step_parser::{read, read_with, ParseError, ReadOptions, ReadReport, StepModel, Warning};
 pub use summary::{
     summarize, BoxSummary, ColourSummary, LayerSummary, NodeSummary, PartSummary, Summary, UnitsSummary,

@@ -6,6 +6,9 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod cmd_convert;
+use cmd_convert::ConvertArgs;
+
 #[derive(Parser)]
 #[command(name = "cadto3d", version, about = "STEP (AP203/AP214/AP242) to game-engine meshes")]
 struct Cli {
@@ -15,6 +18,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Convert a STEP file to GLB (default), glTF, OBJ or STL, chosen by the output's extension.
+    ///
+    /// Exit codes: 0 written cleanly, 3 written but some faces failed (listed on stderr and in
+    /// the report), 1 nothing written (unreadable input, bad options, write error), 2 usage.
+    Convert(ConvertArgs),
     /// Describe a STEP file: schema, units, entity counts, assembly, faces, colours, box, warnings.
     Info {
         /// The STEP file.
@@ -28,10 +36,17 @@ enum Command {
     },
 }
 
+/// Exit code for "written, but some faces failed".
+const EXIT_WITH_FAILURES: u8 = 3;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+    let result = match cli.command {
+        Command::Convert(args) => cmd_convert::run(args).map(|clean| if clean { 0 } else { EXIT_WITH_FAILURES }),
+        Command::Info { file, json, all_warnings } => info(&file, json, all_warnings).map(|()| 0),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
         Err(e) => {
             // A closed pipe (`cadto3d info x.step | head`) is not a failure.
             if e.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) {
@@ -43,10 +58,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
-        Command::Info { file, json, all_warnings } => {
-            let bytes = std::fs::read(&file).with_context(|| format!("cannot read {}", file.display()))?;
+fn info(file: &std::path::Path, json: bool, all_warnings: bool) -> anyhow::Result<()> {
+    {
+        {
+            let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
             let read =
                 cadto3d::read(&bytes).with_context(|| format!("{} is not a readable STEP file", file.display()))?;
             let s = cadto3d::summarize(&read);
@@ -55,7 +70,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 serde_json::to_writer_pretty(&mut out, &s)?;
                 writeln!(out)?;
             } else {
-                print_text(&mut out, &file, &s, &read, all_warnings)?;
+                print_text(&mut out, file, &s, &read, all_warnings)?;
             }
             out.flush()?;
             Ok(())

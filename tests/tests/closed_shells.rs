@@ -77,7 +77,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
                     continue;
                 }
                 let entity = sh.entity;
-                let (open, misoriented, volume) = closure(&mesh.positions, &mesh.triangles);
+                let (open, misoriented, volume) = closure(&mesh.welded_positions(), &mesh.welded_triangles());
                 assert_eq!(
                     (open, misoriented),
                     (0, 0),

@@ -48,7 +48,7 @@ fn planar_closed_shells_are_watertight() -> Result<(), Box<dyn std::error::Error
                 assert!(mesh.failures.is_empty(), "{name} shell {entity}: {:?}", mesh.failures);
                 let degenerate = mesh.triangles.iter().any(|t| t[0] == t[1] || t[1] == t[2] || t[0] == t[2]);
                 assert!(!degenerate, "{name} shell {entity}: degenerate triangle");
-                let (open, misoriented, volume) = closure(&mesh.positions, &mesh.triangles);
+                let (open, misoriented, volume) = closure(&mesh.welded_positions(), &mesh.welded_triangles());
                 assert_eq!(open, 0, "{name} shell {entity}: {open} edges not used exactly twice");
                 assert_eq!(misoriented, 0, "{name} shell {entity}: {misoriented} edges used twice in one direction");
                 if voids.contains(&s) {

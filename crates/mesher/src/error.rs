@@ -17,10 +17,12 @@ pub enum MeshError {
         reason: String,
     },
     /// A face could not be meshed.
-    #[error("face {entity}: {reason}")]
+    #[error("face {entity} ({surface}): {reason}")]
     Face {
         /// The face entity.
         entity: EntityId,
+        /// The STEP type of its surface (`PLANE`, `B_SPLINE_SURFACE_WITH_KNOTS`, …).
+        surface: &'static str,
         /// Why.
         reason: String,
     },

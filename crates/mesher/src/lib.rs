@@ -24,12 +24,16 @@
 
 mod edge_sampler;
 mod error;
+mod face_domain;
+mod face_mesh;
+mod model_mesh;
 mod options;
 mod shell_mesh;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
 pub use error::MeshError;
-pub use options::{Chord, MeshOptions, Quality};
+pub use model_mesh::{mesh_model, mesh_parts, ItemMesh, MeshProgress, MeshTimings, ModelMesh, PartMesh, SLOWEST_KEPT};
+pub use options::{Chord, MeshOptions, Quality, DEFAULT_CREASE_DEGREES};
 pub use shell_mesh::{mesh_shell, ShellMesh};
 
 use nurbs::EdgeId;

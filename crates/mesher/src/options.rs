@@ -9,6 +9,9 @@ pub enum Chord {
     Relative(f64),
 }
 
+/// The default crease angle, degrees.
+pub const DEFAULT_CREASE_DEGREES: f64 = 30.0;
+
 /// How finely to tessellate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeshOptions {
@@ -19,6 +22,9 @@ pub struct MeshOptions {
     pub angle: f64,
     /// Longest edge allowed, in model units (`None`: no limit). Default `None`.
     pub max_edge: Option<f64>,
+    /// Normals are split at edges where the faces meet at more than this angle (radians) and
+    /// smooth across gentler and tangent edges. Default 30°.
+    pub crease_angle: f64,
 }
 
 impl Default for MeshOptions {
@@ -50,7 +56,12 @@ impl MeshOptions {
             Quality::High => (1e-4, 12.0),
             Quality::Max => (2e-5, 6.0),
         };
-        MeshOptions { chord: Chord::Relative(rel), angle: f64::to_radians(deg), max_edge: None }
+        MeshOptions {
+            chord: Chord::Relative(rel),
+            angle: f64::to_radians(deg),
+            max_edge: None,
+            crease_angle: DEFAULT_CREASE_DEGREES.to_radians(),
+        }
     }
     /// Sets [`MeshOptions::chord`].
     pub fn with_chord(mut self, chord: Chord) -> Self {
@@ -67,6 +78,11 @@ impl MeshOptions {
         self.max_edge = max_edge;
         self
     }
+    /// Sets [`MeshOptions::crease_angle`] (radians).
+    pub fn with_crease_angle(mut self, crease_angle: f64) -> Self {
+        self.crease_angle = crease_angle;
+        self
+    }
     /// Checks the values: a positive finite chord, an angle in (0, π/2], a positive max edge.
     pub fn validate(&self) -> Result<(), crate::MeshError> {
         let chord = match self.chord {
@@ -77,6 +93,12 @@ impl MeshOptions {
         }
         if !(self.angle.is_finite() && self.angle > 0.0 && self.angle <= std::f64::consts::FRAC_PI_2) {
             return Err(crate::MeshError::BadOptions(format!("angle must be in (0, 90°], got {} rad", self.angle)));
+        }
+        if !(self.crease_angle.is_finite() && (0.0..=std::f64::consts::PI).contains(&self.crease_angle)) {
+            return Err(crate::MeshError::BadOptions(format!(
+                "crease angle must be in [0, 180°], got {} rad",
+                self.crease_angle
+            )));
         }
         if let Some(m) = self.max_edge {
             if !(m.is_finite() && m > 0.0) {

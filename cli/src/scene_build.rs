@@ -1,0 +1,129 @@
+//! From a meshed model to an export scene: one mesh per part with one primitive per material,
+//! one node per placed instance (named instance-else-product), one material per distinct colour
+//! and sidedness. Items' own placements are baked into their part's mesh.
+
+use export::{Material, Mesh, Node, Primitive, Scene, Up};
+use mesher::{ItemMesh, ModelMesh};
+use nurbs::{ColourId, Model, ShapeKind, Transform};
+use std::collections::BTreeMap;
+
+/// Column-major 4×4 of a nurbs transform.
+fn matrix(t: &Transform) -> [f64; 16] {
+    let m = &t.m;
+    [
+        m[0][0], m[1][0], m[2][0], 0.0, m[0][1], m[1][1], m[2][1], 0.0, m[0][2], m[1][2], m[2][2], 0.0, m[0][3],
+        m[1][3], m[2][3], 1.0,
+    ]
+}
+
+/// The colour of each triangle of an item: the face's, else the shell's, else the solid's, else
+/// the tessellated item's.
+fn triangle_colours(model: &Model, item: &ItemMesh) -> Vec<Option<ColourId>> {
+    let topo = &model.topology;
+    let item_colour = match item.kind {
+        ShapeKind::Solid(s) => {
+            let so = &topo.solids[s.index()];
+            topo.shells[so.outer.index()].colour.or(so.colour)
+        }
+        ShapeKind::Shell(s) => topo.shells[s.index()].colour,
+        ShapeKind::Mesh(m) => topo.meshes[m.index()].colour,
+        ShapeKind::Face(_) => None,
+    };
+    if item.mesh.face_of_triangle.is_empty() {
+        return vec![item_colour; item.mesh.triangles.len()];
+    }
+    item.mesh.face_of_triangle.iter().map(|f| topo.faces[f.index()].colour.or(item_colour)).collect()
+}
+
+/// Builds the scene of a meshed model. `up` is the model's up axis.
+pub fn build_scene(model: &Model, mesh: &ModelMesh, up: Up) -> Scene {
+    let mut scene = Scene::new(model.units.length.si_factor, up);
+    let mut materials: BTreeMap<(Option<ColourId>, bool), usize> = BTreeMap::new();
+    let mut part_mesh: Vec<Option<usize>> = vec![None; model.parts.len()];
+    for pm in &mesh.parts {
+        let part = &model.parts[pm.part.index()];
+        // Primitives by material, each with its own compacted vertex list.
+        let mut prims: BTreeMap<usize, (Primitive, BTreeMap<u32, u32>)> = BTreeMap::new();
+        for item in &pm.items {
+            let shape = &part.items[item.item];
+            if shape.invisible || item.mesh.triangles.is_empty() {
+                continue;
+            }
+            let colours = triangle_colours(model, item);
+            let double_sided = !item.closed;
+            let t = &shape.transform;
+            for (ti, tri) in item.mesh.triangles.iter().enumerate() {
+                let key = (colours[ti], double_sided);
+                let next = materials.len();
+                let mi = *materials.entry(key).or_insert(next);
+                let (prim, remap) = prims
+                    .entry(mi)
+                    .or_insert_with(|| (Primitive { material: mi, ..Primitive::default() }, BTreeMap::new()));
+                let mut out = [0u32; 3];
+                for k in 0..3 {
+                    let v = tri[k];
+                    let n = prim.positions.len() as u32;
+                    let id = *remap.entry(v).or_insert(n);
+                    if id == n {
+                        let p = t.apply_point(item.mesh.positions[v as usize]);
+                        let nn = t.apply_vector(item.mesh.normals[v as usize]).try_normalize().unwrap_or_default();
+                        prim.positions.push(p.to_array());
+                        prim.normals.push(nn.to_array());
+                    }
+                    out[k] = id;
+                }
+                prim.triangles.push(out);
+            }
+            // The remap is per item: vertices of different items are never shared.
+            for (_, remap) in prims.values_mut() {
+                remap.clear();
+            }
+        }
+        if prims.is_empty() {
+            continue;
+        }
+        part_mesh[pm.part.index()] = Some(scene.meshes.len());
+        scene.meshes.push(Mesh { name: part.name.clone(), primitives: prims.into_values().map(|(p, _)| p).collect() });
+    }
+    // Materials in index order.
+    let mut mats: Vec<(usize, (Option<ColourId>, bool))> = materials.into_iter().map(|(k, v)| (v, k)).collect();
+    mats.sort_by_key(|m| m.0);
+    for (_, (colour, double_sided)) in mats {
+        scene.materials.push(match colour {
+            Some(c) => {
+                let c = model.colour(c);
+                let name = if c.name.is_empty() {
+                    format!("rgb_{:.3}_{:.3}_{:.3}", c.rgb[0], c.rgb[1], c.rgb[2])
+                } else {
+                    c.name.clone()
+                };
+                let name = if double_sided { format!("{name}_double_sided") } else { name };
+                Material { name, srgb: c.rgb, alpha: 1.0 - c.transparency.clamp(0.0, 1.0), double_sided }
+            }
+            None => Material {
+                name: if double_sided { "default_double_sided".into() } else { "default".into() },
+                double_sided,
+                ..Material::default()
+            },
+        });
+    }
+    // Nodes: one per placed instance, parents before children.
+    for inst in model.instances() {
+        let part = &model.parts[inst.part.index()];
+        let (name, local) = match inst.occurrence {
+            Some(o) => {
+                let occ = &model.occurrences[o as usize];
+                let name = if occ.name.trim().is_empty() { part.name.clone() } else { occ.name.clone() };
+                (name, matrix(&occ.transform))
+            }
+            None => (part.name.clone(), export::IDENTITY),
+        };
+        let idx = scene.nodes.len();
+        scene.nodes.push(Node { name, matrix: local, children: Vec::new(), mesh: part_mesh[inst.part.index()] });
+        match inst.parent {
+            Some(p) => scene.nodes[p as usize].children.push(idx),
+            None => scene.roots.push(idx),
+        }
+    }
+    scene
+}

@@ -1,0 +1,654 @@
+//! A face's boundary as simple polygons in its (u,v) parameter plane, ready for a constrained
+//! Delaunay triangulation.
+//!
+//! Each boundary point carries its weld key (its topological identity), its exact 3D position
+//! and its (u,v). The cases that do not give a simple polygon directly are made into one here:
+//! - a loop through a pole or apex becomes a segment along the collapsed parameter line, all of
+//!   whose points share the pole's key (triangles along it collapse and are dropped later);
+//! - two loops winding around a periodic direction (a cylinder band without a seam edge) are
+//!   joined by a cut placed away from the holes; the cut's points appear on both sides of the
+//!   polygon with the same keys, like a seam edge;
+//! - one winding loop is closed through the pole on the face's side (a sphere cap, a cone up to
+//!   its apex);
+//! - a face bounded by its natural boundary gets the domain's rectangle, with periodic sides
+//!   identified and collapsed sides reduced to one key.
+
+use crate::edge_sampler::{EdgeBounds, EdgePolyline};
+use nurbs::{
+    EdgeId, FaceId, Geometry, InversionOptions, Loop, Model, Surface, SurfaceDomain, SurfaceId, Vec3, VertexId,
+};
+
+/// Topological identity of a mesh vertex.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) enum Key {
+    /// A B-rep vertex.
+    Vertex(VertexId),
+    /// The k-th point of an edge's polyline.
+    EdgePoint(EdgeId, u32),
+    /// A point inside a face (a refinement point).
+    FacePoint(FaceId, u32),
+    /// A boundary point made by this module: a cut, a pole, a natural-boundary side.
+    Synthetic(FaceId, u32),
+    /// A `POLY_LOOP` corner, identified by its exact coordinates (the same `CARTESIAN_POINT`
+    /// gives the same bits in every face that uses it).
+    PolyCorner([u64; 3]),
+}
+
+/// A boundary point of a face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BPoint {
+    pub key: Key,
+    pub p: Vec3,
+    pub uv: (f64, f64),
+}
+
+/// The polygons bounding a face in (u,v), each traversed with the face on its left when the face
+/// normal is S_u × S_v.
+pub(crate) struct FaceDomain {
+    pub surface: SurfaceId,
+    pub plane: Option<nurbs::Frame>,
+    pub polygons: Vec<Vec<BPoint>>,
+}
+
+fn coord(uv: (f64, f64), axis: usize) -> f64 {
+    if axis == 0 {
+        uv.0
+    } else {
+        uv.1
+    }
+}
+
+fn with_coord(uv: (f64, f64), axis: usize, x: f64) -> (f64, f64) {
+    if axis == 0 {
+        (x, uv.1)
+    } else {
+        (uv.0, x)
+    }
+}
+
+/// The 3D points of a loop with their keys, in the loop's own direction, without the closing
+/// repeat. Consecutive repeats of one key (a degenerate edge) are merged.
+fn loop_points(model: &Model, lp: &Loop, polylines: &[Option<EdgePolyline>]) -> Result<Vec<(Key, Vec3)>, String> {
+    let topo = &model.topology;
+    let mut out: Vec<(Key, Vec3)> = Vec::new();
+    match lp {
+        Loop::Edges(oes) => {
+            for oe in oes {
+                let e = &topo.edges[oe.edge.index()];
+                let pl = polylines.get(oe.edge.index()).and_then(Option::as_ref);
+                // A degenerate edge (a closed edge of no length, at a pole or apex) is its vertex.
+                if e.start == e.end {
+                    let v = topo.vertices[e.start.index()].point;
+                    let tiny = 1e-9 * (1.0 + v.length());
+                    if pl.is_none_or(|pl| pl.points.iter().all(|p| (*p - v).length() <= tiny)) {
+                        out.push((Key::Vertex(e.start), v));
+                        continue;
+                    }
+                }
+                let pl = pl.ok_or_else(|| format!("edge {} has no discretisation", e.entity))?;
+                let n = pl.points.len();
+                let key = |i: usize| {
+                    if i == 0 {
+                        Key::Vertex(e.start)
+                    } else if i == n - 1 {
+                        Key::Vertex(e.end)
+                    } else {
+                        Key::EdgePoint(oe.edge, i as u32)
+                    }
+                };
+                let idx: Vec<usize> = if oe.orientation { (0..n).collect() } else { (0..n).rev().collect() };
+                // Each edge contributes all but its last point; the next edge starts there.
+                for &i in &idx[..idx.len().saturating_sub(1)] {
+                    out.push((key(i), pl.points[i]));
+                }
+            }
+        }
+        Loop::Vertex(v) => out.push((Key::Vertex(*v), topo.vertices[v.index()].point)),
+        Loop::Poly(pts) => {
+            for p in pts {
+                out.push((Key::PolyCorner([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]), *p));
+            }
+        }
+    }
+    out.dedup_by(|a, b| a.0 == b.0);
+    while out.len() > 1 && out[0].0 == out[out.len() - 1].0 {
+        out.pop();
+    }
+    Ok(out)
+}
+
+/// A collapsed parameter line of the surface: all of `S(·, at)` (axis 1) or `S(at, ·)` (axis 0)
+/// is the one point `point`.
+#[derive(Clone, Copy, Debug)]
+struct Pole {
+    /// The parameter that is constant along the line: 0 = u, 1 = v.
+    axis: usize,
+    at: f64,
+    point: Vec3,
+}
+
+fn poles(geo: &Geometry, s: SurfaceId, dom: &SurfaceDomain) -> Result<Vec<Pole>, String> {
+    let mut out = Vec::new();
+    let mid = |r: (f64, f64)| if r.0.is_finite() && r.1.is_finite() { 0.5 * (r.0 + r.1) } else { 0.0 };
+    for &at in &dom.collapsed_v {
+        let point = geo.surface_point(s, mid(dom.u), at).map_err(|e| e.to_string())?.point;
+        out.push(Pole { axis: 1, at, point });
+    }
+    for &at in &dom.collapsed_u {
+        let point = geo.surface_point(s, at, mid(dom.v)).map_err(|e| e.to_string())?.point;
+        out.push(Pole { axis: 0, at, point });
+    }
+    Ok(out)
+}
+
+/// Builds boundary pieces that this module invents (cuts, poles, natural sides).
+struct Synth<'a> {
+    geo: &'a Geometry,
+    s: SurfaceId,
+    face: FaceId,
+    bounds: &'a EdgeBounds,
+    next: u32,
+}
+
+impl Synth<'_> {
+    fn key(&mut self) -> Key {
+        self.next += 1;
+        Key::Synthetic(self.face, self.next)
+    }
+
+    fn point(&self, uv: (f64, f64)) -> Result<nurbs::SurfacePoint, String> {
+        self.geo.surface_point(self.s, uv.0, uv.1).map_err(|e| e.to_string())
+    }
+
+    /// Parameters in (0,1) that split the straight (u,v) segment a→b until every piece is within
+    /// the chord, the angle and the longest edge on the surface.
+    fn split(&self, a: (f64, f64), b: (f64, f64)) -> Result<Vec<f64>, String> {
+        let at = |t: f64| (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
+        let mut out = Vec::new();
+        let mut stack = vec![(0.0f64, 1.0f64, 0u32)];
+        let ang = |x: Vec3, y: Vec3| x.cross(y).length().atan2(x.dot(y));
+        while let Some((t0, t1, depth)) = stack.pop() {
+            let (p0, p1) = (self.point(at(t0))?, self.point(at(t1))?);
+            let pm = self.point(at(0.5 * (t0 + t1)))?;
+            let sag = (pm.point - (p0.point + p1.point) * 0.5).length();
+            let long = self.bounds.max_edge.is_some_and(|m| (p1.point - p0.point).length() > m);
+            // Coarse pieces are split regardless, so a sag test cannot be fooled by symmetry.
+            let bad =
+                depth < 2 || sag > 0.9 * self.bounds.chord || ang(p0.normal, p1.normal) > self.bounds.angle || long;
+            if bad && depth < 24 {
+                stack.push((0.5 * (t0 + t1), t1, depth + 1));
+                stack.push((t0, 0.5 * (t0 + t1), depth + 1));
+            } else if t1 < 1.0 {
+                out.push(t1);
+            }
+        }
+        out.sort_by(f64::total_cmp);
+        Ok(out)
+    }
+
+    /// The interior points of the segment a→b with fresh keys.
+    fn cut(&mut self, a: (f64, f64), b: (f64, f64)) -> Result<Vec<BPoint>, String> {
+        let ts = self.split(a, b)?;
+        let mut out = Vec::with_capacity(ts.len());
+        for t in ts {
+            let uv = (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
+            let p = self.point(uv)?.point;
+            out.push(BPoint { key: self.key(), p, uv });
+        }
+        Ok(out)
+    }
+
+    /// Points along a pole line from `a` to `b` (exclusive of both), all with `key` and `point`.
+    /// The surface normal along a pole may change (a cone's apex, a B-spline row collapsed to a
+    /// point): the line is split until neighbouring normals are within the angle, and into at
+    /// least a turn's share of `2π / angle` pieces on periodic surfaces, so that no triangle
+    /// fanning to the pole turns by more than the angle.
+    fn pole_line(&self, a: (f64, f64), b: (f64, f64), key: Key, point: Vec3, period: Option<f64>) -> Vec<BPoint> {
+        let span = ((b.0 - a.0).abs()).max((b.1 - a.1).abs());
+        let full = period.unwrap_or(std::f64::consts::TAU);
+        let angle = self.bounds.angle.max(0.01);
+        let n0 = ((span / full) * std::f64::consts::TAU / angle).ceil().clamp(1.0, 256.0) as usize;
+        let at = |t: f64| (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
+        let normal = |t: f64| self.point(at(t)).map(|p| p.normal).unwrap_or(Vec3::ZERO);
+        let ang = |x: Vec3, y: Vec3| x.cross(y).length().atan2(x.dot(y));
+        let mut ts: Vec<f64> = (0..=n0).map(|i| i as f64 / n0 as f64).collect();
+        for _ in 0..8 {
+            let mut next = vec![ts[0]];
+            for w in ts.windows(2) {
+                if ang(normal(w[0]), normal(w[1])) > angle && next.len() < 4096 {
+                    next.push(0.5 * (w[0] + w[1]));
+                }
+                next.push(w[1]);
+            }
+            if next.len() == ts.len() {
+                break;
+            }
+            ts = next;
+        }
+        ts[1..ts.len() - 1].iter().map(|&t| BPoint { key, p: point, uv: at(t) }).collect()
+    }
+}
+
+/// A loop in (u,v) with how far it advances around each periodic direction.
+struct UvLoop {
+    pts: Vec<BPoint>,
+    /// Net advance in whole periods per axis (0 for a loop that closes in (u,v)).
+    winds: [i64; 2],
+}
+
+/// Builds the (u,v) polygons of a face.
+pub(crate) fn face_domain(
+    model: &Model,
+    face: FaceId,
+    polylines: &[Option<EdgePolyline>],
+    bounds: &EdgeBounds,
+    scale: f64,
+) -> Result<FaceDomain, String> {
+    let f = &model.topology.faces[face.index()];
+    let s = f.surface.ok_or("no surface")?;
+    let geo = &model.geometry;
+    let plane = match geo.surfaces.get(s.index()) {
+        Some(Surface::Plane { frame }) => Some(*frame),
+        Some(_) => None,
+        None => return Err("surface id out of range".into()),
+    };
+    let dom = geo.surface_domain(s).map_err(|e| e.to_string())?;
+    let periods = [dom.u_period, dom.v_period];
+    let poles = if plane.is_some() { Vec::new() } else { poles(geo, s, &dom)? };
+    let pole_tol = (1e-7 * scale.max(1e-9)).max(1e-3 * bounds.chord);
+    let pole_at = |p: Vec3| poles.iter().position(|q| (q.point - p).length() <= pole_tol);
+    let opts = InversionOptions::default();
+    let mut synth = Synth { geo, s, face, bounds, next: 0 };
+
+    let mut loops: Vec<UvLoop> = Vec::new();
+    let mut vertex_loops: Vec<(Key, Vec3)> = Vec::new();
+    for b in &f.bounds {
+        let mut pts = loop_points(model, &b.lp, polylines)?;
+        if !b.orientation {
+            pts.reverse();
+        }
+        if pts.len() < 3 {
+            vertex_loops.extend(pts);
+            continue; // a vertex loop or a degenerate loop bounds no area
+        }
+        // (u,v) by projection on planes, else by inversion from the previous point, which keeps
+        // a loop continuous across periodic seams. Pole points get their u (or v) afterwards.
+        let mut uv: Vec<Option<(f64, f64)>> = Vec::with_capacity(pts.len());
+        let mut hint: Option<(f64, f64)> = None;
+        for (_, p) in &pts {
+            if pole_at(*p).is_some() {
+                uv.push(None);
+                continue;
+            }
+            let q = match plane {
+                Some(fr) => {
+                    let d = *p - fr.origin;
+                    (d.dot(fr.x), d.dot(fr.y))
+                }
+                None => {
+                    let inv = geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?;
+                    if inv.distance > 10.0 * bounds.chord {
+                        return Err(format!("a boundary point lies {:.3e} off the surface", inv.distance));
+                    }
+                    (inv.u, inv.v)
+                }
+            };
+            hint = Some(q);
+            uv.push(Some(q));
+        }
+        let n = pts.len();
+        if uv.iter().all(Option::is_none) {
+            return Err("every point of a loop lies on a pole".into());
+        }
+        let mut out: Vec<BPoint> = Vec::with_capacity(n + 8);
+        for i in 0..n {
+            let (key, p) = pts[i];
+            match uv[i] {
+                Some(q) => out.push(BPoint { key, p, uv: q }),
+                None => {
+                    // A pole: the segment of the collapsed line between the neighbours' (u,v).
+                    let pole = poles[pole_at(p).unwrap_or(0)];
+                    let find = |step: isize| {
+                        (1..n as isize).find_map(|k| uv[((i as isize + step * k).rem_euclid(n as isize)) as usize])
+                    };
+                    let (Some(prev), Some(next)) = (find(-1), find(1)) else {
+                        return Err("a loop lies on a pole".into());
+                    };
+                    let a = with_coord(prev, pole.axis, pole.at);
+                    let mut b = with_coord(next, pole.axis, pole.at);
+                    // Along the pole toward the face's side: the face lies left of the loop when
+                    // its normal is S_u × S_v. Left of +v is −u, left of +u is +v.
+                    let other = 1 - pole.axis;
+                    if let Some(per) = periods[other] {
+                        let approach = (pole.at - coord(prev, pole.axis)).signum();
+                        let left = if pole.axis == 1 { -approach } else { approach };
+                        let sign = if f.same_sense { left } else { -left };
+                        let d = (sign * (coord(b, other) - coord(a, other))).rem_euclid(per);
+                        b = with_coord(b, other, coord(a, other) + sign * d);
+                    }
+                    out.push(BPoint { key, p: pole.point, uv: a });
+                    out.extend(synth.pole_line(a, b, key, pole.point, periods[other]));
+                    if (coord(b, other) - coord(a, other)).abs() > 0.0 {
+                        out.push(BPoint { key, p: pole.point, uv: b });
+                    }
+                }
+            }
+        }
+        // Re-unwrap after the pole expansion: a point after a pole took the hint from before it.
+        for i in 1..out.len() {
+            for axis in 0..2 {
+                if let Some(per) = periods[axis] {
+                    let prev = coord(out[i - 1].uv, axis);
+                    let c = coord(out[i].uv, axis);
+                    let c2 = c - ((c - prev) / per).round() * per;
+                    out[i].uv = with_coord(out[i].uv, axis, c2);
+                }
+            }
+        }
+        let mut winds = [0i64; 2];
+        for axis in 0..2 {
+            if let Some(per) = periods[axis] {
+                let adv = coord(out[out.len() - 1].uv, axis) - coord(out[0].uv, axis);
+                winds[axis] = (adv / per).round() as i64;
+            }
+        }
+        loops.push(UvLoop { pts: out, winds });
+    }
+
+    let winding: Vec<usize> = (0..loops.len()).filter(|&i| loops[i].winds != [0, 0]).collect();
+    let mut polygons: Vec<Vec<BPoint>> = Vec::new();
+    if loops.is_empty() {
+        polygons.push(natural_boundary(&mut synth, &dom, &poles)?);
+    } else if winding.is_empty() {
+        polygons.extend(loops.into_iter().map(|l| l.pts));
+    } else {
+        let axis = if loops[winding[0]].winds[0] != 0 { 0 } else { 1 };
+        if winding.iter().any(|&i| loops[i].winds[1 - axis] != 0 || loops[i].winds[axis].abs() != 1) {
+            return Err("a loop winds around both periodic directions (a torus band): not meshed yet".into());
+        }
+        let per = periods[axis].ok_or("winding without a period")?;
+        let holes: Vec<Vec<BPoint>> =
+            (0..loops.len()).filter(|i| !winding.contains(i)).map(|i| std::mem::take(&mut loops[i].pts)).collect();
+        let outer = match winding.len() {
+            2 => {
+                let (a, b) = (&loops[winding[0]], &loops[winding[1]]);
+                if a.winds[axis] == b.winds[axis] {
+                    return Err("two loops wind the same way around a periodic direction".into());
+                }
+                // On a doubly periodic surface (a torus) b goes on the face's side of a: left of
+                // a when the normal is S_u × S_v, else right.
+                let mut b_pts = b.pts.clone();
+                if let Some(per2) = periods[1 - axis] {
+                    let mean = |l: &[BPoint]| l.iter().map(|p| coord(p.uv, 1 - axis)).sum::<f64>() / l.len() as f64;
+                    let dir = a.winds[axis] as f64;
+                    let left_is_greater = if axis == 0 { dir > 0.0 } else { dir < 0.0 };
+                    let greater = left_is_greater == f.same_sense;
+                    let d = mean(&b_pts) - mean(&a.pts);
+                    let want = if greater { d.rem_euclid(per2) } else { d.rem_euclid(per2) - per2 };
+                    let shift = want - d;
+                    for p in &mut b_pts {
+                        p.uv = with_coord(p.uv, 1 - axis, coord(p.uv, 1 - axis) + shift);
+                    }
+                }
+                band(&mut synth, &a.pts, &b_pts, axis, per, a.winds[axis], &holes)?
+            }
+            1 => {
+                let a = &loops[winding[0]];
+                let dir = a.winds[axis] as f64;
+                // The face lies left of the loop when its normal is S_u × S_v (same_sense).
+                // Left of +u is +v; left of +v is −u.
+                let mean = a.pts.iter().map(|p| coord(p.uv, 1 - axis)).sum::<f64>() / a.pts.len() as f64;
+                let left_is_greater = if axis == 0 { dir > 0.0 } else { dir < 0.0 };
+                let greater = left_is_greater == f.same_sense;
+                let pole = poles
+                    .iter()
+                    .filter(|q| q.axis == 1 - axis && ((q.at > mean) == greater))
+                    .min_by(|x, y| (x.at - mean).abs().total_cmp(&(y.at - mean).abs()))
+                    .copied()
+                    .ok_or("a single loop winds around a periodic direction with no pole to close it")?;
+                let key = vertex_loops
+                    .iter()
+                    .find(|(_, p)| (*p - pole.point).length() <= pole_tol)
+                    .map(|(k, _)| *k)
+                    .unwrap_or_else(|| synth.key());
+                cap(&mut synth, &a.pts, axis, per, a.winds[axis], pole, key, &holes)?
+            }
+            _ => return Err(format!("{} loops wind around a periodic direction", winding.len())),
+        };
+        polygons.push(outer);
+        polygons.extend(holes);
+    }
+    shift_holes_into_window(&mut polygons, periods)?;
+    Ok(FaceDomain { surface: s, plane, polygons })
+}
+
+/// Rotates a winding loop to start at the point whose periodic coordinate is furthest from every
+/// hole, so that the cut starting there misses them.
+fn cut_start(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> usize {
+    let wrap = |x: f64| x.rem_euclid(per);
+    let ranges: Vec<(f64, f64)> = holes
+        .iter()
+        .map(|h| {
+            let c0 = coord(h[0].uv, axis);
+            h.iter().fold((c0, c0), |(lo, hi), p| (lo.min(coord(p.uv, axis)), hi.max(coord(p.uv, axis))))
+        })
+        .collect();
+    if ranges.is_empty() {
+        return 0;
+    }
+    let clearance = |x: f64| {
+        ranges
+            .iter()
+            .map(|&(lo, hi)| {
+                let mid = 0.5 * (lo + hi);
+                let d = (wrap(x - mid + 0.5 * per) - 0.5 * per).abs();
+                d - 0.5 * (hi - lo)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    (0..pts.len())
+        .max_by(|&i, &j| clearance(coord(pts[i].uv, axis)).total_cmp(&clearance(coord(pts[j].uv, axis))))
+        .unwrap_or(0)
+}
+
+/// The loop from index `start`, unwrapped continuously, ending with the start point again one
+/// advance later.
+fn rotated(pts: &[BPoint], start: usize, axis: usize, advance: f64) -> Vec<BPoint> {
+    let n = pts.len();
+    let mut out = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let i = (start + k) % n;
+        let mut p = pts[i];
+        let shift = if start + k >= n { advance } else { 0.0 };
+        p.uv = with_coord(p.uv, axis, coord(p.uv, axis) + shift);
+        out.push(p);
+    }
+    out
+}
+
+fn shifted(p: BPoint, axis: usize, by: f64) -> BPoint {
+    BPoint { uv: with_coord(p.uv, axis, coord(p.uv, axis) + by), ..p }
+}
+
+/// Two loops winding opposite ways around `axis` (a band) joined by a cut into one polygon.
+fn band(
+    synth: &mut Synth,
+    a: &[BPoint],
+    b: &[BPoint],
+    axis: usize,
+    per: f64,
+    winds_a: i64,
+    holes: &[Vec<BPoint>],
+) -> Result<Vec<BPoint>, String> {
+    let adv = winds_a as f64 * per;
+    let ra = rotated(a, cut_start(a, axis, per, holes), axis, adv);
+    let end_a = ra[ra.len() - 1];
+    // The point of b nearest the cut, shifted by whole periods next to a's end.
+    let target = coord(end_a.uv, axis);
+    let near = |p: &BPoint| {
+        let c = coord(p.uv, axis);
+        let k = ((target - c) / per).round();
+        (c + k * per - target).abs()
+    };
+    let j = (0..b.len()).min_by(|&i, &k| near(&b[i]).total_cmp(&near(&b[k]))).unwrap_or(0);
+    let c = coord(b[j].uv, axis);
+    let k = ((target - c) / per).round() * per;
+    let rb: Vec<BPoint> = rotated(b, j, axis, -adv).into_iter().map(|p| shifted(p, axis, k)).collect();
+    let cut = synth.cut(end_a.uv, rb[0].uv)?;
+    let mut out: Vec<BPoint> = ra;
+    out.extend(cut.iter().copied());
+    // b ends one period back, where the same cut returns, its keys in reverse.
+    out.extend(rb);
+    out.extend(cut.iter().rev().map(|p| shifted(*p, axis, -adv)));
+    Ok(out)
+}
+
+/// One loop winding around `axis` closed through the pole on the face's side (a cap).
+#[allow(clippy::too_many_arguments)]
+fn cap(
+    synth: &mut Synth,
+    a: &[BPoint],
+    axis: usize,
+    per: f64,
+    winds_a: i64,
+    pole: Pole,
+    key: Key,
+    holes: &[Vec<BPoint>],
+) -> Result<Vec<BPoint>, String> {
+    let adv = winds_a as f64 * per;
+    let ra = rotated(a, cut_start(a, axis, per, holes), axis, adv);
+    let end_a = ra[ra.len() - 1];
+    let top_end = with_coord(end_a.uv, pole.axis, pole.at);
+    let top_start = shifted(BPoint { key, p: pole.point, uv: top_end }, axis, -adv);
+    let cut = synth.cut(end_a.uv, top_end)?;
+    let mut out = ra;
+    out.extend(cut.iter().copied());
+    out.push(BPoint { key, p: pole.point, uv: top_end });
+    out.extend(synth.pole_line(top_end, top_start.uv, key, pole.point, Some(per)));
+    out.push(top_start);
+    out.extend(cut.iter().rev().map(|p| shifted(*p, axis, -adv)));
+    Ok(out)
+}
+
+/// The rectangle of a face bounded by its natural boundary.
+fn natural_boundary(synth: &mut Synth, dom: &SurfaceDomain, poles: &[Pole]) -> Result<Vec<BPoint>, String> {
+    let (u0, u1) = dom.u;
+    let (v0, v1) = dom.v;
+    if ![u0, u1, v0, v1].iter().all(|x| x.is_finite()) {
+        return Err("the face has no boundary and its surface is unbounded".into());
+    }
+    let is_pole = |axis: usize, at: f64| poles.iter().find(|p| p.axis == axis && (p.at - at).abs() <= 1e-12).copied();
+    // Corners c00 c10 c11 c01, merged by periodicity and by collapsed sides.
+    let mut corner = [0usize, 1, 2, 3];
+    let union = |corner: &mut [usize; 4], a: usize, b: usize| {
+        let (ra, rb) = (corner[a], corner[b]);
+        for c in corner.iter_mut() {
+            if *c == rb {
+                *c = ra;
+            }
+        }
+    };
+    if dom.u_period.is_some() {
+        union(&mut corner, 0, 1);
+        union(&mut corner, 3, 2);
+    }
+    if dom.v_period.is_some() {
+        union(&mut corner, 0, 3);
+        union(&mut corner, 1, 2);
+    }
+    let sides_pole = [is_pole(1, v0), is_pole(0, u1), is_pole(1, v1), is_pole(0, u0)];
+    let ends = [(0, 1), (1, 2), (2, 3), (3, 0)];
+    for (s, &(a, b)) in ends.iter().enumerate() {
+        if sides_pole[s].is_some() {
+            union(&mut corner, a, b);
+        }
+    }
+    let uv = [(u0, v0), (u1, v0), (u1, v1), (u0, v1)];
+    let mut corner_keys: [Option<Key>; 4] = [None; 4];
+    let mut ck = |synth: &mut Synth, i: usize| -> Key {
+        let r = corner[i];
+        *corner_keys[r].get_or_insert_with(|| synth.key())
+    };
+    let mut out: Vec<BPoint> = Vec::new();
+    // Bottom and left are made; right copies left and top copies bottom when periodic.
+    let bottom = synth.split(uv[0], uv[1])?;
+    let left = synth.split(uv[3], uv[0])?;
+    let bottom_keys: Vec<Key> = bottom.iter().map(|_| synth.key()).collect();
+    let left_keys: Vec<Key> = left.iter().map(|_| synth.key()).collect();
+    for s in 0..4 {
+        let (a, b) = ends[s];
+        let ka = ck(synth, a);
+        let pa = synth.point(uv[a])?.point;
+        out.push(BPoint { key: ka, p: pa, uv: uv[a] });
+        let (ts, keys): (Vec<f64>, Vec<Key>) = match s {
+            0 => (bottom.clone(), bottom_keys.clone()),
+            3 => (left.clone(), left_keys.clone()),
+            1 if dom.u_period.is_some() => {
+                (left.iter().rev().map(|t| 1.0 - t).collect(), left_keys.iter().rev().copied().collect())
+            }
+            2 if dom.v_period.is_some() => {
+                (bottom.iter().rev().map(|t| 1.0 - t).collect(), bottom_keys.iter().rev().copied().collect())
+            }
+            _ => {
+                let ts = synth.split(uv[a], uv[b])?;
+                let keys = ts.iter().map(|_| synth.key()).collect();
+                (ts, keys)
+            }
+        };
+        for (t, k) in ts.into_iter().zip(keys) {
+            let q = (uv[a].0 + (uv[b].0 - uv[a].0) * t, uv[a].1 + (uv[b].1 - uv[a].1) * t);
+            let (key, p) = match sides_pole[s] {
+                Some(pole) => (ka, pole.point),
+                None => (k, synth.point(q)?.point),
+            };
+            out.push(BPoint { key, p, uv: q });
+        }
+    }
+    Ok(out)
+}
+
+/// Holes moved by whole periods into the outer polygon's window. A hole that straddles the
+/// window's edge (a hole across a seam edge of the file) cannot be represented without splitting.
+fn shift_holes_into_window(polygons: &mut [Vec<BPoint>], periods: [Option<f64>; 2]) -> Result<(), String> {
+    if polygons.len() < 2 {
+        return Ok(());
+    }
+    let area = |l: &[BPoint]| {
+        let n = l.len();
+        (0..n).map(|i| l[i].uv.0 * l[(i + 1) % n].uv.1 - l[(i + 1) % n].uv.0 * l[i].uv.1).sum::<f64>().abs()
+    };
+    let outer = (0..polygons.len()).max_by(|&a, &b| area(&polygons[a]).total_cmp(&area(&polygons[b]))).unwrap_or(0);
+    for axis in 0..2 {
+        let Some(per) = periods[axis] else { continue };
+        let range = |l: &[BPoint]| {
+            l.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(coord(p.uv, axis)), hi.max(coord(p.uv, axis)))
+            })
+        };
+        let (lo, hi) = range(&polygons[outer]);
+        for (i, l) in polygons.iter_mut().enumerate() {
+            if i == outer {
+                continue;
+            }
+            let (a, b) = range(l);
+            let mid = 0.5 * (a + b);
+            let k = if mid < lo {
+                ((lo - mid) / per).ceil()
+            } else if mid > hi {
+                -((mid - hi) / per).ceil()
+            } else {
+                0.0
+            };
+            if k != 0.0 {
+                for p in l.iter_mut() {
+                    p.uv = with_coord(p.uv, axis, coord(p.uv, axis) + k * per);
+                }
+            }
+            let (a, b) = range(l);
+            if a < lo || b > hi {
+                return Err("a hole crosses the periodic seam: not meshed yet".into());
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,415 @@
+//! Triangulating one face: spade's constrained Delaunay triangulation of the face's (u,v)
+//! polygons, scaled by the surface metric so that triangles are well shaped in 3D, refined until
+//! every triangle is within the chord, the angle and the longest edge of the exact surface.
+//!
+//! A face is meshed on its own, without touching any other face, so faces mesh in parallel; the
+//! weld keys of its vertices say which vertices it shares with its neighbours.
+
+use crate::edge_sampler::{EdgeBounds, EdgePolyline};
+use crate::face_domain::{face_domain, BPoint, Key};
+use nurbs::{FaceId, Model, Vec3};
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+use std::collections::{HashMap, HashSet, VecDeque};
+
+/// The mesh of one face, oriented by the face's own sense (not yet by a shell's use of it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct FaceMesh {
+    /// Weld key of each vertex.
+    pub keys: Vec<Key>,
+    /// Positions on the exact surface (model units).
+    pub positions: Vec<Vec3>,
+    /// Unit surface normals on the face's outward side.
+    pub normals: Vec<Vec3>,
+    /// Surface parameters of each vertex (the first copy for seam and pole vertices).
+    pub uvs: Vec<(f64, f64)>,
+    /// Triangles, counter-clockwise seen from the face's outward side.
+    pub triangles: Vec<[u32; 3]>,
+    /// Largest distance measured between a triangle (centroid and edge midpoints) and the surface
+    /// at the same parameters (model units).
+    pub max_error: f64,
+}
+
+type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+type InnerFace = spade::handles::FixedFaceHandle<spade::handles::InnerTag>;
+
+/// The triangles inside the face's loops, found topologically: a flood fill from the convex
+/// hull that toggles inside/outside on crossing a constraint (boundary) edge. No floating-point
+/// point-in-polygon test, so slivers along the boundary are classified exactly.
+fn inside_faces(cdt: &Cdt) -> HashSet<InnerFace> {
+    let mut seen: HashSet<InnerFace> = HashSet::new();
+    let mut inside: HashSet<InnerFace> = HashSet::new();
+    let mut queue: VecDeque<(InnerFace, bool)> = VecDeque::new();
+    for e in cdt.convex_hull() {
+        // `convex_hull` edges have the outer face on their left; the inner face is across.
+        if let Some(f) = e.rev().face().as_inner() {
+            let fixed = f.fix();
+            if seen.insert(fixed) {
+                queue.push_back((fixed, cdt.is_constraint_edge(e.as_undirected().fix())));
+            }
+        }
+    }
+    while let Some((f, is_in)) = queue.pop_front() {
+        if is_in {
+            inside.insert(f);
+        }
+        for e in cdt.face(f).adjacent_edges() {
+            if let Some(n) = e.rev().face().as_inner() {
+                let fixed = n.fix();
+                if seen.insert(fixed) {
+                    queue.push_back((fixed, is_in ^ cdt.is_constraint_edge(e.as_undirected().fix())));
+                }
+            }
+        }
+    }
+    inside
+}
+
+/// Whether the face normal is −S_u×S_v according to its outer polygon (the largest in (u,v)):
+/// polygons keep the face on their left for S_u×S_v. `None` for a degenerate polygon.
+fn polygons_say_reversed(polygons: &[Vec<BPoint>]) -> Option<bool> {
+    let area = |l: &[BPoint]| {
+        let n = l.len();
+        (0..n).map(|i| (l[i].uv.0 * l[(i + 1) % n].uv.1 - l[(i + 1) % n].uv.0 * l[i].uv.1) * 0.5).sum::<f64>()
+    };
+    let a = polygons.iter().map(|l| area(l)).max_by(|x, y| x.abs().total_cmp(&y.abs()))?;
+    if a == 0.0 || !a.is_finite() {
+        return None;
+    }
+    Some(a < 0.0)
+}
+
+/// Longest-to-shortest ratio allowed between the sample spacings the curvature asks for in u and
+/// in v (a straight direction, like a cylinder's axis, asks for none).
+const MAX_ASPECT: f64 = 1000.0;
+
+/// The scale of the (u,v) plane for the triangulation. Each direction gets its mean metric
+/// length (|S_u|, |S_v|) divided by the spacing its largest normal curvature needs for the chord
+/// (√(8·chord/κ)) and the angle (angle/κ), so that a Delaunay triangulation of the scaled plane
+/// is well shaped relative to what the surface needs: long along a cylinder's axis or a fillet,
+/// round on a sphere. The result is normalised to keep the finer direction in model units.
+fn metric(
+    polygons: &[Vec<BPoint>],
+    bounds: &EdgeBounds,
+    eval: &dyn Fn(f64, f64) -> Result<nurbs::SurfacePoint, String>,
+) -> Result<(f64, f64), String> {
+    let (mut lu, mut lv, mut n) = (0.0, 0.0, 0.0);
+    let (mut ku, mut kv) = (0.0f64, 0.0f64);
+    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
+    let mut sample = |sp: &nurbs::SurfacePoint, count: bool| {
+        let (a, b) = (sp.du.length(), sp.dv.length());
+        if count {
+            lu += a;
+            lv += b;
+            n += 1.0;
+        }
+        if a > 0.0 {
+            ku = ku.max(sp.duu.dot(sp.normal).abs() / (a * a));
+        }
+        if b > 0.0 {
+            kv = kv.max(sp.dvv.dot(sp.normal).abs() / (b * b));
+        }
+    };
+    for l in polygons {
+        for p in l {
+            sample(&eval(p.uv.0, p.uv.1)?, true);
+            lo = (lo.0.min(p.uv.0), lo.1.min(p.uv.1));
+            hi = (hi.0.max(p.uv.0), hi.1.max(p.uv.1));
+        }
+    }
+    // The curvature inside the face, on a grid over its (u,v) box.
+    const GRID: usize = 6;
+    for i in 0..=GRID {
+        for j in 0..=GRID {
+            let u = lo.0 + (hi.0 - lo.0) * i as f64 / GRID as f64;
+            let v = lo.1 + (hi.1 - lo.1) * j as f64 / GRID as f64;
+            if let Ok(sp) = eval(u, v) {
+                sample(&sp, false);
+            }
+        }
+    }
+    if !(lu > 0.0 && lv > 0.0) {
+        return Ok((1.0, 1.0));
+    }
+    let (lu, lv) = (lu / n, lv / n);
+    let spacing = |k: f64| if k > 0.0 { (8.0 * bounds.chord / k).sqrt().min(bounds.angle / k) } else { f64::INFINITY };
+    let (mut hu, mut hv) = (spacing(ku), spacing(kv));
+    if !hu.is_finite() && !hv.is_finite() {
+        return Ok((lu, lv));
+    }
+    hu = hu.min(hv * MAX_ASPECT);
+    hv = hv.min(hu * MAX_ASPECT);
+    let h = hu.min(hv);
+    Ok((lu * h / hu, lv * h / hv))
+}
+
+/// Most refinement points one face may receive (a guard against runaway refinement).
+const MAX_FACE_POINTS: usize = 200_000;
+/// Refinement passes (each inserts a point into every triangle still out of bounds).
+const MAX_PASSES: usize = 48;
+
+/// The vertices of a triangulation: weld key, 3D position, the surface point at its (u,v), and
+/// cached unit normal. A boundary point lies on its edge curve, which may sit off the surface by
+/// the file's tolerance; the flatness of a triangle is measured against the surface points at its
+/// corners' (u,v), so that such a gap cannot drive the refinement forever.
+struct Verts {
+    key: HashMap<usize, Key>,
+    pos: HashMap<usize, Vec3>,
+    spos: HashMap<usize, Vec3>,
+    normal: HashMap<usize, Vec3>,
+}
+
+fn angle(a: Vec3, b: Vec3) -> f64 {
+    a.cross(b).length().atan2(a.dot(b))
+}
+
+/// Triangulates one face. Planar faces get no interior points; other faces are refined by
+/// inserting triangle centroids until each triangle's centroid and edge midpoints lie within the
+/// chord of the exact surface, the normals at its corners within the angle, and its edges within
+/// the longest edge.
+pub(crate) fn mesh_face(
+    model: &Model,
+    face: FaceId,
+    polylines: &[Option<EdgePolyline>],
+    bounds: &EdgeBounds,
+    scale: f64,
+) -> Result<FaceMesh, String> {
+    let f = &model.topology.faces[face.index()];
+    let geo = &model.geometry;
+    let domain = face_domain(model, face, polylines, bounds, scale)?;
+    let s = domain.surface;
+    let polygons = &domain.polygons;
+    let eval = |u: f64, v: f64| geo.surface_point(s, u, v).map_err(|e| e.to_string());
+    let (su, sv) = if domain.plane.is_some() { (1.0, 1.0) } else { metric(polygons, bounds, &eval)? };
+    let scaled = |(u, v): (f64, f64)| Point2::new(u * su, v * sv);
+    let unscale = |p: Point2<f64>| (p.x / su, p.y / sv);
+    let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
+    let mut verts = Verts { key: HashMap::new(), pos: HashMap::new(), spos: HashMap::new(), normal: HashMap::new() };
+    for l in polygons {
+        let mut handles = Vec::with_capacity(l.len());
+        for bp in l {
+            let h = cdt.insert(scaled(bp.uv)).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
+            if let Some(old) = verts.key.insert(h.index(), bp.key) {
+                if old != bp.key {
+                    return Err("two boundary points coincide in the parameter plane".into());
+                }
+            }
+            verts.pos.insert(h.index(), bp.p);
+            let sp = if domain.plane.is_some() { bp.p } else { eval(bp.uv.0, bp.uv.1)?.point };
+            verts.spos.insert(h.index(), sp);
+            handles.push(h);
+        }
+        for i in 0..handles.len() {
+            let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
+            if a == b {
+                continue;
+            }
+            if !cdt.can_add_constraint(a, b) {
+                return Err("boundary segments cross in the parameter plane".into());
+            }
+            cdt.add_constraint(a, b);
+        }
+    }
+    let normal_at = |verts: &mut Verts, i: usize, q: Point2<f64>| -> Result<Vec3, String> {
+        if let Some(n) = verts.normal.get(&i) {
+            return Ok(*n);
+        }
+        let (u, v) = unscale(q);
+        let n = eval(u, v)?.normal;
+        verts.normal.insert(i, n);
+        Ok(n)
+    };
+    // How far a triangle is from the surface: each edge's midpoint and the centroid against the
+    // surface at the same parameters.
+    let sags = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<([f64; 3], f64), String> {
+        let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
+        let (cu, cv) = unscale(c);
+        let centre = (eval(cu, cv)?.point - (p3[0] + p3[1] + p3[2]) / 3.0).length();
+        let mut edges = [0.0; 3];
+        for k in 0..3 {
+            let m = Point2::new(0.5 * (q[k].x + q[(k + 1) % 3].x), 0.5 * (q[k].y + q[(k + 1) % 3].y));
+            let (mu, mv) = unscale(m);
+            edges[k] = (eval(mu, mv)?.point - (p3[k] + p3[(k + 1) % 3]) * 0.5).length();
+        }
+        Ok((edges, centre))
+    };
+    let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<f64, String> {
+        let (e, c) = sags(q, p3)?;
+        Ok(e.iter().fold(c, |a, b| a.max(*b)))
+    };
+    if domain.plane.is_none() {
+        let mut added = 0usize;
+        for _ in 0..MAX_PASSES {
+            let mut todo: Vec<Point2<f64>> = Vec::new();
+            let inner = inside_faces(&cdt);
+            for tri in cdt.inner_faces() {
+                if !inner.contains(&tri.fix()) {
+                    continue;
+                }
+                let vs = tri.vertices();
+                // A triangle with two corners on one pole is dropped at the end: not refined.
+                let ks = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()));
+                if ks[0] == ks[1] || ks[1] == ks[2] || ks[0] == ks[2] {
+                    continue;
+                }
+                let q = [vs[0].position(), vs[1].position(), vs[2].position()];
+                let p3 = [0, 1, 2].map(|k| verts.pos[&vs[k].fix().index()]);
+                let s3 = [0, 1, 2].map(|k| verts.spos[&vs[k].fix().index()]);
+                let (sags, centre) = sags(&q, &s3)?;
+                let mut ns = [Vec3::ZERO; 3];
+                for k in 0..3 {
+                    ns[k] = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
+                }
+                // Each edge's excess over the bounds (> 1 is out of bounds): its midpoint's
+                // distance to the surface, the turn of the normal along it, its length.
+                let excess: [f64; 3] = [0, 1, 2].map(|k| {
+                    let j = (k + 1) % 3;
+                    let mut x = (sags[k] / bounds.chord).max(angle(ns[k], ns[j]) / bounds.angle);
+                    if let Some(m) = bounds.max_edge {
+                        x = x.max((p3[k] - p3[j]).length() / m);
+                    }
+                    x
+                });
+                let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
+                let centre_excess = centre / bounds.chord;
+                if excess[k] <= 1.0 && centre_excess <= 1.0 {
+                    continue;
+                }
+                // Split the edge that is furthest out of bounds at its midpoint: this follows the
+                // curvature (a thin cylinder is split around, not along) and cannot breed the
+                // slivers that centroids do. A boundary edge is never split (that would leave a
+                // T-junction with the neighbouring face), and an interior error is met at the
+                // centroid.
+                let (a, b) = (q[k], q[(k + 1) % 3]);
+                let edge = tri.adjacent_edges().into_iter().find(|e| {
+                    let (f, t) = (e.from().position(), e.to().position());
+                    (f == a && t == b) || (f == b && t == a)
+                });
+                let splittable = edge.is_some_and(|e| !cdt.is_constraint_edge(e.as_undirected().fix()));
+                if splittable && excess[k] >= centre_excess {
+                    todo.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
+                } else {
+                    todo.push(Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0));
+                }
+            }
+            if todo.is_empty() {
+                break;
+            }
+            for c in todo {
+                if added >= MAX_FACE_POINTS {
+                    return Err(format!("refinement needs more than {MAX_FACE_POINTS} points"));
+                }
+                // A point on a constraint edge would split the boundary (a T-junction with the
+                // neighbouring face): such a point is not inserted.
+                if let spade::PositionInTriangulation::OnEdge(e) = cdt.locate(c) {
+                    if cdt.is_constraint_edge(e.as_undirected()) {
+                        continue;
+                    }
+                }
+                let (u, v) = unscale(c);
+                let sp = eval(u, v)?;
+                let h = cdt.insert(c).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
+                if !verts.key.contains_key(&h.index()) {
+                    verts.pos.insert(h.index(), sp.point);
+                    verts.spos.insert(h.index(), sp.point);
+                    verts.normal.insert(h.index(), sp.normal);
+                    verts.key.insert(h.index(), Key::FacePoint(face, h.index() as u32));
+                    added += 1;
+                }
+            }
+        }
+    }
+    // The boundary must come out as it went in: every segment one constraint edge.
+    let segments: usize =
+        polygons.iter().map(|l| (0..l.len()).filter(|&i| l[i].uv != l[(i + 1) % l.len()].uv).count()).sum();
+    if cdt.num_constraints() != segments {
+        return Err(format!(
+            "the triangulation split the boundary ({} constraints for {segments} segments)",
+            cdt.num_constraints()
+        ));
+    }
+    // The face's outward side. ISO 10303-42 puts the face on the left of its loops seen from
+    // the face normal, so the outer polygon running counter-clockwise in (u,v) means the normal
+    // is S_u × S_v. Valid files agree with `same_sense`; where a file does not (an ASCON export),
+    // the loops win, because they are what the neighbouring faces share.
+    let reverse = polygons_say_reversed(polygons).unwrap_or(!f.same_sense);
+    let mut out = FaceMesh::default();
+    let mut local: HashMap<Key, u32> = HashMap::new();
+    let inner = inside_faces(&cdt);
+    for tri in cdt.inner_faces() {
+        if !inner.contains(&tri.fix()) {
+            continue;
+        }
+        let vs = tri.vertices();
+        let q = [vs[0].position(), vs[1].position(), vs[2].position()];
+        let keys = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()).copied());
+        let [Some(k0), Some(k1), Some(k2)] = keys else { return Err("unkeyed triangulation vertex".into()) };
+        // A triangle with two corners on one pole (or one key) is a segment in 3D: dropped.
+        if k0 == k1 || k1 == k2 || k0 == k2 {
+            continue;
+        }
+        let p3 = [0, 1, 2].map(|k| verts.pos[&vs[k].fix().index()]);
+        if domain.plane.is_none() {
+            let s3 = [0, 1, 2].map(|k| verts.spos[&vs[k].fix().index()]);
+            out.max_error = out.max_error.max(deviation(&q, &s3)?);
+        }
+        let mut ids = [0u32; 3];
+        for k in 0..3 {
+            let key = [k0, k1, k2][k];
+            let next = out.keys.len() as u32;
+            let id = *local.entry(key).or_insert(next);
+            if id == next {
+                let n = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
+                out.keys.push(key);
+                out.positions.push(p3[k]);
+                out.normals.push(if reverse { -n } else { n });
+                out.uvs.push(unscale(q[k]));
+            }
+            ids[k] = id;
+        }
+        if reverse {
+            ids.swap(1, 2);
+        }
+        out.triangles.push(ids);
+    }
+    if out.triangles.is_empty() {
+        return Err("the face produced no triangle".into());
+    }
+    self_check(polygons, &local, &out.triangles)?;
+    Ok(out)
+}
+
+/// Self-check of a face's triangulation in welded (key) space: a boundary segment is used by as
+/// many triangles as the polygons traverse it (twice for a seam or a cut), every other edge by
+/// exactly two. Anything else (a doubly periodic face glued wrongly, a missing sliver) is an
+/// error for this face rather than a hole in the shell.
+fn self_check(polygons: &[Vec<BPoint>], local: &HashMap<Key, u32>, triangles: &[[u32; 3]]) -> Result<(), String> {
+    let mut expected: HashMap<(u32, u32), i64> = HashMap::new();
+    for l in polygons {
+        for i in 0..l.len() {
+            let (a, b) = (l[i].key, l[(i + 1) % l.len()].key);
+            if a == b {
+                continue; // along a pole
+            }
+            if let (Some(&a), Some(&b)) = (local.get(&a), local.get(&b)) {
+                *expected.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+    }
+    let mut used: HashMap<(u32, u32), i64> = HashMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *used.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    for (e, n) in &used {
+        let want = expected.get(e).copied().unwrap_or(2);
+        if *n != want {
+            return Err(format!("the triangulation uses an edge {n} times instead of {want}"));
+        }
+    }
+    if expected.keys().any(|e| !used.contains_key(e)) {
+        return Err("a boundary segment is not covered by a triangle".into());
+    }
+    Ok(())
+}

@@ -1,0 +1,269 @@
+//! Meshing a whole model, or some of its parts: edges first (once each, in parallel), then every
+//! face in parallel, then one welded mesh per shape item.
+
+use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
+use crate::face_mesh::FaceMesh;
+use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
+use crate::{MeshError, MeshOptions};
+use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// The mesh of one shape item of a part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ItemMesh {
+    /// Index into the part's `items`.
+    pub item: usize,
+    /// What was meshed.
+    pub kind: ShapeKind,
+    /// True for a closed shell or a solid: the welded mesh is meant to be a closed 2-manifold.
+    pub closed: bool,
+    /// The mesh, in the part's coordinates before the item's own placement.
+    pub mesh: ShellMesh,
+}
+
+/// The meshes of one part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartMesh {
+    /// The part.
+    pub part: PartId,
+    /// The options it was meshed with.
+    pub options: MeshOptions,
+    /// The absolute chord used (model units).
+    pub chord: f64,
+    /// One mesh per shape item, in item order (invisible items included).
+    pub items: Vec<ItemMesh>,
+}
+
+impl PartMesh {
+    /// Triangles over all items.
+    pub fn triangle_count(&self) -> usize {
+        self.items.iter().map(|i| i.mesh.triangles.len()).sum()
+    }
+    /// Faces that failed, over all items.
+    pub fn failures(&self) -> impl Iterator<Item = &(FaceId, MeshError)> {
+        self.items.iter().flat_map(|i| i.mesh.failures.iter())
+    }
+    /// Largest deviation measured between a triangle and its exact surface (model units).
+    pub fn max_error(&self) -> f64 {
+        self.items.iter().map(|i| i.mesh.max_error).fold(0.0, f64::max)
+    }
+}
+
+/// Seconds spent per phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MeshTimings {
+    /// Edge discretisation.
+    pub edges_s: f64,
+    /// Face triangulation and refinement.
+    pub faces_s: f64,
+    /// Welding and normals.
+    pub weld_s: f64,
+}
+
+/// The meshes of a model.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelMesh {
+    /// One entry per meshed part, in part order.
+    pub parts: Vec<PartMesh>,
+    /// Edges that could not be discretised (the faces using them fail too).
+    pub edge_failures: Vec<MeshError>,
+    /// Time per phase.
+    pub timings: MeshTimings,
+    /// The slowest faces to mesh (at most [`SLOWEST_KEPT`]), slowest first, with seconds.
+    pub slowest_faces: Vec<(FaceId, f64)>,
+}
+
+/// How many of the slowest faces [`ModelMesh::slowest_faces`] keeps.
+pub const SLOWEST_KEPT: usize = 10;
+
+/// Progress of [`mesh_parts`]: faces done out of all faces to mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshProgress {
+    /// Faces meshed so far.
+    pub done: usize,
+    /// Faces to mesh.
+    pub total: usize,
+}
+
+/// The faces of a shape item with whether the item uses each reversed.
+fn item_faces(model: &Model, kind: ShapeKind) -> (Vec<(FaceId, bool)>, bool) {
+    let topo = &model.topology;
+    let shell = |s: nurbs::ShellId, flip: bool| -> Vec<(FaceId, bool)> {
+        topo.shell_faces(s).iter().map(|sf| (sf.face, !sf.orientation ^ flip)).collect()
+    };
+    match kind {
+        ShapeKind::Solid(so) => {
+            let so = &topo.solids[so.index()];
+            let mut f = shell(so.outer, false);
+            // A void's faces point into the void, away from the material.
+            for v in &so.voids {
+                f.extend(shell(*v, true));
+            }
+            (f, topo.shells[so.outer.index()].is_closed)
+        }
+        ShapeKind::Shell(s) => (shell(s, false), topo.shells[s.index()].is_closed),
+        ShapeKind::Face(f) => (vec![(f, false)], false),
+        ShapeKind::Mesh(_) => (Vec::new(), false),
+    }
+}
+
+/// The finer of two bounds, field by field.
+fn finer(a: EdgeBounds, b: EdgeBounds) -> EdgeBounds {
+    EdgeBounds {
+        chord: a.chord.min(b.chord),
+        angle: a.angle.min(b.angle),
+        max_edge: match (a.max_edge, b.max_edge) {
+            (Some(x), Some(y)) => Some(x.min(y)),
+            (x, y) => x.or(y),
+        },
+    }
+}
+
+/// Meshes the whole model with one set of options. See [`mesh_parts`].
+pub fn mesh_model(model: &Model, options: &MeshOptions) -> Result<ModelMesh, MeshError> {
+    let parts: Vec<PartId> = (0..model.parts.len()).map(PartId::from_index).collect();
+    mesh_parts(model, &parts, &|_| *options, &|_| {})
+}
+
+/// Meshes the given parts, each with its own options (`options_of`), reporting progress. A
+/// relative chord is taken of each part's bounding-box diagonal. Edges are discretised once,
+/// to the finest bounds of the parts using them; faces mesh in parallel, and a face that fails
+/// is reported in its item's mesh without stopping the others. Output is the same whatever the
+/// number of threads.
+pub fn mesh_parts(
+    model: &Model,
+    parts: &[PartId],
+    options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
+    progress: &(dyn Fn(MeshProgress) + Sync),
+) -> Result<ModelMesh, MeshError> {
+    let topo = &model.topology;
+    // Bounds per part, then per face and per edge (the finest of the parts using them).
+    let mut plan: Vec<(PartId, MeshOptions, EdgeBounds, f64)> = Vec::with_capacity(parts.len());
+    for &p in parts {
+        let o = options_of(p);
+        o.validate()?;
+        let diag = model.part_stats(p).bbox.diagonal();
+        let diag = if diag.is_finite() && diag > 0.0 { diag } else { model.model_bbox().diagonal().max(1.0) };
+        let chord = o.absolute_chord(diag);
+        plan.push((p, o, EdgeBounds { chord, angle: o.angle, max_edge: o.max_edge }, diag));
+    }
+    let mut face_bounds: BTreeMap<FaceId, (EdgeBounds, f64)> = BTreeMap::new();
+    for (p, _, b, diag) in &plan {
+        for item in &model.parts[p.index()].items {
+            for (f, _) in item_faces(model, item.kind).0 {
+                let e = face_bounds.entry(f).or_insert((*b, *diag));
+                e.0 = finer(e.0, *b);
+                e.1 = e.1.max(*diag);
+            }
+        }
+    }
+    let mut edge_bounds: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
+    for (f, (b, _)) in &face_bounds {
+        for bound in &topo.faces[f.index()].bounds {
+            if let Loop::Edges(es) = &bound.lp {
+                for oe in es {
+                    let e = edge_bounds.entry(oe.edge).or_insert(*b);
+                    *e = finer(*e, *b);
+                }
+            }
+        }
+    }
+    let t0 = Instant::now();
+    let edges: Vec<(EdgeId, EdgeBounds)> = edge_bounds.into_iter().collect();
+    let results: Vec<Result<EdgePolyline, MeshError>> =
+        edges.par_iter().map(|(e, b)| discretize_edge(model, *e, b)).collect();
+    let mut polylines: Vec<Option<EdgePolyline>> = vec![None; topo.edges.len()];
+    let mut out = ModelMesh::default();
+    for r in results {
+        match r {
+            Ok(p) => {
+                let i = p.edge.index();
+                polylines[i] = Some(p);
+            }
+            Err(e) => out.edge_failures.push(e),
+        }
+    }
+    out.timings.edges_s = t0.elapsed().as_secs_f64();
+
+    let t1 = Instant::now();
+    let faces: Vec<(FaceId, (EdgeBounds, f64))> = face_bounds.into_iter().collect();
+    let total = faces.len();
+    let done = AtomicUsize::new(0);
+    let step = (total / 200).max(1);
+    let meshed: Vec<(Result<FaceMesh, MeshError>, f64)> = faces
+        .par_iter()
+        .map(|(f, (b, scale))| {
+            let t = Instant::now();
+            let r = mesh_face_isolated(model, *f, &polylines, b, *scale);
+            let r = (r, t.elapsed().as_secs_f64());
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if d % step == 0 || d == total {
+                progress(MeshProgress { done: d, total });
+            }
+            r
+        })
+        .collect();
+    let by_face: BTreeMap<FaceId, &Result<FaceMesh, MeshError>> =
+        faces.iter().map(|(f, _)| *f).zip(meshed.iter().map(|(r, _)| r)).collect();
+    let mut slow: Vec<(FaceId, f64)> = faces.iter().map(|(f, _)| *f).zip(meshed.iter().map(|(_, t)| *t)).collect();
+    slow.sort_by(|a, b| b.1.total_cmp(&a.1));
+    slow.truncate(SLOWEST_KEPT);
+    out.slowest_faces = slow;
+    out.timings.faces_s = t1.elapsed().as_secs_f64();
+
+    let t2 = Instant::now();
+    out.parts = plan
+        .par_iter()
+        .map(|(p, o, b, _)| {
+            let part = &model.parts[p.index()];
+            let items = part
+                .items
+                .iter()
+                .enumerate()
+                .map(|(i, item)| {
+                    let (fs, closed) = item_faces(model, item.kind);
+                    let mesh = match item.kind {
+                        ShapeKind::Mesh(m) => {
+                            let tm = &topo.meshes[m.index()];
+                            let mut sm = crease_normals(&tm.positions, &tm.triangles, o.crease_angle);
+                            if tm.normals.len() == tm.positions.len() {
+                                // The file's own normals, where it gives one per vertex.
+                                for (n, w) in sm.normals.iter_mut().zip(&sm.welded) {
+                                    if let Some(u) = tm.normals[*w as usize].try_normalize() {
+                                        *n = u;
+                                    }
+                                }
+                            }
+                            sm
+                        }
+                        _ => {
+                            let mut ok = Vec::with_capacity(fs.len());
+                            let mut failures = Vec::new();
+                            for (f, flip) in &fs {
+                                match by_face.get(f) {
+                                    Some(Ok(m)) => ok.push((*f, *flip, m)),
+                                    Some(Err(e)) => failures.push((*f, e.clone())),
+                                    None => {}
+                                }
+                            }
+                            let mut sm = weld(&ok, o.crease_angle);
+                            sm.failures = failures;
+                            if let ShapeKind::Shell(s) = item.kind {
+                                sm.shell = Some(s);
+                            }
+                            sm
+                        }
+                    };
+                    let closed = closed || matches!(item.kind, ShapeKind::Mesh(m) if topo.meshes[m.index()].is_solid);
+                    ItemMesh { item: i, kind: item.kind, closed, mesh }
+                })
+                .collect();
+            PartMesh { part: *p, options: *o, chord: b.chord, items }
+        })
+        .collect();
+    out.timings.weld_s = t2.elapsed().as_secs_f64();
+    Ok(out)
+}
