@@ -55,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         if dt > slow {
-            for (f, t) in mesh.slowest_faces.iter().take(3) {
+            for (f, t) in mesh.slowest_faces.iter().take(6) {
                 let face = &m.topology.faces[f.index()];
                 let st = face.surface.map_or("-", |s| m.geometry.surfaces[s.index()].type_name());
                 let tris: usize = mesh

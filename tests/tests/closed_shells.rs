@@ -1,12 +1,20 @@
-//! Every closed shell of the corpus and fixtures whose faces all mesh so far is a closed,
-//! consistently oriented 2-manifold, and its curved triangles lie within the chord of the exact
-//! surface (centroids inverted onto the face's surface). Faces not meshed yet are counted by
-//! reason, so progress shows.
+//! Every corpus file and fixture goes through the whole mesher (`mesh_model`, faces in parallel)
+//! and the GLB writer. Every solid or closed shell whose faces all mesh must come out a closed,
+//! consistently oriented 2-manifold with positive volume (voids negative), its curved triangles
+//! within the chord of the exact surface (centroids inverted onto the face's surface), and the
+//! GLB must be well formed, in metres, with one node per instance. Where the Khronos validator is
+//! installed (`gltf-validate` on PATH, from ../shared/tools), every GLB must have 0 errors and
+//! 0 warnings. Faces not meshed are counted by reason, so progress shows.
 
 use cadto3d_tests::{closure, corpus_dir, fixtures_dir, step_files};
-use mesher::{discretize_edges, mesh_shell, EdgeBounds, MeshOptions};
-use nurbs::{InversionOptions, ShellId};
+use mesher::{mesh_model, MeshOptions};
+use nurbs::{InversionOptions, ShapeKind};
 use std::collections::{BTreeMap, HashMap};
+
+fn validator() -> Option<std::path::PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path).map(|d| d.join("gltf-validate")).find(|p| p.is_file())
+}
 
 #[test]
 fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<dyn std::error::Error>> {
@@ -15,7 +23,11 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
         eprintln!("skipped: neither CADTO3D_CORPUS nor CADTO3D_FIXTURES is set");
         return Ok(());
     }
+    let validate = validator();
+    let scratch = std::env::temp_dir().join(format!("cadto3d-closed-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch)?;
     let (mut total, mut complete, mut faces, mut faces_ok, mut triangles) = (0usize, 0usize, 0usize, 0usize, 0usize);
+    let (mut glbs, mut validated) = (0usize, 0usize);
     let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
     let mut worst: f64 = 0.0;
     let mut open_in_file = 0usize;
@@ -24,72 +36,97 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
             let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let Ok(read) = step_parser::read(&std::fs::read(&path)?) else { continue };
             let m = &read.model;
-            let opts = MeshOptions::default();
-            let edges = discretize_edges(m, &opts)?;
-            let bounds = EdgeBounds { chord: edges.chord, angle: opts.angle, max_edge: None };
-            let voids: Vec<ShellId> = m.topology.solids.iter().flat_map(|so| so.voids.iter().copied()).collect();
-            for si in 0..m.topology.shells.len() {
-                let s = ShellId::from_index(si);
-                let sh = &m.topology.shells[si];
-                if !sh.is_closed || sh.faces.is_empty() {
-                    continue;
-                }
-                // The file's own topology must be closed (every edge used by two face loops); a
-                // CLOSED_SHELL that is not (occt_bug28414) cannot mesh closed.
-                let mut edge_uses: HashMap<usize, usize> = HashMap::new();
-                for f in &sh.faces {
-                    for b in &m.topology.faces[f.face.index()].bounds {
-                        if let nurbs::Loop::Edges(es) = &b.lp {
-                            for e in es {
-                                *edge_uses.entry(e.edge.index()).or_default() += 1;
+            let mesh = mesh_model(m, &MeshOptions::default())?;
+            for pm in &mesh.parts {
+                for item in &pm.items {
+                    let shells: Vec<nurbs::ShellId> = match item.kind {
+                        ShapeKind::Solid(s) => {
+                            let so = &m.topology.solids[s.index()];
+                            std::iter::once(so.outer).chain(so.voids.iter().copied()).collect()
+                        }
+                        ShapeKind::Shell(s) => vec![s],
+                        _ => continue,
+                    };
+                    if !item.closed || shells.iter().any(|s| m.topology.shells[s.index()].faces.is_empty()) {
+                        continue;
+                    }
+                    // The file's own topology must be closed (every edge used by two face loops);
+                    // a CLOSED_SHELL that is not (occt_bug28414) cannot mesh closed.
+                    let mut edge_uses: HashMap<usize, usize> = HashMap::new();
+                    let mut n_faces = 0;
+                    for s in &shells {
+                        for f in &m.topology.shells[s.index()].faces {
+                            n_faces += 1;
+                            for b in &m.topology.faces[f.face.index()].bounds {
+                                if let nurbs::Loop::Edges(es) = &b.lp {
+                                    for e in es {
+                                        *edge_uses.entry(e.edge.index()).or_default() += 1;
+                                    }
+                                }
                             }
                         }
                     }
-                }
-                if edge_uses.values().any(|&n| n != 2) {
-                    open_in_file += 1;
-                    continue;
-                }
-                total += 1;
-                faces += sh.faces.len();
-                let mesh = mesh_shell(m, s, &edges.polylines, &bounds);
-                faces_ok += sh.faces.len() - mesh.failures.len();
-                for (_, e) in &mesh.failures {
-                    let r = e.to_string();
-                    let r = r.split_once(": ").map_or(r.clone(), |(_, x)| x.to_string());
-                    *reasons.entry(r).or_default() += 1;
-                }
-                // Triangle centroids within the chord of their face's surface (curved faces; a
-                // stride keeps the test quick on big files).
-                let stride = (mesh.triangles.len() / 4000).max(1);
-                for (t, f) in mesh.triangles.iter().zip(&mesh.face_of_triangle).step_by(stride) {
-                    let Some(sid) = m.topology.faces[f.index()].surface else { continue };
-                    if matches!(m.geometry.surfaces[sid.index()], nurbs::Surface::Plane { .. }) {
+                    if edge_uses.values().any(|&n| n != 2) {
+                        open_in_file += 1;
                         continue;
                     }
-                    let c =
-                        (mesh.positions[t[0] as usize] + mesh.positions[t[1] as usize] + mesh.positions[t[2] as usize])
-                            / 3.0;
-                    let inv = m.geometry.invert_surface(sid, c, None, &InversionOptions::default())?;
-                    worst = worst.max(inv.distance / bounds.chord);
+                    total += 1;
+                    faces += n_faces;
+                    let sm = &item.mesh;
+                    faces_ok += n_faces - sm.failures.len();
+                    for (_, e) in &sm.failures {
+                        let r = e.to_string();
+                        let r = r.split_once("): ").map_or(r.clone(), |(_, x)| x.to_string());
+                        *reasons.entry(r).or_default() += 1;
+                    }
+                    // Triangle centroids within the chord of their face's surface (curved faces; a
+                    // stride keeps the test quick on big files).
+                    let stride = (sm.triangles.len() / 2000).max(1);
+                    for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle).step_by(stride) {
+                        let Some(sid) = m.topology.faces[f.index()].surface else { continue };
+                        if matches!(m.geometry.surfaces[sid.index()], nurbs::Surface::Plane { .. }) {
+                            continue;
+                        }
+                        let c =
+                            (sm.positions[t[0] as usize] + sm.positions[t[1] as usize] + sm.positions[t[2] as usize])
+                                / 3.0;
+                        let inv = m.geometry.invert_surface(sid, c, None, &InversionOptions::default())?;
+                        worst = worst.max(inv.distance / pm.chord);
+                    }
+                    if !sm.failures.is_empty() {
+                        continue;
+                    }
+                    let entity = m.topology.shells[shells[0].index()].entity;
+                    let (open, misoriented, volume) = closure(&sm.welded_positions(), &sm.welded_triangles());
+                    assert_eq!(
+                        (open, misoriented),
+                        (0, 0),
+                        "{name} shell {entity}: {open} open, {misoriented} misoriented edges"
+                    );
+                    assert!(volume > 0.0, "{name} shell {entity}: volume {volume}");
+                    complete += 1;
+                    triangles += sm.triangles.len();
                 }
-                if !mesh.failures.is_empty() {
-                    continue;
-                }
-                let entity = sh.entity;
-                let (open, misoriented, volume) = closure(&mesh.welded_positions(), &mesh.welded_triangles());
-                assert_eq!(
-                    (open, misoriented),
-                    (0, 0),
-                    "{name} shell {entity}: {open} open, {misoriented} misoriented edges"
-                );
-                assert!(voids.contains(&s) || volume > 0.0, "{name} shell {entity}: volume {volume}");
-                complete += 1;
-                triangles += mesh.triangles.len();
+            }
+            // The GLB of the whole file.
+            let scene = cadto3d::build_scene(m, &mesh, cadto3d::export::Up::Z);
+            let glb = cadto3d::export::to_glb(&scene)?;
+            assert_eq!(&glb[..4], b"glTF", "{name}");
+            assert_eq!(scene.nodes.len(), m.instances().len(), "{name}: one node per instance");
+            glbs += 1;
+            if let Some(v) = &validate {
+                let out = scratch.join(format!("{glbs}.glb"));
+                std::fs::write(&out, &glb)?;
+                let run = std::process::Command::new(v).arg("--summary").arg(&out).output()?;
+                let text = String::from_utf8_lossy(&run.stdout).into_owned();
+                assert!(text.contains("errors=0 warnings=0"), "{name}: validator says {text}");
+                validated += 1;
+                std::fs::remove_file(&out)?;
             }
         }
     }
-    eprintln!("{complete}/{total} topologically closed shells fully meshed (watertight, outward), {triangles} triangles; faces meshed {faces_ok}/{faces}; worst centroid deviation {worst:.3} × chord; {open_in_file} CLOSED_SHELLs open in their file skipped");
+    std::fs::remove_dir_all(&scratch)?;
+    eprintln!("{complete}/{total} topologically closed solids and shells fully meshed (watertight, outward), {triangles} triangles; faces meshed {faces_ok}/{faces}; worst centroid deviation {worst:.3} × chord; {open_in_file} closed items open in their file skipped; {glbs} GLBs written, {validated} validated clean");
     for (r, n) in &reasons {
         eprintln!("  {n:>5} faces: {r}");
     }

@@ -323,7 +323,11 @@ pub(crate) fn face_domain(
                         let approach = (pole.at - coord(prev, pole.axis)).signum();
                         let left = if pole.axis == 1 { -approach } else { approach };
                         let sign = if f.same_sense { left } else { -left };
-                        let d = (sign * (coord(b, other) - coord(a, other))).rem_euclid(per);
+                        let mut d = (sign * (coord(b, other) - coord(a, other))).rem_euclid(per);
+                        // Up a seam to the pole and down its other side: a whole period.
+                        if d < 1e-9 * per {
+                            d = per;
+                        }
                         b = with_coord(b, other, coord(a, other) + sign * d);
                     }
                     out.push(BPoint { key, p: pole.point, uv: a });

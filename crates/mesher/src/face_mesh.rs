@@ -143,7 +143,7 @@ fn metric(
 }
 
 /// Most refinement points one face may receive (a guard against runaway refinement).
-const MAX_FACE_POINTS: usize = 200_000;
+const MAX_FACE_POINTS: usize = 60_000;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -238,6 +238,7 @@ pub(crate) fn mesh_face(
     };
     if domain.plane.is_none() {
         let mut added = 0usize;
+        let mut good: std::collections::HashSet<[usize; 3]> = std::collections::HashSet::new();
         for _ in 0..MAX_PASSES {
             let mut todo: Vec<Point2<f64>> = Vec::new();
             let inner = inside_faces(&cdt);
@@ -249,6 +250,12 @@ pub(crate) fn mesh_face(
                 // A triangle with two corners on one pole is dropped at the end: not refined.
                 let ks = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()));
                 if ks[0] == ks[1] || ks[1] == ks[2] || ks[0] == ks[2] {
+                    continue;
+                }
+                // A triangle found within bounds stays so until a refinement point replaces it.
+                let mut id = [0, 1, 2].map(|k| vs[k].fix().index());
+                id.sort_unstable();
+                if good.contains(&id) {
                     continue;
                 }
                 let q = [vs[0].position(), vs[1].position(), vs[2].position()];
@@ -272,6 +279,7 @@ pub(crate) fn mesh_face(
                 let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
                 let centre_excess = centre / bounds.chord;
                 if excess[k] <= 1.0 && centre_excess <= 1.0 {
+                    good.insert(id);
                     continue;
                 }
                 // Split the edge that is furthest out of bounds at its midpoint: this follows the

@@ -99,7 +99,7 @@ pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMes
             let found = cl.iter_mut().find(|(_, first, _)| first.dot(n) >= cos_crease);
             let v = match found {
                 Some((sum, _, v)) => {
-                    *sum = *sum + n;
+                    *sum += n;
                     *v
                 }
                 None => {
@@ -173,7 +173,7 @@ pub(crate) fn crease_normals(positions: &[Vec3], triangles: &[[u32; 3]], crease:
             let found = cl.iter_mut().find(|(_, first, _)| first.dot(unit) >= cos_crease || unit == Vec3::ZERO);
             nt[k] = match found {
                 Some((sum, _, v)) => {
-                    *sum = *sum + n;
+                    *sum += n;
                     *v
                 }
                 None => {

@@ -1,0 +1,160 @@
+//! `cadto3d convert` as a user runs it: formats by extension, the report, exit codes, atomic
+//! output, and byte-identical output whatever the thread count.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn cadto3d() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cadto3d"))
+}
+
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/bracket.step");
+
+fn scratch(name: &str) -> Result<PathBuf, std::io::Error> {
+    let d = std::env::temp_dir().join(format!("cadto3d-convert-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d)?;
+    Ok(d)
+}
+
+/// The JSON chunk of a GLB.
+fn glb_json(glb: &[u8]) -> Result<serde_json::Value, Box<dyn std::error::Error>> {
+    assert_eq!(&glb[0..4], b"glTF");
+    assert_eq!(u32::from_le_bytes(glb[4..8].try_into()?), 2);
+    assert_eq!(u32::from_le_bytes(glb[8..12].try_into()?) as usize, glb.len());
+    let n = u32::from_le_bytes(glb[12..16].try_into()?) as usize;
+    assert_eq!(&glb[16..20], b"JSON");
+    Ok(serde_json::from_slice(&glb[20..20 + n])?)
+}
+
+#[test]
+fn converts_the_example_to_a_watertight_glb_in_metres_y_up() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("example")?;
+    let (out, report) = (d.join("bracket.glb"), d.join("report.json"));
+    let run = cadto3d().args(["convert", EXAMPLE, "-o"]).arg(&out).arg("--report").arg(&report).output()?;
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report)?)?;
+    assert_eq!(r["schema"], "cadto3d.report/1");
+    assert_eq!(r["faces"], 26);
+    assert_eq!(r["faces_meshed"], 26);
+    let part = &r["parts"][0];
+    assert_eq!(part["closed_items"], 1);
+    assert_eq!(part["watertight_items"], 1);
+    assert!(part["max_chord_error"].as_f64().unwrap_or(f64::MAX) <= part["chord"].as_f64().unwrap_or(0.0));
+    let g = glb_json(&std::fs::read(&out)?)?;
+    assert_eq!(g["asset"]["version"], "2.0");
+    assert!(g["asset"]["generator"].as_str().unwrap_or("").starts_with("cadto3d"));
+    // The bracket is 50 × 40 × 40 mm with Z up: 0.05 × 0.04 (height) × 0.04 m after conversion.
+    let acc = &g["accessors"][0];
+    let (lo, hi) = (&acc["min"], &acc["max"]);
+    let ext: Vec<f64> = (0..3).map(|k| hi[k].as_f64().unwrap_or(0.0) - lo[k].as_f64().unwrap_or(0.0)).collect();
+    assert!((ext[0] - 0.05).abs() < 1e-6 && (ext[1] - 0.04).abs() < 1e-6 && (ext[2] - 0.04).abs() < 1e-6, "{ext:?}");
+    assert!(hi[1].as_f64().unwrap_or(0.0) > 0.0, "Z up became +Y");
+    // u16 indices for a small mesh, targets on the views.
+    let prim = &g["meshes"][0]["primitives"][0];
+    let idx = &g["accessors"][prim["indices"].as_u64().unwrap_or(0) as usize];
+    assert_eq!(idx["componentType"], 5123);
+    assert!(g["bufferViews"].as_array().map(|v| v.iter().all(|b| b.get("target").is_some())).unwrap_or(false));
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+#[test]
+fn other_formats_by_extension() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("formats")?;
+    for ext in ["gltf", "obj", "stl"] {
+        let out = d.join(format!("b.{ext}"));
+        let run = cadto3d().args(["convert", EXAMPLE, "--units", "mm", "-o"]).arg(&out).output()?;
+        assert_eq!(run.status.code(), Some(0), "{ext}: {}", String::from_utf8_lossy(&run.stderr));
+        assert!(std::fs::metadata(&out)?.len() > 0);
+    }
+    assert!(d.join("b.bin").exists() && d.join("b.mtl").exists());
+    let stl = std::fs::read(d.join("b.stl"))?;
+    let n = u32::from_le_bytes(stl[80..84].try_into()?) as usize;
+    assert_eq!(stl.len(), 84 + 50 * n);
+    let obj = std::fs::read_to_string(d.join("b.obj"))?;
+    assert!(obj.lines().filter(|l| l.starts_with("f ")).count() == n);
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+#[test]
+fn output_is_identical_on_one_thread_and_on_many() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("determinism")?;
+    let mut outs = Vec::new();
+    for threads in ["1", "4"] {
+        let out = d.join(format!("t{threads}.glb"));
+        let run =
+            cadto3d().args(["convert", EXAMPLE, "--quality", "high", "--threads", threads, "-o"]).arg(&out).output()?;
+        assert!(run.status.success());
+        outs.push(std::fs::read(&out)?);
+    }
+    assert_eq!(outs[0], outs[1]);
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+#[test]
+fn a_failing_face_is_reported_and_the_rest_written_with_exit_code_3() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("failing")?;
+    // A cylinder whose radius disagrees with its boundary edges by 1 mm: that face cannot be
+    // meshed, the other 25 can.
+    let text =
+        std::fs::read_to_string(EXAMPLE)?.replace("CYLINDRICAL_SURFACE('',#78,9.)", "CYLINDRICAL_SURFACE('',#78,10.)");
+    let step = d.join("broken.step");
+    std::fs::write(&step, text)?;
+    let (out, report) = (d.join("broken.glb"), d.join("r.json"));
+    let run = cadto3d().args(["convert"]).arg(&step).arg("-o").arg(&out).arg("--report").arg(&report).output()?;
+    assert_eq!(run.status.code(), Some(3), "{}", String::from_utf8_lossy(&run.stderr));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("face #") && err.contains("CYLINDRICAL_SURFACE"), "{err}");
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report)?)?;
+    assert_eq!(r["faces_meshed"], 25);
+    assert_eq!(r["parts"][0]["failures"][0]["surface"], "CYLINDRICAL_SURFACE");
+    assert!(glb_json(&std::fs::read(&out)?)?["meshes"].as_array().is_some_and(|m| !m.is_empty()));
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+#[test]
+fn unreadable_input_fails_with_exit_1_and_keeps_an_earlier_output() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("bad")?;
+    let out = d.join("x.glb");
+    std::fs::write(&out, b"earlier")?;
+    let step = d.join("bad.step");
+    std::fs::write(&step, b"not a step file")?;
+    let run = cadto3d().args(["convert"]).arg(&step).arg("-o").arg(&out).output()?;
+    assert_eq!(run.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("error:"));
+    assert_eq!(std::fs::read(&out)?, b"earlier");
+    // Bad options are refused before anything is read.
+    let run = cadto3d().args(["convert", EXAMPLE, "--chord", "5 parsecs", "-o"]).arg(&out).output()?;
+    assert_eq!(run.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("unknown unit"));
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+#[test]
+fn chord_with_a_unit_is_converted_to_the_file_unit() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("chord")?;
+    let mut counts = Vec::new();
+    for chord in ["0.5mm", "0.05mm", "0.00005m"] {
+        let (out, report) = (d.join("c.glb"), d.join("c.json"));
+        let run = cadto3d()
+            .args(["convert", EXAMPLE, "--angle", "80", "--chord", chord, "-o"])
+            .arg(&out)
+            .arg("--report")
+            .arg(&report)
+            .output()?;
+        assert!(run.status.success());
+        let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report)?)?;
+        let p = &r["parts"][0];
+        assert!(p["max_chord_error"].as_f64().unwrap_or(f64::MAX) <= p["chord"].as_f64().unwrap_or(0.0));
+        counts.push((p["chord"].as_f64().unwrap_or(0.0), r["triangles"].as_u64().unwrap_or(0)));
+    }
+    assert!((counts[0].0 - 0.5).abs() < 1e-12 && (counts[1].0 - 0.05).abs() < 1e-12);
+    assert!((counts[1].0 - counts[2].0).abs() < 1e-12 && counts[1].1 == counts[2].1, "{counts:?}");
+    assert!(counts[0].1 < counts[1].1, "{counts:?}");
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
