@@ -48,6 +48,10 @@ pub(crate) struct FaceDomain {
     pub surface: SurfaceId,
     pub plane: Option<nurbs::Frame>,
     pub polygons: Vec<Vec<BPoint>>,
+    /// Directions in which a surface that is not periodic closes on itself (a revolved B-spline
+    /// from 0 to 2π): (start, length). The polygons treat it as periodic, so (u,v) values past
+    /// the domain occur; [`Wrap::apply`] maps them back before evaluating.
+    pub wrap: Wrap,
 }
 
 fn coord(uv: (f64, f64), axis: usize) -> f64 {
@@ -141,10 +145,46 @@ fn poles(geo: &Geometry, s: SurfaceId, dom: &SurfaceDomain) -> Result<Vec<Pole>,
     Ok(out)
 }
 
+/// Closed, non-periodic directions of a surface: (start, length) per axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Wrap(pub [Option<(f64, f64)>; 2]);
+
+impl Wrap {
+    /// (u,v) mapped into the surface's own domain.
+    pub fn apply(&self, uv: (f64, f64)) -> (f64, f64) {
+        let w = |x: f64, a: Option<(f64, f64)>| match a {
+            Some((start, len)) if len > 0.0 => start + (x - start).rem_euclid(len),
+            _ => x,
+        };
+        (w(uv.0, self.0[0]), w(uv.1, self.0[1]))
+    }
+}
+
+/// The length of `axis` when the surface closes on itself across it (`S(start, t) = S(end, t)` for
+/// sampled t, within `tol`) without being periodic.
+fn closed_length(geo: &Geometry, s: SurfaceId, dom: &SurfaceDomain, axis: usize, tol: f64) -> Option<(f64, f64)> {
+    let (r, other) = if axis == 0 { (dom.u, dom.v) } else { (dom.v, dom.u) };
+    if !(r.0.is_finite() && r.1.is_finite() && r.1 > r.0) {
+        return None;
+    }
+    let (o0, o1) = if other.0.is_finite() && other.1.is_finite() { other } else { (-1.0, 1.0) };
+    for k in 0..=6 {
+        let t = o0 + (o1 - o0) * k as f64 / 6.0;
+        let (a, b) = if axis == 0 { ((r.0, t), (r.1, t)) } else { ((t, r.0), (t, r.1)) };
+        let pa = geo.surface_point(s, a.0, a.1).ok()?.point;
+        let pb = geo.surface_point(s, b.0, b.1).ok()?.point;
+        if (pa - pb).length() > tol {
+            return None;
+        }
+    }
+    Some((r.0, r.1 - r.0))
+}
+
 /// Builds boundary pieces that this module invents (cuts, poles, natural sides).
 struct Synth<'a> {
     geo: &'a Geometry,
     s: SurfaceId,
+    wrap: Wrap,
     face: FaceId,
     bounds: &'a EdgeBounds,
     next: u32,
@@ -157,7 +197,8 @@ impl Synth<'_> {
     }
 
     fn point(&self, uv: (f64, f64)) -> Result<nurbs::SurfacePoint, String> {
-        self.geo.surface_point(self.s, uv.0, uv.1).map_err(|e| e.to_string())
+        let (u, v) = self.wrap.apply(uv);
+        self.geo.surface_point(self.s, u, v).map_err(|e| e.to_string())
     }
 
     /// Parameters in (0,1) that split the straight (u,v) segment a→b until every piece is within
@@ -253,12 +294,25 @@ pub(crate) fn face_domain(
         None => return Err("surface id out of range".into()),
     };
     let dom = geo.surface_domain(s).map_err(|e| e.to_string())?;
-    let periods = [dom.u_period, dom.v_period];
+    let mut periods = [dom.u_period, dom.v_period];
     let poles = if plane.is_some() { Vec::new() } else { poles(geo, s, &dom)? };
     let pole_tol = (1e-7 * scale.max(1e-9)).max(1e-3 * bounds.chord);
+    let mut wrap = Wrap::default();
+    if plane.is_none() {
+        for axis in 0..2 {
+            if periods[axis].is_none() {
+                if let Some((start, len)) = closed_length(geo, s, &dom, axis, pole_tol) {
+                    periods[axis] = Some(len);
+                    wrap.0[axis] = Some((start, len));
+                }
+            }
+        }
+    }
     let pole_at = |p: Vec3| poles.iter().position(|q| (q.point - p).length() <= pole_tol);
-    let opts = InversionOptions::default();
-    let mut synth = Synth { geo, s, face, bounds, next: 0 };
+    // Boundary points lie on the surface: Newton from the previous point is enough when it lands
+    // within a thousandth of the chord.
+    let opts = InversionOptions::default().with_accept(1e-3 * bounds.chord);
+    let mut synth = Synth { geo, s, wrap, face, bounds, next: 0 };
 
     let mut loops: Vec<UvLoop> = Vec::new();
     let mut vertex_loops: Vec<(Key, Vec3)> = Vec::new();
@@ -362,7 +416,7 @@ pub(crate) fn face_domain(
     let winding: Vec<usize> = (0..loops.len()).filter(|&i| loops[i].winds != [0, 0]).collect();
     let mut polygons: Vec<Vec<BPoint>> = Vec::new();
     if loops.is_empty() {
-        polygons.push(natural_boundary(&mut synth, &dom, &poles)?);
+        polygons.push(natural_boundary(&mut synth, &dom, periods, &poles)?);
     } else if winding.is_empty() {
         polygons.extend(loops.into_iter().map(|l| l.pts));
     } else {
@@ -423,7 +477,7 @@ pub(crate) fn face_domain(
         polygons.extend(holes);
     }
     shift_holes_into_window(&mut polygons, periods)?;
-    Ok(FaceDomain { surface: s, plane, polygons })
+    Ok(FaceDomain { surface: s, plane, polygons, wrap })
 }
 
 /// Rotates a winding loop to start at the point whose periodic coordinate is furthest from every
@@ -535,7 +589,12 @@ fn cap(
 }
 
 /// The rectangle of a face bounded by its natural boundary.
-fn natural_boundary(synth: &mut Synth, dom: &SurfaceDomain, poles: &[Pole]) -> Result<Vec<BPoint>, String> {
+fn natural_boundary(
+    synth: &mut Synth,
+    dom: &SurfaceDomain,
+    periods: [Option<f64>; 2],
+    poles: &[Pole],
+) -> Result<Vec<BPoint>, String> {
     let (u0, u1) = dom.u;
     let (v0, v1) = dom.v;
     if ![u0, u1, v0, v1].iter().all(|x| x.is_finite()) {
@@ -552,11 +611,11 @@ fn natural_boundary(synth: &mut Synth, dom: &SurfaceDomain, poles: &[Pole]) -> R
             }
         }
     };
-    if dom.u_period.is_some() {
+    if periods[0].is_some() {
         union(&mut corner, 0, 1);
         union(&mut corner, 3, 2);
     }
-    if dom.v_period.is_some() {
+    if periods[1].is_some() {
         union(&mut corner, 0, 3);
         union(&mut corner, 1, 2);
     }
@@ -587,10 +646,10 @@ fn natural_boundary(synth: &mut Synth, dom: &SurfaceDomain, poles: &[Pole]) -> R
         let (ts, keys): (Vec<f64>, Vec<Key>) = match s {
             0 => (bottom.clone(), bottom_keys.clone()),
             3 => (left.clone(), left_keys.clone()),
-            1 if dom.u_period.is_some() => {
+            1 if periods[0].is_some() => {
                 (left.iter().rev().map(|t| 1.0 - t).collect(), left_keys.iter().rev().copied().collect())
             }
-            2 if dom.v_period.is_some() => {
+            2 if periods[1].is_some() => {
                 (bottom.iter().rev().map(|t| 1.0 - t).collect(), bottom_keys.iter().rev().copied().collect())
             }
             _ => {

@@ -84,7 +84,7 @@ const MAX_ASPECT: f64 = 1000.0;
 
 /// The scale of the (u,v) plane for the triangulation. Each direction gets its mean metric
 /// length (|S_u|, |S_v|) divided by the spacing its largest normal curvature needs for the chord
-/// (√(8·chord/κ)) and the angle (angle/κ), so that a Delaunay triangulation of the scaled plane
+/// (√(8·chord/κ)) and the angle (angle/κ), κ averaged over the boundary and a grid, so that a Delaunay triangulation of the scaled plane
 /// is well shaped relative to what the surface needs: long along a cylinder's axis or a fillet,
 /// round on a sphere. The result is normalised to keep the finer direction in model units.
 fn metric(
@@ -93,7 +93,9 @@ fn metric(
     eval: &dyn Fn(f64, f64) -> Result<nurbs::SurfacePoint, String>,
 ) -> Result<(f64, f64), String> {
     let (mut lu, mut lv, mut n) = (0.0, 0.0, 0.0);
-    let (mut ku, mut kv) = (0.0f64, 0.0f64);
+    // Mean normal curvatures: a maximum would let one sample at a cone's apex or a sphere's
+    // pole (where κ_u grows without bound) set the shape of every triangle of the face.
+    let (mut ku, mut kv, mut nk) = (0.0f64, 0.0f64, 0.0f64);
     let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
     let mut sample = |sp: &nurbs::SurfacePoint, count: bool| {
         let (a, b) = (sp.du.length(), sp.dv.length());
@@ -102,11 +104,13 @@ fn metric(
             lv += b;
             n += 1.0;
         }
-        if a > 0.0 {
-            ku = ku.max(sp.duu.dot(sp.normal).abs() / (a * a));
-        }
-        if b > 0.0 {
-            kv = kv.max(sp.dvv.dot(sp.normal).abs() / (b * b));
+        if a > 0.0 && b > 0.0 {
+            let (x, y) = (sp.duu.dot(sp.normal).abs() / (a * a), sp.dvv.dot(sp.normal).abs() / (b * b));
+            if x.is_finite() && y.is_finite() {
+                ku += x;
+                kv += y;
+                nk += 1.0;
+            }
         }
     };
     for l in polygons {
@@ -131,6 +135,7 @@ fn metric(
         return Ok((1.0, 1.0));
     }
     let (lu, lv) = (lu / n, lv / n);
+    let (ku, kv) = if nk > 0.0 { (ku / nk, kv / nk) } else { (0.0, 0.0) };
     let spacing = |k: f64| if k > 0.0 { (8.0 * bounds.chord / k).sqrt().min(bounds.angle / k) } else { f64::INFINITY };
     let (mut hu, mut hv) = (spacing(ku), spacing(kv));
     if !hu.is_finite() && !hv.is_finite() {
@@ -178,9 +183,20 @@ pub(crate) fn mesh_face(
     let domain = face_domain(model, face, polylines, bounds, scale)?;
     let s = domain.surface;
     let polygons = &domain.polygons;
-    let eval = |u: f64, v: f64| geo.surface_point(s, u, v).map_err(|e| e.to_string());
+    let wrap = domain.wrap;
+    let eval = |u: f64, v: f64| {
+        let (u, v) = wrap.apply((u, v));
+        geo.surface_point(s, u, v).map_err(|e| e.to_string())
+    };
+    let position = |u: f64, v: f64| {
+        let (u, v) = wrap.apply((u, v));
+        geo.surface_position(s, u, v).map_err(|e| e.to_string())
+    };
     let (su, sv) = if domain.plane.is_some() { (1.0, 1.0) } else { metric(polygons, bounds, &eval)? };
-    let scaled = |(u, v): (f64, f64)| Point2::new(u * su, v * sv);
+    // spade refuses non-zero coordinates below its smallest allowed magnitude (about 1e-38):
+    // such values (a seam at 3e-18 after scaling) are zero for meshing purposes.
+    let flush = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
+    let scaled = |(u, v): (f64, f64)| Point2::new(flush(u * su), flush(v * sv));
     let unscale = |p: Point2<f64>| (p.x / su, p.y / sv);
     let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
     let mut verts = Verts { key: HashMap::new(), pos: HashMap::new(), spos: HashMap::new(), normal: HashMap::new() };
@@ -223,12 +239,12 @@ pub(crate) fn mesh_face(
     let sags = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<([f64; 3], f64), String> {
         let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
         let (cu, cv) = unscale(c);
-        let centre = (eval(cu, cv)?.point - (p3[0] + p3[1] + p3[2]) / 3.0).length();
+        let centre = (position(cu, cv)? - (p3[0] + p3[1] + p3[2]) / 3.0).length();
         let mut edges = [0.0; 3];
         for k in 0..3 {
             let m = Point2::new(0.5 * (q[k].x + q[(k + 1) % 3].x), 0.5 * (q[k].y + q[(k + 1) % 3].y));
             let (mu, mv) = unscale(m);
-            edges[k] = (eval(mu, mv)?.point - (p3[k] + p3[(k + 1) % 3]) * 0.5).length();
+            edges[k] = (position(mu, mv)? - (p3[k] + p3[(k + 1) % 3]) * 0.5).length();
         }
         Ok((edges, centre))
     };

@@ -1,12 +1,13 @@
 //! `mesher` — tessellation of [`nurbs`] B-rep models.
 //!
-//! **Status: edges and most faces.** [`discretize_edges`] turns every edge of a model into
-//! a polyline within the chordal and angular bounds of [`MeshOptions`], once per edge, so that
-//! all faces sharing an edge share its points. [`mesh_shell`] triangulates a shell's faces in
-//! their metric-scaled (u,v) domain with spade's constrained Delaunay, refines curved faces to
-//! the bounds, and welds vertices by topological identity. Faces through poles or apexes, loops
-//! winding around a periodic direction without a seam edge, and natural-boundary faces are
-//! reported, not meshed; normals and per-part output are not implemented yet.
+//! **Status: meshes whole models.** [`mesh_parts`] (and [`mesh_model`]) discretise every edge
+//! once within the chordal and angular bounds of [`MeshOptions`], so that all faces sharing an
+//! edge share its points; mesh every face in parallel in its metric-scaled (u,v) domain with
+//! spade's constrained Delaunay (poles, seamless periodic loops and natural boundaries
+//! included), refined to the bounds against the exact surface; and weld one mesh per solid,
+//! shell or face by topological identity, with exact normals split at creases. A face that fails
+//! is reported with its entity, surface type and reason. See ARCHITECTURE.md for what still
+//! fails.
 //!
 //! # Example
 //! ```

@@ -40,6 +40,29 @@ const N: usize = MAX_DEGREE + 1;
 
 /// Basis functions and their derivatives up to order `nd` at `t` in span `k`:
 /// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p <= MAX_DEGREE`.
+/// The p + 1 non-zero basis functions at `t` in span `k` (The NURBS Book, A2.2), without the
+/// derivative table: what a point evaluation needs.
+pub(crate) fn basis_funs(k: usize, t: f64, p: usize, knots: &[f64]) -> [f64; N] {
+    debug_assert!(p <= MAX_DEGREE);
+    let mut n = [0.0; N];
+    let mut left = [0.0; N];
+    let mut right = [0.0; N];
+    n[0] = 1.0;
+    for j in 1..=p {
+        left[j] = t - knots[k + 1 - j];
+        right[j] = knots[k + j] - t;
+        let mut saved = 0.0;
+        for r in 0..j {
+            let d = right[r + 1] + left[j - r];
+            let temp = if d != 0.0 { n[r] / d } else { 0.0 };
+            n[r] = saved + right[r + 1] * temp;
+            saved = left[j - r] * temp;
+        }
+        n[j] = saved;
+    }
+    n
+}
+
 pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; N]; 3] {
     debug_assert!(p <= MAX_DEGREE);
     let mut ndu = [[0.0; N]; N];

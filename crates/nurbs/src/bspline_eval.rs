@@ -1,7 +1,7 @@
 //! Evaluation of B-spline and NURBS curves and surfaces with derivatives up to order 2
 //! (The NURBS Book A3.2, A3.6, with the rational quotient rule of A4.2 and A4.4).
 
-use crate::bspline_basis::{ders_basis, find_span, MAX_DEGREE};
+use crate::bspline_basis::{basis_funs, ders_basis, find_span, MAX_DEGREE};
 use crate::curve::BSplineCurve;
 use crate::math::Vec3;
 use crate::surface::BSplineSurface;
@@ -106,6 +106,39 @@ impl BSplineSurface {
         [s00, s10, s01, s20, s11, s02]
     }
 
+    /// The point at `(u, v)` alone: a third of the work of [`BSplineSurface::derivs`].
+    pub fn point(&self, u: f64, v: f64) -> Vec3 {
+        let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
+        let (nu, nv) = (self.num_u as usize, self.num_v as usize);
+        let shape_ok = self.control_points.len() == nu * nv
+            && self.knots_u.len() == nu + pu + 1
+            && self.knots_v.len() == nv + pv + 1
+            && nu > pu
+            && nv > pv
+            && self.weights.as_ref().is_none_or(|w| w.len() == nu * nv);
+        if pu == 0 || pv == 0 || pu > MAX_DEGREE || pv > MAX_DEGREE || !shape_ok {
+            return Vec3::new(f64::NAN, f64::NAN, f64::NAN);
+        }
+        let (u0, u1, v0, v1) = self.domain();
+        let (u, v) = (u.clamp(u0, u1), v.clamp(v0, v1));
+        let ku = find_span(nu, pu, u, &self.knots_u);
+        let kv = find_span(nv, pv, v, &self.knots_v);
+        let bu = basis_funs(ku, u, pu, &self.knots_u);
+        let bv = basis_funs(kv, v, pv, &self.knots_v);
+        let (mut p, mut wsum) = (Vec3::ZERO, 0.0);
+        for i in 0..=pu {
+            let row = (ku - pu + i) * nv;
+            for j in 0..=pv {
+                let idx = row + kv - pv + j;
+                let w = self.weights.as_ref().map_or(1.0, |w| w[idx]);
+                let c = bu[i] * bv[j] * w;
+                p += self.control_points[idx] * c;
+                wsum += c;
+            }
+        }
+        p / wsum
+    }
+
     /// The parameter domain `(u0, u1, v0, v1)`.
     pub fn domain(&self) -> (f64, f64, f64, f64) {
         let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
@@ -184,6 +217,8 @@ mod tests {
             for (a, b) in [(d[1], du), (d[2], dv), (d[3], duu), (d[4], duv), (d[5], dvv)] {
                 assert!((a - b).length() < 1e-5 * a.length().max(1.0), "({u},{v}): {a:?} vs {b:?}");
             }
+            // The point-only path agrees with the derivative path.
+            assert!((s.point(u, v) - d[0]).length() < 1e-13, "({u},{v})");
         }
     }
 }

@@ -23,15 +23,26 @@ pub struct InversionOptions {
     /// Grid samples per direction for the coarse search (per knot span for B-splines, at least
     /// this over the whole domain otherwise). Default 8.
     pub grid: u32,
+    /// With a hint: when Newton from the hint converges to a point at most this far from the
+    /// query (model units), it is taken without the grid search. A point that lies on the
+    /// surface cannot be beaten, so a caller inverting points it knows are on the surface (a
+    /// mesher mapping boundary points) sets a small fraction of its tolerance. Default 0: always
+    /// search.
+    pub accept: f64,
 }
 
 impl Default for InversionOptions {
     fn default() -> Self {
-        InversionOptions { tolerance: 1e-12, max_iterations: 40, grid: 8 }
+        InversionOptions { tolerance: 1e-12, max_iterations: 40, grid: 8, accept: 0.0 }
     }
 }
 
 impl InversionOptions {
+    /// Sets [`InversionOptions::accept`].
+    pub fn with_accept(mut self, accept: f64) -> Self {
+        self.accept = accept;
+        self
+    }
     /// Sets [`InversionOptions::tolerance`].
     pub fn with_tolerance(mut self, tolerance: f64) -> Self {
         self.tolerance = tolerance;
@@ -207,6 +218,12 @@ impl Geometry {
                 (h - 1e3, h + 1e3)
             }
         };
+        if let (Some((u, v)), true) = (hint, opts.accept > 0.0) {
+            let (u, v, it, ok) = self.newton_surface(s, p, u, v, dom, opts)?;
+            if ok && (self.surface_point(s, u, v)?.point - p).length() <= opts.accept {
+                return Ok((u, v, it, ok));
+            }
+        }
         let (hu, hv) = hint.unwrap_or((0.0, 0.0));
         let (ur, vr) = (fin(dom.u, hu), fin(dom.v, hv));
         let (gu, gv) = self.grid_size(s, opts.grid);

@@ -216,6 +216,20 @@ impl Geometry {
         Ok(p)
     }
 
+    /// The point of surface `s` at `(u, v)` without derivatives: the cheap path for B-spline
+    /// surfaces (directly or under a trim), the same as [`Geometry::surface_point`]'s point
+    /// otherwise.
+    pub fn surface_position(&self, s: SurfaceId, u: f64, v: f64) -> Result<Vec3, EvalError> {
+        if !(u.is_finite() && v.is_finite()) {
+            return Err(EvalError::NotFinite);
+        }
+        if let Some(Surface::BSpline(b)) = self.surfaces.get(self.basis_surface(s).index()) {
+            let p = b.point(u, v);
+            return if p.is_finite() { Ok(p) } else { Err(EvalError::NotFinite) };
+        }
+        self.surface_point(s, u, v).map(|p| p.point)
+    }
+
     /// The surface that carries `s`'s parameterisation: through rectangular-trimmed and
     /// curve-bounded surfaces, which evaluate their basis at the same (u, v).
     pub fn basis_surface(&self, mut s: SurfaceId) -> SurfaceId {
