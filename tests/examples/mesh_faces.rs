@@ -67,6 +67,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!("    slow face {} {st}: {t:.2}s, {tris} triangles", face.entity);
             }
         }
+        if std::env::var_os("BIGGEST").is_some() {
+            let mut per: BTreeMap<nurbs::FaceId, usize> = BTreeMap::new();
+            for it in mesh.parts.iter().flat_map(|p| &p.items) {
+                for f in &it.mesh.face_of_triangle {
+                    *per.entry(*f).or_default() += 1;
+                }
+            }
+            let mut v: Vec<_> = per.into_iter().collect();
+            v.sort_by(|a, b| b.1.cmp(&a.1));
+            for (f, n) in v.iter().take(6) {
+                let face = &m.topology.faces[f.index()];
+                let st = face.surface.map_or("-", |s| m.geometry.surfaces[s.index()].type_name());
+                println!("    big face {} {st}: {n} triangles", face.entity);
+            }
+        }
         let total: usize = mesh.parts.iter().map(|p| m.part_faces(p.part).len()).sum();
         faces += total;
         ok += total.saturating_sub(n_faces);
