@@ -67,6 +67,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!("    slow face {} {st}: {t:.2}s, {tris} triangles", face.entity);
             }
         }
+        if std::env::var_os("COLLAPSED").is_some() {
+            let mut per: BTreeMap<nurbs::FaceId, usize> = BTreeMap::new();
+            for it in mesh.parts.iter().flat_map(|p| &p.items) {
+                for (t, f) in it.mesh.triangles.iter().zip(&it.mesh.face_of_triangle) {
+                    let p = t.map(|i| it.mesh.positions[i as usize]);
+                    if (0..3).any(|k| (p[k] - p[(k + 1) % 3]).length() < 1e-9) {
+                        *per.entry(*f).or_default() += 1;
+                    }
+                }
+            }
+            for (f, n) in &per {
+                let face = &m.topology.faces[f.index()];
+                let st = face.surface.map_or("-", |s| m.geometry.surfaces[s.index()].type_name());
+                println!("    collapsed in face {} {st}: {n} triangles", face.entity);
+            }
+        }
         if std::env::var_os("BIGGEST").is_some() {
             let mut per: BTreeMap<nurbs::FaceId, usize> = BTreeMap::new();
             for it in mesh.parts.iter().flat_map(|p| &p.items) {
@@ -75,7 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             let mut v: Vec<_> = per.into_iter().collect();
-            v.sort_by(|a, b| b.1.cmp(&a.1));
+            v.sort_by_key(|e| std::cmp::Reverse(e.1));
             for (f, n) in v.iter().take(6) {
                 let face = &m.topology.faces[f.index()];
                 let st = face.surface.map_or("-", |s| m.geometry.surfaces[s.index()].type_name());

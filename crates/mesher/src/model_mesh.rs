@@ -110,6 +110,46 @@ fn item_faces(model: &Model, kind: ShapeKind) -> (Vec<(FaceId, bool)>, bool) {
     }
 }
 
+/// The faces of one shell of an item, and the sign its enclosed volume must have when the shell
+/// is closed (`Some(true)`: outward, an outer shell; `Some(false)`: a void).
+struct ShellGroup {
+    faces: Vec<(FaceId, bool)>,
+    outward: Option<bool>,
+}
+
+fn shell_groups(model: &Model, kind: ShapeKind) -> Vec<ShellGroup> {
+    let topo = &model.topology;
+    let group = |s: nurbs::ShellId, flip: bool, outward: bool| ShellGroup {
+        faces: topo.shell_faces(s).iter().map(|sf| (sf.face, !sf.orientation ^ flip)).collect(),
+        outward: topo.shells[s.index()].is_closed.then_some(outward),
+    };
+    match kind {
+        ShapeKind::Solid(so) => {
+            let so = &topo.solids[so.index()];
+            std::iter::once(group(so.outer, false, true))
+                .chain(so.voids.iter().map(|v| group(*v, true, false)))
+                .collect()
+        }
+        ShapeKind::Shell(s) => vec![group(s, false, true)],
+        ShapeKind::Face(f) => vec![ShellGroup { faces: vec![(f, false)], outward: None }],
+        ShapeKind::Mesh(_) => Vec::new(),
+    }
+}
+
+/// Signed volume enclosed by face meshes with their flips (positive: normals point out).
+fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
+    let mut v = 0.0;
+    for (_, flip, m) in faces {
+        let mut s = 0.0;
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            s += a.dot(b.cross(c));
+        }
+        v += if *flip { -s } else { s };
+    }
+    v / 6.0
+}
+
 /// The finer of two bounds, field by field.
 fn finer(a: EdgeBounds, b: EdgeBounds) -> EdgeBounds {
     EdgeBounds {
@@ -242,11 +282,28 @@ pub fn mesh_parts(
                         _ => {
                             let mut ok = Vec::with_capacity(fs.len());
                             let mut failures = Vec::new();
-                            for (f, flip) in &fs {
-                                match by_face.get(f) {
-                                    Some(Ok(m)) => ok.push((*f, *flip, m)),
-                                    Some(Err(e)) => failures.push((*f, e.clone())),
-                                    None => {}
+                            for group in shell_groups(model, item.kind) {
+                                let start = ok.len();
+                                let mut complete = true;
+                                for (f, flip) in &group.faces {
+                                    match by_face.get(f) {
+                                        Some(Ok(m)) => ok.push((*f, *flip, m)),
+                                        Some(Err(e)) => {
+                                            complete = false;
+                                            failures.push((*f, e.clone()));
+                                        }
+                                        None => complete = false,
+                                    }
+                                }
+                                // A complete closed shell that encloses its volume the wrong way
+                                // (an exporter's inverted shell or void) is turned over whole.
+                                if let (true, Some(outward)) = (complete, group.outward) {
+                                    let v = signed_volume(&ok[start..]);
+                                    if v != 0.0 && (v > 0.0) != outward {
+                                        for e in &mut ok[start..] {
+                                            e.1 = !e.1;
+                                        }
+                                    }
                                 }
                             }
                             let mut sm = weld(&ok, o.crease_angle);
