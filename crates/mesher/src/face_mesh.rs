@@ -283,8 +283,22 @@ pub(crate) fn mesh_face(
                     ns[k] = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
                 }
                 // Each edge's excess over the bounds (> 1 is out of bounds): its midpoint's
-                // distance to the surface, the turn of the normal along it, its length.
+                // distance to the surface, the turn of the normal along it, its length. A boundary
+                // edge cannot be split (that would leave a T-junction with the neighbouring face)
+                // and interior points cannot change it, so it does not count: its sag and turn are
+                // the edge discretisation's to bound.
+                let edges = [0, 1, 2].map(|k| {
+                    let (a, b) = (q[k], q[(k + 1) % 3]);
+                    tri.adjacent_edges().into_iter().find(|e| {
+                        let (f, t) = (e.from().position(), e.to().position());
+                        (f == a && t == b) || (f == b && t == a)
+                    })
+                });
+                let splittable = edges.map(|e| e.is_some_and(|e| !cdt.is_constraint_edge(e.as_undirected().fix())));
                 let excess: [f64; 3] = [0, 1, 2].map(|k| {
+                    if !splittable[k] {
+                        return 0.0;
+                    }
                     let j = (k + 1) % 3;
                     let mut x = (sags[k] / bounds.chord).max(angle(ns[k], ns[j]) / bounds.angle);
                     if let Some(m) = bounds.max_edge {
@@ -300,15 +314,9 @@ pub(crate) fn mesh_face(
                 }
                 // Split the edge that is furthest out of bounds at its midpoint: this follows the
                 // curvature (a thin cylinder is split around, not along) and cannot breed the
-                // slivers that centroids do. A boundary edge is never split (that would leave a
-                // T-junction with the neighbouring face), and an interior error is met at the
-                // centroid.
+                // slivers that centroids do. An interior error is met at the centroid.
                 let (a, b) = (q[k], q[(k + 1) % 3]);
-                let edge = tri.adjacent_edges().into_iter().find(|e| {
-                    let (f, t) = (e.from().position(), e.to().position());
-                    (f == a && t == b) || (f == b && t == a)
-                });
-                let splittable = edge.is_some_and(|e| !cdt.is_constraint_edge(e.as_undirected().fix()));
+                let splittable = splittable[k];
                 if splittable && excess[k] >= centre_excess {
                     todo.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
                 } else {
