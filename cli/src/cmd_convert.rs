@@ -95,8 +95,16 @@ fn unit_in_metres(unit: &str) -> Option<f64> {
 /// number in the file's unit.
 fn parse_length(s: &str) -> anyhow::Result<(f64, Option<f64>)> {
     let s = s.trim();
-    let split = s.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(s.len());
-    let (num, unit) = s.split_at(split);
+    // A known unit suffix, so that exponents (`1e-3mm`, `2.5E-2`) stay with the number.
+    let unit = ["mm", "cm", "in", "m"].into_iter().find(|u| s.ends_with(u) && !s.ends_with(&format!("e{u}")));
+    let (num, unit) = match unit {
+        Some(u) => (&s[..s.len() - u.len()], u),
+        None if s.ends_with(|c: char| c.is_ascii_alphabetic()) => {
+            let i = s.rfind(|c: char| !c.is_ascii_alphabetic()).map_or(0, |i| i + 1);
+            (&s[..i], &s[i..])
+        }
+        None => (s, ""),
+    };
     let v: f64 = num.trim().parse().with_context(|| format!("{s:?} is not a length (like 0.05mm or 0.1)"))?;
     if !(v.is_finite() && v > 0.0) {
         bail!("{s:?}: a length must be positive");
@@ -271,4 +279,22 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         export::write_atomic(path, &json).with_context(|| format!("cannot write {}", path.display()))?;
     }
     Ok(!r.has_failures())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_length;
+
+    #[test]
+    fn lengths_take_units_and_exponents() -> anyhow::Result<()> {
+        assert_eq!(parse_length("0.05mm")?, (0.05, Some(1e-3)));
+        assert_eq!(parse_length("1e-3mm")?, (1e-3, Some(1e-3)));
+        assert_eq!(parse_length("2.5E-2")?, (2.5e-2, None));
+        assert_eq!(parse_length("2in")?, (2.0, Some(0.0254)));
+        assert_eq!(parse_length("0.5 m")?, (0.5, Some(1.0)));
+        assert!(parse_length("5 parsecs").is_err());
+        assert!(parse_length("-1mm").is_err());
+        assert!(parse_length("mm").is_err());
+        Ok(())
+    }
 }

@@ -300,6 +300,19 @@ pub fn convert_with_progress(
     Ok(Converted { scene, report })
 }
 
+/// A file name as a relative URI: everything but unreserved characters percent-encoded.
+fn uri_encode(name: &str) -> String {
+    let mut out = String::with_capacity(name.len());
+    for b in name.bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
 /// Writes a scene to `path` in `format`, atomically; side files (`.bin`, `.mtl`) go beside it.
 pub fn write_scene(scene: &Scene, path: &Path, format: Format, output_unit_in_metres: f64) -> Result<(), ConvertError> {
     let side = |ext: &str| path.with_extension(ext);
@@ -308,8 +321,10 @@ pub fn write_scene(scene: &Scene, path: &Path, format: Format, output_unit_in_me
         Format::Glb => export::write_atomic(path, &export::to_glb(scene)?)?,
         Format::Gltf => {
             let bin = side("bin");
-            let (json, data) = export::to_gltf(scene, &name(&bin))?;
-            export::write_atomic(&bin, &data)?;
+            let (json, data) = export::to_gltf(scene, &uri_encode(&name(&bin)))?;
+            if !data.is_empty() {
+                export::write_atomic(&bin, &data)?;
+            }
             export::write_atomic(path, &json)?;
         }
         Format::Obj => {

@@ -52,6 +52,12 @@ pub fn build_scene(model: &Model, mesh: &ModelMesh, up: Up) -> Scene {
             let colours = triangle_colours(model, item);
             let double_sided = !item.closed;
             let t = &shape.transform;
+            // A mirroring placement turns the winding over: the triangles are turned back.
+            let m = &t.m;
+            let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+            let mirrored = det < 0.0;
             for (ti, tri) in item.mesh.triangles.iter().enumerate() {
                 let key = (colours[ti], double_sided);
                 let next = materials.len();
@@ -71,6 +77,9 @@ pub fn build_scene(model: &Model, mesh: &ModelMesh, up: Up) -> Scene {
                         prim.normals.push(nn.to_array());
                     }
                     out[k] = id;
+                }
+                if mirrored {
+                    out.swap(1, 2);
                 }
                 prim.triangles.push(out);
             }

@@ -3,7 +3,7 @@
 
 use crate::frame::OutputFrame;
 use crate::scene::Scene;
-use crate::stl::{apply, placements};
+use crate::stl::{apply, mirrors, placements};
 use crate::ExportError;
 use std::fmt::Write;
 
@@ -41,10 +41,14 @@ pub fn to_obj(scene: &Scene, mtl_name: &str, out_unit_in_metres: f64) -> Result<
                     world[2] * n[0] + world[6] * n[1] + world[10] * n[2],
                 ];
                 let r = frame.rotate(r);
+                let l = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                let r = if l > 0.0 { r.map(|x| x / l) } else { [0.0, 1.0, 0.0] };
                 let _ = writeln!(obj, "vn {} {} {}", r[0] as f32, r[1] as f32, r[2] as f32);
             }
             let _ = writeln!(obj, "usemtl m{}_{}", p.material, sanitize(&scene.materials[p.material].name));
+            let flip = mirrors(&world);
             for t in &p.triangles {
+                let t = if flip { [t[0], t[2], t[1]] } else { *t };
                 let [a, b, c] = t.map(|i| i as usize + base);
                 let _ = writeln!(obj, "f {a}//{a} {b}//{b} {c}//{c}");
             }

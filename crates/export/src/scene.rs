@@ -137,6 +137,20 @@ impl Scene {
                 }
             }
         }
+        // Everything must stay finite once narrowed to f32 (in metres): a NaN or infinity would
+        // be written as JSON null in the accessor bounds.
+        let fits = |x: f64| ((x * self.unit_in_metres) as f32).is_finite();
+        for (i, m) in self.meshes.iter().enumerate() {
+            for p in &m.primitives {
+                if !p.positions.iter().flatten().all(|&x| fits(x)) || !p.normals.iter().flatten().all(|x| x.is_finite())
+                {
+                    return bad(format!("mesh {i}: a position or normal is not finite in f32"));
+                }
+            }
+        }
+        if !self.nodes.iter().all(|n| n.matrix.iter().all(|&x| fits(x))) {
+            return bad("a node matrix is not finite in f32".into());
+        }
         if !(self.unit_in_metres.is_finite() && self.unit_in_metres > 0.0) {
             return bad(format!("unit size {} m", self.unit_in_metres));
         }

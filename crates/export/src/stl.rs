@@ -16,6 +16,13 @@ pub(crate) fn mul(a: &[f64; 16], b: &[f64; 16]) -> [f64; 16] {
     o
 }
 
+/// True when the linear part of a column-major matrix mirrors (negative determinant).
+pub(crate) fn mirrors(m: &[f64; 16]) -> bool {
+    let det =
+        m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
+    det < 0.0
+}
+
 pub(crate) fn apply(m: &[f64; 16], p: [f64; 3]) -> [f64; 3] {
     [
         m[0] * p[0] + m[4] * p[1] + m[8] * p[2] + m[12],
@@ -61,7 +68,9 @@ pub fn to_stl(scene: &Scene, out_unit_in_metres: f64) -> Result<Vec<u8>, ExportE
     out.extend_from_slice(&count32.to_le_bytes());
     for (m, world) in placed {
         for p in &scene.meshes[m].primitives {
+            let flip = mirrors(&world);
             for t in &p.triangles {
+                let t = if flip { [t[0], t[2], t[1]] } else { *t };
                 let v = t.map(|i| frame.point(apply(&world, p.positions[i as usize])));
                 let (a, b) = (
                     [v[1][0] - v[0][0], v[1][1] - v[0][1], v[1][2] - v[0][2]],

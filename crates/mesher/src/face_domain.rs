@@ -416,7 +416,13 @@ pub(crate) fn face_domain(
     let winding: Vec<usize> = (0..loops.len()).filter(|&i| loops[i].winds != [0, 0]).collect();
     let mut polygons: Vec<Vec<BPoint>> = Vec::new();
     if loops.is_empty() {
-        polygons.push(natural_boundary(&mut synth, &dom, periods, &poles)?);
+        // The rectangle runs counter-clockwise; a face whose normal is −S_u × S_v keeps itself on
+        // the right of its boundary, so the rectangle is reversed for it.
+        let mut rect = natural_boundary(&mut synth, &dom, periods, &poles)?;
+        if !f.same_sense {
+            rect.reverse();
+        }
+        polygons.push(rect);
     } else if winding.is_empty() {
         polygons.extend(loops.into_iter().map(|l| l.pts));
     } else {

@@ -415,7 +415,8 @@ pub(crate) fn mesh_face(
 /// exactly two. Anything else (a doubly periodic face glued wrongly, a missing sliver) is an
 /// error for this face rather than a hole in the shell.
 fn self_check(polygons: &[Vec<BPoint>], local: &HashMap<Key, u32>, triangles: &[[u32; 3]]) -> Result<(), String> {
-    let mut expected: HashMap<(u32, u32), i64> = HashMap::new();
+    // Ordered maps: the first mismatch reported is the same on every run.
+    let mut expected: std::collections::BTreeMap<(u32, u32), i64> = std::collections::BTreeMap::new();
     for l in polygons {
         for i in 0..l.len() {
             let (a, b) = (l[i].key, l[(i + 1) % l.len()].key);
@@ -427,7 +428,7 @@ fn self_check(polygons: &[Vec<BPoint>], local: &HashMap<Key, u32>, triangles: &[
             }
         }
     }
-    let mut used: HashMap<(u32, u32), i64> = HashMap::new();
+    let mut used: std::collections::BTreeMap<(u32, u32), i64> = std::collections::BTreeMap::new();
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);

@@ -63,7 +63,8 @@ pub struct MeshTimings {
     pub weld_s: f64,
 }
 
-/// The meshes of a model.
+/// The meshes of a model. `parts` and `edge_failures` are the same whatever the number of
+/// threads; `timings` and `slowest_faces` are measurements and vary from run to run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ModelMesh {
     /// One entry per meshed part, in part order.
@@ -136,13 +137,30 @@ fn shell_groups(model: &Model, kind: ShapeKind) -> Vec<ShellGroup> {
     }
 }
 
-/// Signed volume enclosed by face meshes with their flips (positive: normals point out).
+/// True when every edge of the face meshes, in weld-key space, is used by exactly two triangles.
+fn closed_in_keys(faces: &[(FaceId, bool, &FaceMesh)]) -> bool {
+    let mut uses: std::collections::HashMap<(crate::face_domain::Key, crate::face_domain::Key), u32> =
+        std::collections::HashMap::new();
+    for (_, _, m) in faces {
+        for t in &m.triangles {
+            for k in 0..3 {
+                let (a, b) = (m.keys[t[k] as usize], m.keys[t[(k + 1) % 3] as usize]);
+                *uses.entry(if a < b { (a, b) } else { (b, a) }).or_default() += 1;
+            }
+        }
+    }
+    !uses.is_empty() && uses.values().all(|&n| n == 2)
+}
+
+/// Signed volume enclosed by face meshes with their flips (positive: normals point out), summed
+/// about the first vertex so that a part far from the origin keeps its precision.
 fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
+    let o = faces.iter().find_map(|(_, _, m)| m.positions.first().copied()).unwrap_or_default();
     let mut v = 0.0;
     for (_, flip, m) in faces {
         let mut s = 0.0;
         for t in &m.triangles {
-            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            let [a, b, c] = t.map(|i| m.positions[i as usize] - o);
             s += a.dot(b.cross(c));
         }
         v += if *flip { -s } else { s };
@@ -299,7 +317,16 @@ pub fn mesh_parts(
                                 // (an exporter's inverted shell or void) is turned over whole.
                                 if let (true, Some(outward)) = (complete, group.outward) {
                                     let v = signed_volume(&ok[start..]);
-                                    if v != 0.0 && (v > 0.0) != outward {
+                                    let scale = ok[start..]
+                                        .iter()
+                                        .flat_map(|(_, _, m)| m.positions.iter())
+                                        .fold(nurbs::BBox::default(), |mut b, p| {
+                                            b.add(*p);
+                                            b
+                                        })
+                                        .diagonal();
+                                    let closed = closed_in_keys(&ok[start..]);
+                                    if closed && v.abs() > 1e-9 * scale.powi(3) && (v > 0.0) != outward {
                                         for e in &mut ok[start..] {
                                             e.1 = !e.1;
                                         }

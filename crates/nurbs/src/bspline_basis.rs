@@ -38,8 +38,6 @@ pub(crate) fn find_span(num_ctrl: usize, p: usize, t: f64, knots: &[f64]) -> usi
 pub const MAX_DEGREE: usize = 25;
 const N: usize = MAX_DEGREE + 1;
 
-/// Basis functions and their derivatives up to order `nd` at `t` in span `k`:
-/// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p <= MAX_DEGREE`.
 /// The p + 1 non-zero basis functions at `t` in span `k` (The NURBS Book, A2.2), without the
 /// derivative table: what a point evaluation needs.
 pub(crate) fn basis_funs(k: usize, t: f64, p: usize, knots: &[f64]) -> [f64; N] {
@@ -63,6 +61,8 @@ pub(crate) fn basis_funs(k: usize, t: f64, p: usize, knots: &[f64]) -> [f64; N] 
     n
 }
 
+/// Basis functions and their derivatives up to order `nd` at `t` in span `k`:
+/// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p <= MAX_DEGREE`.
 pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; N]; 3] {
     debug_assert!(p <= MAX_DEGREE);
     let mut ndu = [[0.0; N]; N];
