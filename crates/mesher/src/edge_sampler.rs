@@ -172,7 +172,12 @@ pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Resu
                         break;
                     }
                 }
-                split = split || angle_between(c0.d1, c1.d1) > bounds.angle;
+                // The tangent's turn is not asked of a segment shorter than a tenth of the chord:
+                // at a cusp or a C0 knot the tangent jumps, and splitting would pile points onto
+                // one spot down to the depth limit (duplicate points, collapsed triangles).
+                split = split
+                    || (angle_between(c0.d1, c1.d1) > bounds.angle
+                        && (c1.point - c0.point).length() >= 0.1 * bounds.chord);
                 split = split || bounds.max_edge.is_some_and(|m| (c1.point - c0.point).length() > m);
             }
             if split {
@@ -186,6 +191,25 @@ pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Resu
         }
     }
     let mut points = params.iter().map(|&t| eval(t).map(|p| p.point)).collect::<Result<Vec<_>, _>>()?;
+    // No two consecutive samples at one place (a degenerate stretch of the curve): the later one
+    // goes, but never the last point.
+    let n = points.len();
+    let mut keep = vec![true; n];
+    let mut last = 0usize;
+    for i in 1..n {
+        let tiny = 1e-9 * (1.0 + points[i].length());
+        if (points[i] - points[last]).length() <= tiny && i + 1 < n {
+            keep[i] = false;
+        } else {
+            last = i;
+        }
+    }
+    if keep.iter().any(|k| !k) && n > 2 {
+        let mut it = keep.iter();
+        params.retain(|_| *it.next().unwrap_or(&true));
+        let mut it = keep.iter();
+        points.retain(|_| *it.next().unwrap_or(&true));
+    }
     let topo = &model.topology;
     let (p0, p1) = (topo.vertices[e.start.index()].point, topo.vertices[e.end.index()].point);
     if !e.same_sense {

@@ -300,6 +300,12 @@ pub(crate) fn mesh_face(
                         return 0.0;
                     }
                     let j = (k + 1) % 3;
+                    // An edge shorter than a tenth of the chord is not asked to turn less than the
+                    // angle: across a crease inside a B-spline (a C0 knot) the normal jumps, and
+                    // splitting there would pile points into the crease down to round-off.
+                    if (p3[k] - p3[j]).length() < 0.1 * bounds.chord {
+                        return sags[k] / bounds.chord;
+                    }
                     let mut x = (sags[k] / bounds.chord).max(angle(ns[k], ns[j]) / bounds.angle);
                     if let Some(m) = bounds.max_edge {
                         x = x.max((p3[k] - p3[j]).length() / m);
