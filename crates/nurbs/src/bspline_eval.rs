@@ -60,14 +60,7 @@ impl BSplineSurface {
     /// degrees or counts are inconsistent (see [`BSplineSurface::validate`]).
     pub fn derivs(&self, u: f64, v: f64) -> SurfaceDerivs6 {
         let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
-        let (nu_, nv_) = (self.num_u as usize, self.num_v as usize);
-        let shape_ok = self.control_points.len() == nu_ * nv_
-            && self.knots_u.len() == nu_ + pu + 1
-            && self.knots_v.len() == nv_ + pv + 1
-            && nu_ > pu
-            && nv_ > pv
-            && self.weights.as_ref().is_none_or(|w| w.len() == nu_ * nv_);
-        if pu == 0 || pv == 0 || pu > MAX_DEGREE || pv > MAX_DEGREE || !shape_ok {
+        if !self.evaluable() {
             return [Vec3::new(f64::NAN, f64::NAN, f64::NAN); 6];
         }
         let (nu, nv) = (self.num_u as usize, self.num_v as usize);
@@ -110,13 +103,7 @@ impl BSplineSurface {
     pub fn point(&self, u: f64, v: f64) -> Vec3 {
         let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
         let (nu, nv) = (self.num_u as usize, self.num_v as usize);
-        let shape_ok = self.control_points.len() == nu * nv
-            && self.knots_u.len() == nu + pu + 1
-            && self.knots_v.len() == nv + pv + 1
-            && nu > pu
-            && nv > pv
-            && self.weights.as_ref().is_none_or(|w| w.len() == nu * nv);
-        if pu == 0 || pv == 0 || pu > MAX_DEGREE || pv > MAX_DEGREE || !shape_ok {
+        if !self.evaluable() {
             return Vec3::new(f64::NAN, f64::NAN, f64::NAN);
         }
         let (u0, u1, v0, v1) = self.domain();
@@ -137,6 +124,21 @@ impl BSplineSurface {
             }
         }
         p / wsum
+    }
+
+    /// Degrees within 1..=[`MAX_DEGREE`] and counts of control points, weights and knots that
+    /// agree: what evaluation needs to index safely (an O(1) check).
+    fn evaluable(&self) -> bool {
+        let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
+        let (nu, nv) = (self.num_u as usize, self.num_v as usize);
+        (1..=MAX_DEGREE).contains(&pu)
+            && (1..=MAX_DEGREE).contains(&pv)
+            && self.control_points.len() == nu * nv
+            && self.knots_u.len() == nu + pu + 1
+            && self.knots_v.len() == nv + pv + 1
+            && nu > pu
+            && nv > pv
+            && self.weights.as_ref().is_none_or(|w| w.len() == nu * nv)
     }
 
     /// The parameter domain `(u0, u1, v0, v1)`.
