@@ -172,12 +172,12 @@ pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Resu
                         break;
                     }
                 }
-                // The tangent's turn is not asked of a segment shorter than a tenth of the chord:
-                // at a cusp or a C0 knot the tangent jumps, and splitting would pile points onto
-                // one spot down to the depth limit (duplicate points, collapsed triangles).
+                // The tangent's turn is not asked of a segment shorter than a thousandth of the
+                // chord: at a cusp or a C0 knot the tangent jumps, and splitting would pile points
+                // onto one spot down to the depth limit (duplicate points, collapsed triangles).
                 split = split
                     || (angle_between(c0.d1, c1.d1) > bounds.angle
-                        && (c1.point - c0.point).length() >= 0.1 * bounds.chord);
+                        && (c1.point - c0.point).length() >= 1e-3 * bounds.chord);
                 split = split || bounds.max_edge.is_some_and(|m| (c1.point - c0.point).length() > m);
             }
             if split {
