@@ -178,17 +178,6 @@ pub struct Converted {
     pub report: Report,
 }
 
-fn watertight(item: &mesher::ItemMesh) -> bool {
-    let mut uses: std::collections::HashMap<(u32, u32), i32> = std::collections::HashMap::new();
-    for t in item.mesh.welded_triangles() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    !uses.is_empty() && uses.values().all(|&n| n == 2)
-}
-
 /// The report of a meshed model.
 pub fn report(model: &nurbs::Model, mesh: &ModelMesh, read_warnings: usize) -> Report {
     let counts = model.instance_counts();
@@ -217,7 +206,7 @@ pub fn report(model: &nurbs::Model, mesh: &ModelMesh, read_warnings: usize) -> R
             angle_deg: pm.options.angle.to_degrees(),
             max_chord_error: pm.max_error(),
             closed_items: closed.len(),
-            watertight_items: closed.iter().filter(|i| i.mesh.failures.is_empty() && watertight(i)).count(),
+            watertight_items: closed.iter().filter(|i| i.mesh.failures.is_empty() && i.mesh.is_watertight()).count(),
             failures,
         });
     }

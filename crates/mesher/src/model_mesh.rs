@@ -89,30 +89,10 @@ pub struct MeshProgress {
     pub total: usize,
 }
 
-/// The faces of a shape item with whether the item uses each reversed.
-fn item_faces(model: &Model, kind: ShapeKind) -> (Vec<(FaceId, bool)>, bool) {
-    let topo = &model.topology;
-    let shell = |s: nurbs::ShellId, flip: bool| -> Vec<(FaceId, bool)> {
-        topo.shell_faces(s).iter().map(|sf| (sf.face, !sf.orientation ^ flip)).collect()
-    };
-    match kind {
-        ShapeKind::Solid(so) => {
-            let so = &topo.solids[so.index()];
-            let mut f = shell(so.outer, false);
-            // A void's faces point into the void, away from the material.
-            for v in &so.voids {
-                f.extend(shell(*v, true));
-            }
-            (f, topo.shells[so.outer.index()].is_closed)
-        }
-        ShapeKind::Shell(s) => (shell(s, false), topo.shells[s.index()].is_closed),
-        ShapeKind::Face(f) => (vec![(f, false)], false),
-        ShapeKind::Mesh(_) => (Vec::new(), false),
-    }
-}
-
-/// The faces of one shell of an item, and the sign its enclosed volume must have when the shell
-/// is closed (`Some(true)`: outward, an outer shell; `Some(false)`: a void).
+/// The faces of one shell of an item, each with whether the item uses it reversed, and the sign
+/// its enclosed volume must have when the shell is closed (`Some(true)`: outward, an outer shell;
+/// `Some(false)`: a void, whose faces point into the void, away from the material). An item's
+/// first group is its outer shell.
 struct ShellGroup {
     faces: Vec<(FaceId, bool)>,
     outward: Option<bool>,
@@ -211,7 +191,7 @@ pub fn mesh_parts(
     let mut face_bounds: BTreeMap<FaceId, (EdgeBounds, f64)> = BTreeMap::new();
     for (p, _, b, diag) in &plan {
         for item in &model.parts[p.index()].items {
-            for (f, _) in item_faces(model, item.kind).0 {
+            for (f, _) in shell_groups(model, item.kind).into_iter().flat_map(|g| g.faces) {
                 let e = face_bounds.entry(f).or_insert((*b, *diag));
                 e.0 = finer(e.0, *b);
                 e.1 = e.1.max(*diag);
@@ -282,7 +262,8 @@ pub fn mesh_parts(
                 .iter()
                 .enumerate()
                 .map(|(i, item)| {
-                    let (fs, closed) = item_faces(model, item.kind);
+                    let groups = shell_groups(model, item.kind);
+                    let closed = groups.first().is_some_and(|g| g.outward.is_some());
                     let mesh = match item.kind {
                         ShapeKind::Mesh(m) => {
                             let tm = &topo.meshes[m.index()];
@@ -298,9 +279,9 @@ pub fn mesh_parts(
                             sm
                         }
                         _ => {
-                            let mut ok = Vec::with_capacity(fs.len());
+                            let mut ok = Vec::with_capacity(groups.iter().map(|g| g.faces.len()).sum());
                             let mut failures = Vec::new();
-                            for group in shell_groups(model, item.kind) {
+                            for group in &groups {
                                 let start = ok.len();
                                 let mut complete = true;
                                 for (f, flip) in &group.faces {

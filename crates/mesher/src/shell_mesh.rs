@@ -45,6 +45,19 @@ impl ShellMesh {
         self.welded.iter().map(|&w| w as usize + 1).max().unwrap_or(0)
     }
 
+    /// True when every edge of the welded mesh is used by exactly two triangles (a closed
+    /// 2-manifold, for a closed shell).
+    pub fn is_watertight(&self) -> bool {
+        let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in self.welded_triangles() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        !uses.is_empty() && uses.values().all(|&n| n == 2)
+    }
+
     /// The position of each welded vertex.
     pub fn welded_positions(&self) -> Vec<Vec3> {
         let mut out = vec![Vec3::ZERO; self.welded_count()];
