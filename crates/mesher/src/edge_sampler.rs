@@ -9,6 +9,7 @@
 //! segment, the tangents at its ends turn by more than the angle, or it is longer than the
 //! maximum edge. The end points are the topological vertices' points exactly.
 
+use crate::distance::distance_to_segment;
 use crate::MeshError;
 use nurbs::{CurveId, EdgeId, Geometry, InversionOptions, Model, Vec3};
 
@@ -58,13 +59,6 @@ fn angle_between(a: Vec3, b: Vec3) -> f64 {
         return 0.0;
     }
     a.cross(b).length().atan2(a.dot(b))
-}
-
-fn distance_to_segment(p: Vec3, a: Vec3, b: Vec3) -> f64 {
-    let d = b - a;
-    let l2 = d.dot(d);
-    let t = if l2 > 0.0 { ((p - a).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    (a + d * t - p).length()
 }
 
 /// Parameters inside `(ta, tb)` where the curve's definition changes (B-spline knots, polyline

@@ -277,14 +277,25 @@ struct UvLoop {
     winds: [i64; 2],
 }
 
-/// Builds the (u,v) polygons of a face.
-pub(crate) fn face_domain(
-    model: &Model,
-    face: FaceId,
-    polylines: &[Option<EdgePolyline>],
-    bounds: &EdgeBounds,
-    scale: f64,
-) -> Result<FaceDomain, String> {
+/// What a face's domain needs that does not depend on the tolerances: its surface, plane frame,
+/// parameter domain, periods (true and closed-by-shape), poles and wrap. Built once per face and
+/// reused by every re-tessellation.
+#[derive(Clone, Debug)]
+pub(crate) struct SurfacePrep {
+    surface: SurfaceId,
+    plane: Option<nurbs::Frame>,
+    dom: SurfaceDomain,
+    periods: [Option<f64>; 2],
+    poles: Vec<Pole>,
+    wrap: Wrap,
+}
+
+/// The tolerance below which two points of a surface are the same point when looking for poles
+/// and closed directions, as a fraction of the part's size.
+const SAME_POINT_REL: f64 = 5e-7;
+
+/// Prepares a face's surface; `scale` is the size (bounding-box diagonal) of the part using it.
+pub(crate) fn surface_prep(model: &Model, face: FaceId, scale: f64) -> Result<SurfacePrep, String> {
     let f = &model.topology.faces[face.index()];
     let s = f.surface.ok_or("no surface")?;
     let geo = &model.geometry;
@@ -296,18 +307,35 @@ pub(crate) fn face_domain(
     let dom = geo.surface_domain(s).map_err(|e| e.to_string())?;
     let mut periods = [dom.u_period, dom.v_period];
     let poles = if plane.is_some() { Vec::new() } else { poles(geo, s, &dom)? };
-    let pole_tol = (1e-7 * scale.max(1e-9)).max(1e-3 * bounds.chord);
     let mut wrap = Wrap::default();
     if plane.is_none() {
+        let tol = SAME_POINT_REL * scale.max(1e-9);
         for axis in 0..2 {
             if periods[axis].is_none() {
-                if let Some((start, len)) = closed_length(geo, s, &dom, axis, pole_tol) {
+                if let Some((start, len)) = closed_length(geo, s, &dom, axis, tol) {
                     periods[axis] = Some(len);
                     wrap.0[axis] = Some((start, len));
                 }
             }
         }
     }
+    Ok(SurfacePrep { surface: s, plane, dom, periods, poles, wrap })
+}
+
+/// Builds the (u,v) polygons of a face from its prepared surface and its edges' polylines.
+pub(crate) fn face_domain(
+    model: &Model,
+    face: FaceId,
+    prep: &SurfacePrep,
+    polylines: &[Option<EdgePolyline>],
+    bounds: &EdgeBounds,
+    scale: f64,
+) -> Result<FaceDomain, String> {
+    let f = &model.topology.faces[face.index()];
+    let geo = &model.geometry;
+    let (s, plane, dom, periods, poles, wrap) =
+        (prep.surface, prep.plane, &prep.dom, prep.periods, &prep.poles, prep.wrap);
+    let pole_tol = (1e-7 * scale.max(1e-9)).max(1e-3 * bounds.chord);
     let pole_at = |p: Vec3| poles.iter().position(|q| (q.point - p).length() <= pole_tol);
     // Boundary points lie on the surface: Newton from the previous point is enough when it lands
     // within a thousandth of the chord.
@@ -418,7 +446,7 @@ pub(crate) fn face_domain(
     if loops.is_empty() {
         // The rectangle runs counter-clockwise; a face whose normal is −S_u × S_v keeps itself on
         // the right of its boundary, so the rectangle is reversed for it.
-        let mut rect = natural_boundary(&mut synth, &dom, periods, &poles)?;
+        let mut rect = natural_boundary(&mut synth, dom, periods, poles)?;
         if !f.same_sense {
             rect.reverse();
         }

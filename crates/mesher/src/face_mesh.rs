@@ -5,8 +5,9 @@
 //! A face is meshed on its own, without touching any other face, so faces mesh in parallel; the
 //! weld keys of its vertices say which vertices it shares with its neighbours.
 
+use crate::distance::distance_to_triangle;
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
-use crate::face_domain::{face_domain, BPoint, Key};
+use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use nurbs::{FaceId, Model, Vec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -167,6 +168,10 @@ fn angle(a: Vec3, b: Vec3) -> f64 {
     a.cross(b).length().atan2(a.dot(b))
 }
 
+/// Why a face fails when the chords of its boundary cross in (u,v): nearby curved edges
+/// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`).
+pub(crate) const CROSSING: &str = "boundary segments cross in the parameter plane";
+
 /// Triangulates one face. Planar faces get no interior points; other faces are refined by
 /// inserting triangle centroids until each triangle's centroid and edge midpoints lie within the
 /// chord of the exact surface, the normals at its corners within the angle, and its edges within
@@ -174,13 +179,14 @@ fn angle(a: Vec3, b: Vec3) -> f64 {
 pub(crate) fn mesh_face(
     model: &Model,
     face: FaceId,
+    prep: &SurfacePrep,
     polylines: &[Option<EdgePolyline>],
     bounds: &EdgeBounds,
     scale: f64,
 ) -> Result<FaceMesh, String> {
     let f = &model.topology.faces[face.index()];
     let geo = &model.geometry;
-    let domain = face_domain(model, face, polylines, bounds, scale)?;
+    let domain = face_domain(model, face, prep, polylines, bounds, scale)?;
     let s = domain.surface;
     let polygons = &domain.polygons;
     let wrap = domain.wrap;
@@ -220,7 +226,7 @@ pub(crate) fn mesh_face(
                 continue;
             }
             if !cdt.can_add_constraint(a, b) {
-                return Err("boundary segments cross in the parameter plane".into());
+                return Err(CROSSING.into());
             }
             cdt.add_constraint(a, b);
         }
@@ -248,9 +254,18 @@ pub(crate) fn mesh_face(
         }
         Ok((edges, centre))
     };
+    // The deviation reported: the surface at the side midpoints and the centroid (in (u,v))
+    // against the triangle itself, so that a non-uniform parametrisation, whose midpoint is not
+    // the arc's, does not count as distance.
     let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<f64, String> {
-        let (e, c) = sags(q, p3)?;
-        Ok(e.iter().fold(c, |a, b| a.max(*b)))
+        let mut worst: f64 = 0.0;
+        let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
+        let mids = [0, 1, 2].map(|k| Point2::new(0.5 * (q[k].x + q[(k + 1) % 3].x), 0.5 * (q[k].y + q[(k + 1) % 3].y)));
+        for s in std::iter::once(c).chain(mids) {
+            let (u, v) = unscale(s);
+            worst = worst.max(distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]));
+        }
+        Ok(worst)
     };
     if domain.plane.is_none() {
         let mut added = 0usize;
@@ -263,9 +278,26 @@ pub(crate) fn mesh_face(
                     continue;
                 }
                 let vs = tri.vertices();
-                // A triangle with two corners on one pole is dropped at the end: not refined.
+                let q = [vs[0].position(), vs[1].position(), vs[2].position()];
+                let edges = [0, 1, 2].map(|k| {
+                    let (a, b) = (q[k], q[(k + 1) % 3]);
+                    tri.adjacent_edges().into_iter().find(|e| {
+                        let (f, t) = (e.from().position(), e.to().position());
+                        (f == a && t == b) || (f == b && t == a)
+                    })
+                });
+                let splittable = edges.map(|e| e.is_some_and(|e| !cdt.is_constraint_edge(e.as_undirected().fix())));
+                // A triangle with two corners of one key collapses and is dropped at the end. Along
+                // the boundary (two neighbours on a pole line) that is right: the fan around the
+                // pole covers the surface. Across the interior (the two sides of a seam, a whole
+                // period apart) it covers surface that no other triangle does, so it is split.
                 let ks = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()));
-                if ks[0] == ks[1] || ks[1] == ks[2] || ks[0] == ks[2] {
+                let same = [0, 1, 2].map(|k| ks[k].is_some() && ks[k] == ks[(k + 1) % 3]);
+                if same.iter().any(|&x| x) {
+                    if let Some(k) = (0..3).find(|&k| same[k] && splittable[k]) {
+                        let (a, b) = (q[k], q[(k + 1) % 3]);
+                        todo.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
+                    }
                     continue;
                 }
                 // A triangle found within bounds stays so until a refinement point replaces it.
@@ -274,7 +306,6 @@ pub(crate) fn mesh_face(
                 if good.contains(&id) {
                     continue;
                 }
-                let q = [vs[0].position(), vs[1].position(), vs[2].position()];
                 let p3 = [0, 1, 2].map(|k| verts.pos[&vs[k].fix().index()]);
                 let s3 = [0, 1, 2].map(|k| verts.spos[&vs[k].fix().index()]);
                 let (sags, centre) = sags(&q, &s3)?;
@@ -287,14 +318,6 @@ pub(crate) fn mesh_face(
                 // edge cannot be split (that would leave a T-junction with the neighbouring face)
                 // and interior points cannot change it, so it does not count: its sag and turn are
                 // the edge discretisation's to bound.
-                let edges = [0, 1, 2].map(|k| {
-                    let (a, b) = (q[k], q[(k + 1) % 3]);
-                    tri.adjacent_edges().into_iter().find(|e| {
-                        let (f, t) = (e.from().position(), e.to().position());
-                        (f == a && t == b) || (f == b && t == a)
-                    })
-                });
-                let splittable = edges.map(|e| e.is_some_and(|e| !cdt.is_constraint_edge(e.as_undirected().fix())));
                 let excess: [f64; 3] = [0, 1, 2].map(|k| {
                     if !splittable[k] {
                         return 0.0;

@@ -6,8 +6,10 @@
 //! spade's constrained Delaunay (poles, seamless periodic loops and natural boundaries
 //! included), refined to the bounds against the exact surface; and weld one mesh per solid,
 //! shell or face by topological identity, with exact normals split at creases. A face that fails
-//! is reported with its entity, surface type and reason. See ARCHITECTURE.md for what still
-//! fails.
+//! is reported with its entity, surface type and reason. What does not depend on the tolerances
+//! is prepared once ([`Prepared`]) and reused by [`mesh_prepared`], so a model re-meshes with
+//! other options (per part, per level of detail) without redoing it. See ARCHITECTURE.md for
+//! what still fails.
 //!
 //! # Example
 //! ```
@@ -23,18 +25,23 @@
 #![forbid(unsafe_code)]
 #![deny(rustdoc::broken_intra_doc_links)]
 
+mod distance;
 mod edge_sampler;
 mod error;
 mod face_domain;
 mod face_mesh;
 mod model_mesh;
 mod options;
+mod prepare;
 mod shell_mesh;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
 pub use error::MeshError;
-pub use model_mesh::{mesh_model, mesh_parts, ItemMesh, MeshProgress, MeshTimings, ModelMesh, PartMesh, SLOWEST_KEPT};
+pub use model_mesh::{
+    mesh_model, mesh_parts, mesh_prepared, ItemMesh, MeshProgress, MeshTimings, ModelMesh, PartMesh, SLOWEST_KEPT,
+};
 pub use options::{Chord, MeshOptions, Quality, DEFAULT_CREASE_DEGREES};
+pub use prepare::Prepared;
 pub use shell_mesh::{mesh_shell, ShellMesh};
 
 use nurbs::EdgeId;

@@ -2,11 +2,13 @@
 //! face in parallel, then one welded mesh per shape item.
 
 use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
-use crate::face_mesh::FaceMesh;
+use crate::face_mesh::{FaceMesh, CROSSING};
+use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
 use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind};
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -55,6 +57,8 @@ impl PartMesh {
 /// Seconds spent per phase.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MeshTimings {
+    /// Preparing what does not depend on the tolerances (zero when it was prepared before).
+    pub prepare_s: f64,
     /// Edge discretisation.
     pub edges_s: f64,
     /// Face triangulation and refinement.
@@ -64,7 +68,8 @@ pub struct MeshTimings {
 }
 
 /// The meshes of a model. `parts` and `edge_failures` are the same whatever the number of
-/// threads; `timings` and `slowest_faces` are measurements and vary from run to run.
+/// threads; `timings`, `slowest_faces` and `part_face_seconds` are measurements and vary from
+/// run to run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ModelMesh {
     /// One entry per meshed part, in part order.
@@ -75,6 +80,9 @@ pub struct ModelMesh {
     pub timings: MeshTimings,
     /// The slowest faces to mesh (at most [`SLOWEST_KEPT`]), slowest first, with seconds.
     pub slowest_faces: Vec<(FaceId, f64)>,
+    /// Per entry of `parts`, the seconds its faces took to mesh, summed over the faces (CPU time
+    /// across threads, not wall time): a part's share of the work.
+    pub part_face_seconds: Vec<f64>,
 }
 
 /// How many of the slowest faces [`ModelMesh::slowest_faces`] keeps.
@@ -87,34 +95,6 @@ pub struct MeshProgress {
     pub done: usize,
     /// Faces to mesh.
     pub total: usize,
-}
-
-/// The faces of one shell of an item, each with whether the item uses it reversed, and the sign
-/// its enclosed volume must have when the shell is closed (`Some(true)`: outward, an outer shell;
-/// `Some(false)`: a void, whose faces point into the void, away from the material). An item's
-/// first group is its outer shell.
-struct ShellGroup {
-    faces: Vec<(FaceId, bool)>,
-    outward: Option<bool>,
-}
-
-fn shell_groups(model: &Model, kind: ShapeKind) -> Vec<ShellGroup> {
-    let topo = &model.topology;
-    let group = |s: nurbs::ShellId, flip: bool, outward: bool| ShellGroup {
-        faces: topo.shell_faces(s).iter().map(|sf| (sf.face, !sf.orientation ^ flip)).collect(),
-        outward: topo.shells[s.index()].is_closed.then_some(outward),
-    };
-    match kind {
-        ShapeKind::Solid(so) => {
-            let so = &topo.solids[so.index()];
-            std::iter::once(group(so.outer, false, true))
-                .chain(so.voids.iter().map(|v| group(*v, true, false)))
-                .collect()
-        }
-        ShapeKind::Shell(s) => vec![group(s, false, true)],
-        ShapeKind::Face(f) => vec![ShellGroup { faces: vec![(f, false)], outward: None }],
-        ShapeKind::Mesh(_) => Vec::new(),
-    }
 }
 
 /// True when every edge of the face meshes, in weld-key space, is used by exactly two triangles.
@@ -148,6 +128,23 @@ fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
     v / 6.0
 }
 
+/// How many times the edges of faces whose boundary chords cross are discretised finer (each
+/// time a quarter of the chord and half the angle).
+const CROSSING_RETRIES: usize = 3;
+
+/// The edges bounding a face.
+fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ {
+    model.topology.faces[face.index()].bounds.iter().flat_map(|b| match &b.lp {
+        Loop::Edges(es) => es.iter().map(|oe| oe.edge).collect::<Vec<_>>(),
+        _ => Vec::new(),
+    })
+}
+
+/// Discretises edges in parallel, each to its bounds.
+fn discretize_all(model: &Model, edges: &[(EdgeId, EdgeBounds)]) -> Vec<Result<EdgePolyline, MeshError>> {
+    edges.par_iter().map(|(e, b)| discretize_edge(model, *e, b)).collect()
+}
+
 /// The finer of two bounds, field by field.
 fn finer(a: EdgeBounds, b: EdgeBounds) -> EdgeBounds {
     EdgeBounds {
@@ -170,52 +167,62 @@ pub fn mesh_model(model: &Model, options: &MeshOptions) -> Result<ModelMesh, Mes
 /// relative chord is taken of each part's bounding-box diagonal. Edges are discretised once,
 /// to the finest bounds of the parts using them; faces mesh in parallel, and a face that fails
 /// is reported in its item's mesh without stopping the others. Output is the same whatever the
-/// number of threads.
+/// number of threads. To mesh a model more than once, prepare it once and call
+/// [`mesh_prepared`].
 pub fn mesh_parts(
     model: &Model,
     parts: &[PartId],
     options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
     progress: &(dyn Fn(MeshProgress) + Sync),
 ) -> Result<ModelMesh, MeshError> {
+    let t = Instant::now();
+    let prepared = Prepared::for_parts(model, parts);
+    let prepare_s = t.elapsed().as_secs_f64();
+    let mut out = mesh_prepared(model, &prepared, parts, options_of, progress)?;
+    out.timings.prepare_s = prepare_s;
+    Ok(out)
+}
+
+/// [`mesh_parts`] with the tolerance-independent work already done ([`Prepared`]): the result
+/// is the same as `mesh_parts` gives, and what `prepared` holds is not redone.
+pub fn mesh_prepared(
+    model: &Model,
+    prepared: &Prepared,
+    parts: &[PartId],
+    options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
+    progress: &(dyn Fn(MeshProgress) + Sync),
+) -> Result<ModelMesh, MeshError> {
     let topo = &model.topology;
     // Bounds per part, then per face and per edge (the finest of the parts using them).
-    let mut plan: Vec<(PartId, MeshOptions, EdgeBounds, f64)> = Vec::with_capacity(parts.len());
+    let mut plan: Vec<(PartId, MeshOptions, EdgeBounds, Cow<'_, crate::prepare::PartPrep>)> =
+        Vec::with_capacity(parts.len());
     for &p in parts {
         let o = options_of(p);
         o.validate()?;
-        let diag = model.part_stats(p).bbox.diagonal();
-        let diag = if diag.is_finite() && diag > 0.0 { diag } else { model.model_bbox().diagonal().max(1.0) };
-        let chord = o.absolute_chord(diag);
-        plan.push((p, o, EdgeBounds { chord, angle: o.angle, max_edge: o.max_edge }, diag));
+        let prep = prepared.part(model, p);
+        let chord = o.absolute_chord(prep.diagonal);
+        plan.push((p, o, EdgeBounds { chord, angle: o.angle, max_edge: o.max_edge }, prep));
     }
     let mut face_bounds: BTreeMap<FaceId, (EdgeBounds, f64)> = BTreeMap::new();
-    for (p, _, b, diag) in &plan {
-        for item in &model.parts[p.index()].items {
-            for (f, _) in shell_groups(model, item.kind).into_iter().flat_map(|g| g.faces) {
-                let e = face_bounds.entry(f).or_insert((*b, *diag));
-                e.0 = finer(e.0, *b);
-                e.1 = e.1.max(*diag);
-            }
+    for (_, _, b, prep) in &plan {
+        for f in prep.faces() {
+            let e = face_bounds.entry(f).or_insert((*b, prep.diagonal));
+            e.0 = finer(e.0, *b);
+            e.1 = e.1.max(prep.diagonal);
         }
     }
     let mut edge_bounds: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
     for (f, (b, _)) in &face_bounds {
-        for bound in &topo.faces[f.index()].bounds {
-            if let Loop::Edges(es) = &bound.lp {
-                for oe in es {
-                    let e = edge_bounds.entry(oe.edge).or_insert(*b);
-                    *e = finer(*e, *b);
-                }
-            }
+        for e in face_edges(model, *f) {
+            let eb = edge_bounds.entry(e).or_insert(*b);
+            *eb = finer(*eb, *b);
         }
     }
     let t0 = Instant::now();
-    let edges: Vec<(EdgeId, EdgeBounds)> = edge_bounds.into_iter().collect();
-    let results: Vec<Result<EdgePolyline, MeshError>> =
-        edges.par_iter().map(|(e, b)| discretize_edge(model, *e, b)).collect();
+    let edges: Vec<(EdgeId, EdgeBounds)> = edge_bounds.iter().map(|(e, b)| (*e, *b)).collect();
     let mut polylines: Vec<Option<EdgePolyline>> = vec![None; topo.edges.len()];
     let mut out = ModelMesh::default();
-    for r in results {
+    for r in discretize_all(model, &edges) {
         match r {
             Ok(p) => {
                 let i = p.edge.index();
@@ -231,12 +238,15 @@ pub fn mesh_parts(
     let total = faces.len();
     let done = AtomicUsize::new(0);
     let step = (total / 200).max(1);
-    let meshed: Vec<(Result<FaceMesh, MeshError>, f64)> = faces
+    let mesh_one = |(f, (b, scale)): &(FaceId, (EdgeBounds, f64)), polylines: &[Option<EdgePolyline>]| {
+        let t = Instant::now();
+        let r = mesh_face_isolated(model, *f, prepared.face(*f, *scale), polylines, b, *scale);
+        (r, t.elapsed().as_secs_f64())
+    };
+    let mut meshed: Vec<(Result<FaceMesh, MeshError>, f64)> = faces
         .par_iter()
-        .map(|(f, (b, scale))| {
-            let t = Instant::now();
-            let r = mesh_face_isolated(model, *f, &polylines, b, *scale);
-            let r = (r, t.elapsed().as_secs_f64());
+        .map(|face| {
+            let r = mesh_one(face, &polylines);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if d % step == 0 || d == total {
                 progress(MeshProgress { done: d, total });
@@ -244,25 +254,70 @@ pub fn mesh_parts(
             r
         })
         .collect();
+    // Faces whose boundary chords cross in (u,v): their edges are discretised finer and every
+    // face using one of them is meshed again, so that shared edges stay shared.
+    for _ in 0..CROSSING_RETRIES {
+        let crossing: Vec<usize> = (0..faces.len())
+            .filter(|&i| matches!(&meshed[i].0, Err(MeshError::Face { reason, .. }) if reason == CROSSING))
+            .collect();
+        if crossing.is_empty() {
+            break;
+        }
+        let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
+        for &i in &crossing {
+            for e in face_edges(model, faces[i].0) {
+                if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
+                    (edge_bounds.get_mut(&e), changed.entry(e))
+                {
+                    *b = EdgeBounds { chord: 0.25 * b.chord, angle: 0.5 * b.angle, max_edge: b.max_edge };
+                    slot.insert(*b);
+                }
+            }
+        }
+        let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
+        for r in discretize_all(model, &changed).into_iter().flatten() {
+            let i = r.edge.index();
+            polylines[i] = Some(r);
+        }
+        let redo: Vec<usize> = (0..faces.len())
+            .filter(|&i| face_edges(model, faces[i].0).any(|e| changed.binary_search_by_key(&e, |c| c.0).is_ok()))
+            .collect();
+        let again: Vec<(Result<FaceMesh, MeshError>, f64)> =
+            redo.par_iter().map(|&i| mesh_one(&faces[i], &polylines)).collect();
+        for (i, (r, t)) in redo.into_iter().zip(again) {
+            meshed[i] = (r, meshed[i].1 + t);
+        }
+    }
     let by_face: BTreeMap<FaceId, &Result<FaceMesh, MeshError>> =
         faces.iter().map(|(f, _)| *f).zip(meshed.iter().map(|(r, _)| r)).collect();
-    let mut slow: Vec<(FaceId, f64)> = faces.iter().map(|(f, _)| *f).zip(meshed.iter().map(|(_, t)| *t)).collect();
+    let face_seconds: BTreeMap<FaceId, f64> =
+        faces.iter().map(|(f, _)| *f).zip(meshed.iter().map(|(_, t)| *t)).collect();
+    let mut slow: Vec<(FaceId, f64)> = face_seconds.iter().map(|(f, t)| (*f, *t)).collect();
     slow.sort_by(|a, b| b.1.total_cmp(&a.1));
     slow.truncate(SLOWEST_KEPT);
     out.slowest_faces = slow;
     out.timings.faces_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
+    out.part_face_seconds = plan
+        .iter()
+        .map(|(_, _, _, prep)| {
+            let mut faces: Vec<FaceId> = prep.faces().collect();
+            faces.sort();
+            faces.dedup();
+            faces.iter().filter_map(|f| face_seconds.get(f)).sum()
+        })
+        .collect();
     out.parts = plan
         .par_iter()
-        .map(|(p, o, b, _)| {
+        .map(|(p, o, b, prep)| {
             let part = &model.parts[p.index()];
             let items = part
                 .items
                 .iter()
                 .enumerate()
                 .map(|(i, item)| {
-                    let groups = shell_groups(model, item.kind);
+                    let groups = &prep.items[i];
                     let closed = groups.first().is_some_and(|g| g.outward.is_some());
                     let mesh = match item.kind {
                         ShapeKind::Mesh(m) => {
@@ -281,7 +336,7 @@ pub fn mesh_parts(
                         _ => {
                             let mut ok = Vec::with_capacity(groups.iter().map(|g| g.faces.len()).sum());
                             let mut failures = Vec::new();
-                            for group in &groups {
+                            for group in groups {
                                 let start = ok.len();
                                 let mut complete = true;
                                 for (f, flip) in &group.faces {

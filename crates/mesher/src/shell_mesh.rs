@@ -4,7 +4,7 @@
 //! Normals are then split where faces meet at more than the crease angle.
 
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
-use crate::face_domain::Key;
+use crate::face_domain::{surface_prep, Key, SurfacePrep};
 use crate::face_mesh::{mesh_face, FaceMesh};
 use crate::MeshError;
 use nurbs::{FaceId, Model, ShellId, Vec3};
@@ -73,6 +73,7 @@ impl ShellMesh {
 pub(crate) fn mesh_face_isolated(
     model: &Model,
     face: FaceId,
+    prep: Option<&Result<SurfacePrep, String>>,
     polylines: &[Option<EdgePolyline>],
     bounds: &EdgeBounds,
     scale: f64,
@@ -80,7 +81,18 @@ pub(crate) fn mesh_face_isolated(
     let f = &model.topology.faces[face.index()];
     let surface =
         f.surface.and_then(|s| model.geometry.surfaces.get(s.index())).map_or("no surface", |s| s.type_name());
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| mesh_face(model, face, polylines, bounds, scale)));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // Prepared once by the caller, or here when it was not.
+        let own;
+        let prep = match prep {
+            Some(p) => p,
+            None => {
+                own = surface_prep(model, face, scale);
+                &own
+            }
+        };
+        mesh_face(model, face, prep.as_ref().map_err(Clone::clone)?, polylines, bounds, scale)
+    }));
     let reason = match r {
         Ok(Ok(m)) => return Ok(m),
         Ok(Err(reason)) => reason,
@@ -151,7 +163,7 @@ pub fn mesh_shell(model: &Model, shell: ShellId, polylines: &[Option<EdgePolylin
     let mut ok: Vec<(FaceId, bool, FaceMesh)> = Vec::new();
     let mut failures = Vec::new();
     for sf in model.topology.shell_faces(shell) {
-        match mesh_face_isolated(model, sf.face, polylines, bounds, scale) {
+        match mesh_face_isolated(model, sf.face, None, polylines, bounds, scale) {
             Ok(m) => ok.push((sf.face, !sf.orientation, m)),
             Err(e) => failures.push((sf.face, e)),
         }

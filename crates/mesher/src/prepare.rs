@@ -1,0 +1,113 @@
+//! What meshing needs that does not depend on the tolerances, built once per model and reused by
+//! every re-tessellation: per part its shells (faces with the flips the items use them with), its
+//! faces and its size; per face its surface's parameter domain, poles and closed directions.
+
+use crate::face_domain::{surface_prep, SurfacePrep};
+use nurbs::{FaceId, Model, PartId, ShapeKind};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+
+/// The faces of one shell of an item, each with whether the item uses it reversed, and the sign
+/// its enclosed volume must have when the shell is closed (`Some(true)`: outward, an outer shell;
+/// `Some(false)`: a void, whose faces point into the void, away from the material). An item's
+/// first group is its outer shell.
+#[derive(Clone, Debug)]
+pub(crate) struct ShellGroup {
+    pub faces: Vec<(FaceId, bool)>,
+    pub outward: Option<bool>,
+}
+
+/// The shells of a shape item (none for a tessellated item).
+pub(crate) fn shell_groups(model: &Model, kind: ShapeKind) -> Vec<ShellGroup> {
+    let topo = &model.topology;
+    let group = |s: nurbs::ShellId, flip: bool, outward: bool| ShellGroup {
+        faces: topo.shell_faces(s).iter().map(|sf| (sf.face, !sf.orientation ^ flip)).collect(),
+        outward: topo.shells[s.index()].is_closed.then_some(outward),
+    };
+    match kind {
+        ShapeKind::Solid(so) => {
+            let so = &topo.solids[so.index()];
+            std::iter::once(group(so.outer, false, true))
+                .chain(so.voids.iter().map(|v| group(*v, true, false)))
+                .collect()
+        }
+        ShapeKind::Shell(s) => vec![group(s, false, true)],
+        ShapeKind::Face(f) => vec![ShellGroup { faces: vec![(f, false)], outward: None }],
+        ShapeKind::Mesh(_) => Vec::new(),
+    }
+}
+
+/// One part, prepared.
+#[derive(Clone, Debug)]
+pub(crate) struct PartPrep {
+    /// The part's bounding-box diagonal (model units), the length a relative chord is taken of.
+    pub diagonal: f64,
+    /// Per shape item, its shells.
+    pub items: Vec<Vec<ShellGroup>>,
+}
+
+impl PartPrep {
+    fn new(model: &Model, part: PartId) -> PartPrep {
+        let diag = model.part_stats(part).bbox.diagonal();
+        let diagonal = if diag.is_finite() && diag > 0.0 { diag } else { model.model_bbox().diagonal().max(1.0) };
+        let items = model.parts[part.index()].items.iter().map(|i| shell_groups(model, i.kind)).collect();
+        PartPrep { diagonal, items }
+    }
+
+    /// The part's faces, each once.
+    pub fn faces(&self) -> impl Iterator<Item = FaceId> + '_ {
+        self.items.iter().flatten().flat_map(|g| g.faces.iter().map(|(f, _)| *f))
+    }
+}
+
+/// The tolerance-independent preparation of a model's parts: build it once with
+/// [`Prepared::new`] and pass it to every [`crate::mesh_prepared`] call, so that re-tessellating
+/// (the whole model, one part, a level of detail) does not redo it. Parts and faces it does not
+/// cover are prepared on the fly.
+#[derive(Clone, Debug, Default)]
+pub struct Prepared {
+    parts: BTreeMap<PartId, PartPrep>,
+    faces: BTreeMap<FaceId, (f64, Result<SurfacePrep, String>)>,
+}
+
+impl Prepared {
+    /// Prepares every part of the model (faces in parallel).
+    pub fn new(model: &Model) -> Prepared {
+        let parts: Vec<PartId> = (0..model.parts.len()).map(PartId::from_index).collect();
+        Prepared::for_parts(model, &parts)
+    }
+
+    /// Prepares the given parts only.
+    pub fn for_parts(model: &Model, parts: &[PartId]) -> Prepared {
+        let parts: BTreeMap<PartId, PartPrep> = parts.par_iter().map(|&p| (p, PartPrep::new(model, p))).collect();
+        // A face used by several parts is prepared at the largest of their sizes.
+        let mut scale: BTreeMap<FaceId, f64> = BTreeMap::new();
+        for pp in parts.values() {
+            for f in pp.faces() {
+                let s = scale.entry(f).or_insert(pp.diagonal);
+                *s = s.max(pp.diagonal);
+            }
+        }
+        let scale: Vec<(FaceId, f64)> = scale.into_iter().collect();
+        let faces = scale.par_iter().map(|&(f, s)| (f, (s, surface_prep(model, f, s)))).collect();
+        Prepared { parts, faces }
+    }
+
+    /// True when the part was prepared.
+    pub fn covers(&self, part: PartId) -> bool {
+        self.parts.contains_key(&part)
+    }
+
+    /// A part's preparation, made now when it was not prepared.
+    pub(crate) fn part(&self, model: &Model, part: PartId) -> std::borrow::Cow<'_, PartPrep> {
+        match self.parts.get(&part) {
+            Some(p) => std::borrow::Cow::Borrowed(p),
+            None => std::borrow::Cow::Owned(PartPrep::new(model, part)),
+        }
+    }
+
+    /// A face's surface preparation when it was prepared at `scale`.
+    pub(crate) fn face(&self, face: FaceId, scale: f64) -> Option<&Result<SurfacePrep, String>> {
+        self.faces.get(&face).filter(|(s, _)| *s == scale).map(|(_, p)| p)
+    }
+}
