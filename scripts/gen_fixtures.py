@@ -187,6 +187,50 @@ def make_assembly_colours():
     return assy
 
 
+def make_assembly_parts():
+    """A rack of 60 distinct parts in 6 sub-assemblies (rows), plus one bolt placed 6 times:
+    plates with holes and fillets, bushings with chamfers and stepped shafts, sized per index so
+    that no two are alike."""
+    import cadquery as cq
+
+    def part(k):
+        kind = k % 3
+        a = 1.0 + 0.05 * k
+        if kind == 0:
+            holes = 1 + k % 4
+            w = (cq.Workplane("XY").box(20 * a, 12 * a, 3 + k % 3)
+                 .edges("|Z").fillet(1 + 0.05 * k))
+            return (w.faces(">Z").workplane()
+                    .rarray(12 * a / holes, 1, holes, 1).hole(1.5 + 0.1 * (k % 5)).val())
+        if kind == 1:
+            return (cq.Workplane("XY").circle(5 * a).circle(2 + 0.1 * (k % 7)).extrude(8 + k % 5)
+                    .faces(">Z").edges().chamfer(0.5).val())
+        return (cq.Workplane("XY").circle(3 * a).extrude(6)
+                .faces(">Z").workplane().circle(2 * a).extrude(6 + k % 4)
+                .faces(">Z").edges().fillet(0.5).val())
+
+    bolt = (cq.Workplane("XY").polygon(6, 8).extrude(3)
+            .faces(">Z").workplane().circle(2).extrude(12).val())
+    rack = cq.Assembly(name="rack")
+    for row in range(6):
+        sub = cq.Assembly(name=f"row_{row}")
+        for i in range(10):
+            k = row * 10 + i
+            sub.add(part(k), name=f"part_{k:02d}", loc=cq.Location(cq.Vector(i * 40.0, 0, 0)),
+                    color=cq.Color(0.2 + 0.6 * (k % 2), 0.4, 0.8 - 0.5 * (k % 3) / 2, 1.0))
+        rack.add(sub, name=f"row_{row}", loc=cq.Location(cq.Vector(0, row * 40.0, 0)))
+        rack.add(bolt, name=f"bolt_{row}", loc=cq.Location(cq.Vector(-30.0, row * 40.0, 0)))
+    return rack
+
+
+def check_assembly_parts(path):
+    with open(path, "rb") as fh:
+        data = fh.read()
+    n = data.count(b"NEXT_ASSEMBLY_USAGE_OCCURRENCE")
+    if n < 72:
+        raise RuntimeError(f"{path}: expected at least 72 NEXT_ASSEMBLY_USAGE_OCCURRENCE, found {n}")
+
+
 def make_inches():
     import cadquery as cq
 
@@ -230,6 +274,9 @@ FIXTURES = [
     ("assembly_colours.step", "assembly: orange plate + blue pin used twice (3 instances, "
      "NEXT_ASSEMBLY_USAGE_OCCURRENCE, COLOUR_RGB)", make_assembly_colours, "assembly",
      check_assembly),
+    ("assembly_parts.step", "rack: 60 distinct parts (plates, bushings, shafts) in 6 "
+     "sub-assemblies plus one bolt placed 6 times", make_assembly_parts, "assembly",
+     check_assembly_parts),
     ("inches.step", "2x1x0.5 inch plate with a 1/4 inch hole, length unit INCH "
      "(CONVERSION_BASED_UNIT)", make_inches, "inch", check_inches),
 ]

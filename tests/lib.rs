@@ -15,6 +15,18 @@ pub fn fixtures_dir() -> Option<PathBuf> {
     std::env::var_os("CADTO3D_FIXTURES").map(PathBuf::from).filter(|p| p.is_dir())
 }
 
+/// The Khronos validator (`gltf-validate` on PATH, from ../shared/tools), if installed.
+pub fn gltf_validator() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path).map(|d| d.join("gltf-validate")).find(|p| p.is_file())
+}
+
+/// The validator's summary line for a glTF file (it contains `errors=0 warnings=0` when clean).
+pub fn validate_gltf(validator: &std::path::Path, file: &std::path::Path) -> std::io::Result<String> {
+    let run = std::process::Command::new(validator).arg("--summary").arg(file).output()?;
+    Ok(String::from_utf8_lossy(&run.stdout).into_owned())
+}
+
 /// STEP files in a folder, sorted.
 pub fn step_files(dir: &std::path::Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)

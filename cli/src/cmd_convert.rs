@@ -1,8 +1,9 @@
 //! `cadto3d convert`: options, progress, report and exit status around [`cadto3d::convert`].
 
 use anyhow::{bail, Context};
-use cadto3d::{Format, Options, Progress};
+use cadto3d::{ChordSetting, Format, Length, Options, Progress, Rule, Settings};
 use clap::{Args, ValueEnum};
+use mesher::Quality;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -42,8 +43,9 @@ pub struct ConvertArgs {
     output: Option<PathBuf>,
     /// Preset for chord and angle (relative chord 0.2 % / 0.05 % / 0.01 % / 0.002 % of each part's
     /// diagonal, 30° / 20° / 12° / 6°).
-    #[arg(long, value_enum, default_value = "medium")]
-    quality: QualityArg,
+    /// Default: medium, or the settings file's.
+    #[arg(long, value_enum)]
+    quality: Option<QualityArg>,
     /// Absolute chord: the largest distance from mesh to surface. A number with an optional unit
     /// (mm, cm, m, in); a bare number is in the file's unit.
     #[arg(long, conflicts_with = "chord_rel")]
@@ -57,9 +59,26 @@ pub struct ConvertArgs {
     /// Longest triangle edge, with an optional unit like --chord.
     #[arg(long)]
     max_edge: Option<String>,
-    /// Normals are split at edges sharper than this, degrees.
-    #[arg(long, default_value_t = mesher::DEFAULT_CREASE_DEGREES)]
-    crease: f64,
+    /// Normals are split at edges sharper than this, degrees (default 30).
+    #[arg(long)]
+    crease: Option<f64>,
+    /// Per-part settings, `PATTERN=key:value,...`, repeatable: keys quality, chord, chord_rel,
+    /// angle, max_edge, crease. PATTERN is a glob on the part name, or on its assembly paths when
+    /// it starts with `/` (`cadto3d info --parts` lists both). The most specific match wins.
+    #[arg(long = "part", value_name = "PATTERN=SETTINGS")]
+    parts: Vec<String>,
+    /// A TOML settings file: `[defaults]` and `[[part]]` rules (see the README). Flags on the
+    /// command line override its defaults; --part rules come after its rules.
+    #[arg(long, value_name = "FILE")]
+    settings: Option<PathBuf>,
+    /// Levels of detail by re-tessellation: chords finest first, like `0.05,0.5,2mm` (a unit on
+    /// the last applies to bare numbers before it). Each instance becomes a group of
+    /// `Name_LOD0..n` nodes.
+    #[arg(long, value_name = "CHORDS", conflicts_with_all = ["chord", "chord_rel"])]
+    lod: Option<String>,
+    /// With --lod: one output file per level (`name_LOD0.glb`, ...) instead of LOD groups.
+    #[arg(long, requires = "lod")]
+    lod_files: bool,
     /// The STEP data's up axis; the output is always +Y up.
     #[arg(long, value_enum, default_value = "z")]
     up: UpArg,
@@ -80,75 +99,84 @@ pub struct ConvertArgs {
     strict: bool,
 }
 
-/// Metres per unit name.
-fn unit_in_metres(unit: &str) -> Option<f64> {
-    Some(match unit {
-        "mm" => 1e-3,
-        "cm" => 1e-2,
-        "m" => 1.0,
-        "in" => 0.0254,
-        _ => return None,
-    })
-}
-
-/// A length with an optional unit: `Ok((value, Some(metres per unit)))`, or `None` for a bare
-/// number in the file's unit.
-fn parse_length(s: &str) -> anyhow::Result<(f64, Option<f64>)> {
-    let s = s.trim();
-    // A known unit suffix, so that exponents (`1e-3mm`, `2.5E-2`) stay with the number.
-    let unit = ["mm", "cm", "in", "m"].into_iter().find(|u| s.ends_with(u) && !s.ends_with(&format!("e{u}")));
-    let (num, unit) = match unit {
-        Some(u) => (&s[..s.len() - u.len()], u),
-        None if s.ends_with(|c: char| c.is_ascii_alphabetic()) => {
-            let i = s.rfind(|c: char| !c.is_ascii_alphabetic()).map_or(0, |i| i + 1);
-            (&s[..i], &s[i..])
+/// Parses `--lod 0.05,0.5,2mm`: a unit on the last value applies to bare values before it.
+fn parse_lods(s: &str) -> anyhow::Result<Vec<Length>> {
+    let items: Vec<&str> = s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect();
+    if items.is_empty() {
+        bail!("--lod {s:?}: give one chord per level, like 0.05,0.5,2mm");
+    }
+    // The unit of the last value (its trailing letters), for the bare values before it.
+    let last = items[items.len() - 1];
+    let unit: String =
+        last.chars().rev().take_while(char::is_ascii_alphabetic).collect::<Vec<_>>().into_iter().rev().collect();
+    let mut out = Vec::with_capacity(items.len());
+    for it in &items {
+        out.push(match Length::parse(it)? {
+            Length::Model(_) if !unit.is_empty() => Length::parse(&format!("{it}{unit}"))?,
+            l => l,
+        });
+    }
+    for w in out.windows(2) {
+        let m = |l: Length| match l {
+            Length::Model(v) => (v, 0),
+            Length::Metres(v) => (v, 1),
+        };
+        let ((a, ua), (b, ub)) = (m(w[0]), m(w[1]));
+        if ua == ub && b <= a {
+            bail!("--lod {s:?}: the chords must grow from level to level");
         }
-        None => (s, ""),
-    };
-    let v: f64 = num.trim().parse().with_context(|| format!("{s:?} is not a length (like 0.05mm or 0.1)"))?;
-    if !(v.is_finite() && v > 0.0) {
-        bail!("{s:?}: a length must be positive");
     }
-    if unit.is_empty() {
-        return Ok((v, None));
-    }
-    let m = unit_in_metres(unit.trim()).with_context(|| format!("{s:?}: unknown unit {unit:?} (mm, cm, m, in)"))?;
-    Ok((v, Some(m)))
+    Ok(out)
 }
 
 fn options(a: &ConvertArgs) -> anyhow::Result<Options> {
-    use mesher::{Chord, MeshOptions, Quality};
-    let q = match a.quality {
-        QualityArg::Low => Quality::Low,
-        QualityArg::Medium => Quality::Medium,
-        QualityArg::High => Quality::High,
-        QualityArg::Max => Quality::Max,
-    };
-    let mut o = Options { mesh: MeshOptions::preset(q), ..Options::default() };
-    if let Some(c) = &a.chord {
-        match parse_length(c)? {
-            (v, Some(m)) => o.chord_in_metres = Some(v * m),
-            (v, None) => o.mesh.chord = Chord::Absolute(v),
+    let mut settings = match &a.settings {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+            Settings::from_toml(&text).with_context(|| format!("{}", path.display()))?
         }
+        None => Settings::default(),
+    };
+    let d = &mut settings.defaults;
+    if let Some(q) = a.quality {
+        d.quality = Some(match q {
+            QualityArg::Low => Quality::Low,
+            QualityArg::Medium => Quality::Medium,
+            QualityArg::High => Quality::High,
+            QualityArg::Max => Quality::Max,
+        });
+        // A preset on the command line replaces the file's chord and angle.
+        d.chord = None;
+        d.angle = None;
+    }
+    if let Some(c) = &a.chord {
+        d.chord = Some(ChordSetting::Length(Length::parse(c)?));
     }
     if let Some(r) = a.chord_rel {
-        o.mesh.chord = Chord::Relative(r);
+        d.chord = Some(ChordSetting::Relative(r));
     }
-    if let Some(d) = a.angle {
-        o.mesh.angle = d.to_radians();
+    if let Some(deg) = a.angle {
+        d.angle = Some(deg.to_radians());
     }
     if let Some(e) = &a.max_edge {
-        match parse_length(e)? {
-            (v, Some(m)) => o.max_edge_in_metres = Some(v * m),
-            (v, None) => o.mesh.max_edge = Some(v),
-        }
+        d.max_edge = Some(Length::parse(e)?);
     }
-    o.mesh.crease_angle = a.crease.to_radians();
+    if let Some(c) = a.crease {
+        d.crease_angle = Some(c.to_radians());
+    }
+    for p in &a.parts {
+        settings.rules.push(Rule::parse(p).with_context(|| format!("--part {p:?}"))?);
+    }
+    settings.validate()?;
+    let mut o = Options { settings, ..Options::default() };
+    if let Some(l) = &a.lod {
+        o.lods = parse_lods(l)?;
+        o.lod_files = a.lod_files;
+    }
     o.up = if a.up == UpArg::Z { export::Up::Z } else { export::Up::Y };
     o.output_unit_in_metres =
-        unit_in_metres(&a.units).with_context(|| format!("--units {:?}: use mm, cm, m or in", a.units))?;
+        cadto3d::unit_in_metres(&a.units).with_context(|| format!("--units {:?}: use mm, cm, m or in", a.units))?;
     o.read.strict = a.strict;
-    o.mesh.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(o)
 }
 
@@ -247,9 +275,24 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         }
     };
     let t = Instant::now();
-    let written = cadto3d::write_scene(&converted.scene, &out, format, opts.output_unit_in_metres);
-    reporter.finish();
-    written.with_context(|| format!("cannot write {}", out.display()))?;
+    if converted.level_scenes.is_empty() {
+        let written = cadto3d::write_scene(&converted.scene, &out, format, opts.output_unit_in_metres);
+        reporter.finish();
+        written.with_context(|| format!("cannot write {}", out.display()))?;
+    } else {
+        // One file per level: name_LOD0.glb, name_LOD1.glb, ...
+        let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let ext = out.extension().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        for (i, scene) in converted.level_scenes.iter().enumerate() {
+            let path = out.with_file_name(format!("{stem}_LOD{i}.{ext}"));
+            let written = cadto3d::write_scene(scene, &path, format, opts.output_unit_in_metres);
+            if written.is_err() {
+                reporter.finish();
+            }
+            written.with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        reporter.finish();
+    }
     converted.report.timings.write_s = t.elapsed().as_secs_f64();
     let r = &converted.report;
     for p in &r.parts {
@@ -260,6 +303,12 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
     for e in &r.edge_failures {
         eprintln!("warning: {e}");
     }
+    for l in &r.levels {
+        eprintln!(
+            "LOD{}: chord x{:.3}, {} triangles, {} faces meshed",
+            l.level, l.chord_scale, l.triangles, l.faces_meshed
+        );
+    }
     let ti = &r.timings;
     eprintln!(
         "{}: {} parts, {}/{} faces, {} triangles ({} placed) in {:.2} s (read {:.2}, mesh {:.2}, write {:.2})",
@@ -269,8 +318,8 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         r.faces,
         r.triangles,
         r.triangles_placed,
-        ti.read_s + ti.edges_s + ti.faces_s + ti.weld_s + ti.scene_s + ti.write_s,
-        ti.read_s,
+        ti.read_s + ti.prepare_s + ti.edges_s + ti.faces_s + ti.weld_s + ti.scene_s + ti.write_s,
+        ti.read_s + ti.prepare_s,
         ti.edges_s + ti.faces_s + ti.weld_s,
         ti.scene_s + ti.write_s
     );
@@ -283,18 +332,23 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_length;
+    use super::parse_lods;
+    use cadto3d::Length;
 
     #[test]
-    fn lengths_take_units_and_exponents() -> anyhow::Result<()> {
-        assert_eq!(parse_length("0.05mm")?, (0.05, Some(1e-3)));
-        assert_eq!(parse_length("1e-3mm")?, (1e-3, Some(1e-3)));
-        assert_eq!(parse_length("2.5E-2")?, (2.5e-2, None));
-        assert_eq!(parse_length("2in")?, (2.0, Some(0.0254)));
-        assert_eq!(parse_length("0.5 m")?, (0.5, Some(1.0)));
-        assert!(parse_length("5 parsecs").is_err());
-        assert!(parse_length("-1mm").is_err());
-        assert!(parse_length("mm").is_err());
+    fn lod_lists_share_the_last_unit() -> anyhow::Result<()> {
+        let l = parse_lods("0.05,0.5,2mm")?;
+        assert_eq!(l.len(), 3);
+        for (got, want) in l.iter().zip([0.05e-3, 0.5e-3, 2e-3]) {
+            match got {
+                Length::Metres(m) => assert!((m - want).abs() < 1e-15, "{m} vs {want}"),
+                other => panic!("{other:?}"),
+            }
+        }
+        assert_eq!(parse_lods("0.1,1")?, vec![Length::Model(0.1), Length::Model(1.0)]);
+        assert!(parse_lods("0.5,0.05mm").is_err(), "levels must coarsen");
+        assert!(parse_lods("").is_err());
+        assert!(parse_lods("1,x").is_err());
         Ok(())
     }
 }

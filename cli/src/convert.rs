@@ -1,14 +1,16 @@
 //! `convert`: STEP bytes → meshes → a scene → GLB / glTF / OBJ / STL, with a report.
 
+use crate::document::{Document, Tessellation};
 use crate::scene_build::build_scene;
+use crate::settings::{Length, Resolver, Settings, SettingsError};
 use export::{Scene, Up};
-use mesher::{MeshOptions, MeshProgress, ModelMesh};
+use mesher::MeshProgress;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 
 /// The schema name of [`Report`] as JSON.
-pub const REPORT_SCHEMA: &str = "cadto3d.report/1";
+pub const REPORT_SCHEMA: &str = "cadto3d.report/2";
 
 /// An output format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -40,30 +42,33 @@ impl Format {
 /// Everything a conversion can be told.
 #[derive(Clone, Debug)]
 pub struct Options {
-    /// How finely to tessellate (chord, angle, max edge, crease angle).
-    pub mesh: MeshOptions,
+    /// How finely to tessellate: defaults and per-part rules (chord, angle, max edge, crease).
+    pub settings: Settings,
+    /// Levels of detail: the chord of each level, finest first. Empty: one level, from
+    /// `settings`. Otherwise level 0 uses `lods[0]` as the default chord and level i scales every
+    /// resolved chord by `lods[i] / lods[0]` and every angle by its square root (at most 60°). A
+    /// part that comes out with no fewer triangles than at the finer level keeps the finer mesh,
+    /// which meets the looser bounds too.
+    pub lods: Vec<Length>,
+    /// With levels of detail: one scene per level in [`Converted::level_scenes`] as well.
+    pub lod_files: bool,
     /// Reading options (lenient by default: malformed records are skipped with a warning).
     pub read: step_parser::ReadOptions,
     /// The up axis of the STEP data (CAD files are Z-up). glTF output is always +Y up.
     pub up: Up,
     /// Size of one OBJ / STL output unit in metres (1.0: metres). glTF is always in metres.
     pub output_unit_in_metres: f64,
-    /// An absolute chord in metres, converted to the file's unit once it is read (overrides
-    /// `mesh.chord`). `None`: `mesh.chord` as it is.
-    pub chord_in_metres: Option<f64>,
-    /// A longest edge in metres, converted like `chord_in_metres` (overrides `mesh.max_edge`).
-    pub max_edge_in_metres: Option<f64>,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
-            mesh: MeshOptions::default(),
+            settings: Settings::default(),
+            lods: Vec::new(),
+            lod_files: false,
             read: step_parser::ReadOptions::default(),
             up: Up::Z,
             output_unit_in_metres: 1.0,
-            chord_in_metres: None,
-            max_edge_in_metres: None,
         }
     }
 }
@@ -77,6 +82,9 @@ pub enum ConvertError {
     /// The options are invalid.
     #[error(transparent)]
     Mesh(#[from] mesher::MeshError),
+    /// The settings are invalid.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
     /// Writing failed.
     #[error(transparent)]
     Export(#[from] export::ExportError),
@@ -110,6 +118,12 @@ pub struct PartReport {
     pub chord: f64,
     /// The angle asked for, degrees.
     pub angle_deg: f64,
+    /// The longest edge asked for, model units.
+    pub max_edge: Option<f64>,
+    /// The crease angle, degrees.
+    pub crease_deg: f64,
+    /// The patterns of the rules that set this part's options, least specific first.
+    pub rules: Vec<String>,
     /// The largest deviation measured between a triangle and its surface, model units.
     pub max_chord_error: f64,
     /// Closed shells and solids.
@@ -125,6 +139,8 @@ pub struct PartReport {
 pub struct PhaseTimes {
     /// Reading the STEP file into the model.
     pub read_s: f64,
+    /// Preparing what does not depend on the tolerances.
+    pub prepare_s: f64,
     /// Edge discretisation.
     pub edges_s: f64,
     /// Face meshing.
@@ -156,33 +172,57 @@ pub struct Report {
     pub read_warnings: usize,
     /// Edges that could not be discretised.
     pub edge_failures: Vec<String>,
-    /// Per part.
+    /// Per part (of level 0 when there are levels of detail).
     pub parts: Vec<PartReport>,
-    /// Seconds per phase.
+    /// Per level of detail, finest first (empty without levels).
+    pub levels: Vec<LevelReport>,
+    /// Seconds per phase (meshing summed over the levels).
     pub timings: PhaseTimes,
 }
 
+/// One level of detail.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct LevelReport {
+    /// 0 for the finest.
+    pub level: usize,
+    /// The factor its chords are of level 0's.
+    pub chord_scale: f64,
+    /// Triangles over all parts, once per part.
+    pub triangles: usize,
+    /// Faces meshed.
+    pub faces_meshed: usize,
+    /// Per part.
+    pub parts: Vec<PartReport>,
+}
+
 impl Report {
-    /// True when some face or edge was not meshed (the output is written without it).
+    /// True when some face or edge was not meshed, at any level (the output is written without
+    /// it).
     pub fn has_failures(&self) -> bool {
-        self.faces_meshed < self.faces || !self.edge_failures.is_empty()
+        self.faces_meshed < self.faces
+            || !self.edge_failures.is_empty()
+            || self.levels.iter().any(|l| l.faces_meshed < self.faces)
     }
 }
 
 /// A converted model: the scene to write and the report.
 #[derive(Clone, Debug)]
 pub struct Converted {
-    /// The scene, in model units and axes (the writers convert).
+    /// The scene, in model units and axes (the writers convert). With levels of detail, every
+    /// level is in it as `Name_LOD0..n` children of each instance's node.
     pub scene: Scene,
+    /// With [`Options::lod_files`], one scene per level, finest first; else empty.
+    pub level_scenes: Vec<Scene>,
     /// What happened.
     pub report: Report,
 }
 
-/// The report of a meshed model.
-pub fn report(model: &nurbs::Model, mesh: &ModelMesh, read_warnings: usize) -> Report {
+/// The per-part reports of a tessellation.
+fn part_reports(model: &nurbs::Model, tess: &Tessellation) -> Vec<PartReport> {
     let counts = model.instance_counts();
     let mut parts = Vec::new();
-    for pm in &mesh.parts {
+    for mp in tess.meshed() {
+        let pm = &mp.mesh;
         let part = &model.parts[pm.part.index()];
         let faces = model.part_faces(pm.part).len()
             + part.items.iter().filter(|i| matches!(i.kind, nurbs::ShapeKind::Mesh(_))).count();
@@ -204,12 +244,40 @@ pub fn report(model: &nurbs::Model, mesh: &ModelMesh, read_warnings: usize) -> R
             triangles: pm.triangle_count(),
             chord: pm.chord,
             angle_deg: pm.options.angle.to_degrees(),
+            max_edge: pm.options.max_edge,
+            crease_deg: pm.options.crease_angle.to_degrees(),
+            rules: mp.rules.clone(),
             max_chord_error: pm.max_error(),
             closed_items: closed.len(),
             watertight_items: closed.iter().filter(|i| i.mesh.failures.is_empty() && i.mesh.is_watertight()).count(),
             failures,
         });
     }
+    parts
+}
+
+/// The report of a tessellated model: `levels` finest first, with their chord scales (one
+/// level without levels of detail).
+pub fn report(model: &nurbs::Model, levels: &[(&Tessellation, f64)], read_warnings: usize) -> Report {
+    let mut level_reports: Vec<LevelReport> = levels
+        .iter()
+        .enumerate()
+        .map(|(level, (t, scale))| {
+            let parts = part_reports(model, t);
+            LevelReport {
+                level,
+                chord_scale: *scale,
+                triangles: parts.iter().map(|p| p.triangles).sum(),
+                faces_meshed: parts.iter().map(|p| p.faces_meshed).sum(),
+                parts,
+            }
+        })
+        .collect();
+    let parts = level_reports.first().map(|l| l.parts.clone()).unwrap_or_default();
+    if levels.len() <= 1 {
+        level_reports.clear();
+    }
+    let sum = |f: &dyn Fn(&mesher::MeshTimings) -> f64| levels.iter().map(|(t, _)| f(&t.timings)).sum::<f64>();
     Report {
         schema: REPORT_SCHEMA,
         unit: model.units.length.name.clone(),
@@ -218,12 +286,13 @@ pub fn report(model: &nurbs::Model, mesh: &ModelMesh, read_warnings: usize) -> R
         triangles: parts.iter().map(|p| p.triangles).sum(),
         triangles_placed: parts.iter().map(|p| p.triangles as u64 * p.instances).sum(),
         read_warnings,
-        edge_failures: mesh.edge_failures.iter().map(|e| e.to_string()).collect(),
+        edge_failures: levels.iter().flat_map(|(t, _)| t.edge_failures.iter().cloned()).collect(),
         parts,
+        levels: level_reports,
         timings: PhaseTimes {
-            edges_s: mesh.timings.edges_s,
-            faces_s: mesh.timings.faces_s,
-            weld_s: mesh.timings.weld_s,
+            edges_s: sum(&|t| t.edges_s),
+            faces_s: sum(&|t| t.faces_s),
+            weld_s: sum(&|t| t.weld_s),
             ..PhaseTimes::default()
         },
     }
@@ -263,30 +332,52 @@ pub fn convert_with_progress(
     options: &Options,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Converted, ConvertError> {
-    options.mesh.validate()?;
     progress(Progress::Reading);
-    let t = Instant::now();
-    let read = step_parser::read_with(bytes, &options.read)?;
-    let read_s = t.elapsed().as_secs_f64();
-    let model = &read.model;
+    let doc = Document::open(bytes, &options.read)?;
+    convert_document(&doc, options, progress)
+}
+
+/// [`convert`] of a document already read: every part meshed at every level.
+pub fn convert_document(
+    doc: &Document,
+    options: &Options,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Converted, ConvertError> {
+    let model = doc.model();
     let unit = model.units.length.si_factor;
-    let mut mesh_options = options.mesh;
-    if let Some(c) = options.chord_in_metres {
-        mesh_options.chord = mesher::Chord::Absolute(c / unit);
+    // Levels: (settings, chord scale). Level 0 takes the first LOD chord as the default chord.
+    let mut settings = options.settings.clone();
+    let mut scales = vec![1.0];
+    if let Some(first) = options.lods.first() {
+        settings.defaults.chord = Some(crate::settings::ChordSetting::Length(*first));
+        let c0 = first.in_model(unit);
+        scales = options.lods.iter().map(|l| l.in_model(unit) / c0).collect();
     }
-    if let Some(m) = options.max_edge_in_metres {
-        mesh_options.max_edge = Some(m / unit);
+    let mut levels: Vec<Tessellation> = Vec::with_capacity(scales.len());
+    for &scale in &scales {
+        let resolver = Resolver::new(&settings, unit)?.with_scale(scale);
+        let mut level = doc.tessellate_with(None, &resolver, &|p| progress(Progress::Meshing(p)))?;
+        if let Some(finer) = levels.last() {
+            level.at_most(finer);
+        }
+        levels.push(level);
     }
-    mesh_options.validate()?;
-    let parts: Vec<nurbs::PartId> = (0..model.parts.len()).map(nurbs::PartId::from_index).collect();
-    let mesh = mesher::mesh_parts(model, &parts, &|_| mesh_options, &|p| progress(Progress::Meshing(p)))?;
     progress(Progress::Writing);
     let t = Instant::now();
-    let scene = build_scene(model, &mesh, options.up);
-    let mut report = report(model, &mesh, read.report.warnings.len());
+    let all: Vec<Vec<&mesher::PartMesh>> = levels.iter().map(|l| l.meshed().map(|m| &m.mesh).collect()).collect();
+    let scene = build_scene(model, &all, options.up);
+    let level_scenes = if options.lod_files && levels.len() > 1 {
+        all.iter().map(|l| build_scene(model, std::slice::from_ref(l), options.up)).collect()
+    } else {
+        Vec::new()
+    };
+    let with_scales: Vec<(&Tessellation, f64)> = levels.iter().zip(scales.iter().copied()).collect();
+    let mut report = report(model, &with_scales, doc.read_report().warnings.len());
+    let (read_s, prepare_s) = doc.open_seconds();
     report.timings.read_s = read_s;
+    report.timings.prepare_s = prepare_s;
     report.timings.scene_s = t.elapsed().as_secs_f64();
-    Ok(Converted { scene, report })
+    Ok(Converted { scene, level_scenes, report })
 }
 
 /// A file name as a relative URI: everything but unreserved characters percent-encoded.

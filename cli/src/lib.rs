@@ -1,6 +1,8 @@
 //! `cadto3d` — STEP to game-engine meshes. This facade is the one crate an embedder needs: it
 //! re-exports the reader, the model, the mesher and the writers, and offers [`convert`] (what
-//! `cadto3d convert` does) and [`summarize`] (what `cadto3d info` prints).
+//! `cadto3d convert` does), [`Document`] (a file read once and tessellated any number of times,
+//! per part, per level of detail, with [`Settings`]) and [`summarize`] (what `cadto3d info`
+//! prints).
 //!
 //! UVs are not implemented yet.
 //!
@@ -20,17 +22,23 @@
 #![deny(rustdoc::broken_intra_doc_links)]
 
 mod convert;
+mod document;
 mod scene_build;
+mod settings;
 mod summary;
 
 pub use convert::{
-    convert, convert_with_progress, report, write_scene, ConvertError, Converted, FailureReport, Format, Options,
-    PartReport, PhaseTimes, Progress, Report, REPORT_SCHEMA,
+    convert, convert_document, convert_with_progress, report, write_scene, ConvertError, Converted, FailureReport,
+    Format, LevelReport, Options, PartReport, PhaseTimes, Progress, Report, REPORT_SCHEMA,
 };
+pub use document::{assembly_paths, Document, MeshedPart, Tessellation};
 pub use export;
 pub use mesher;
 pub use nurbs;
 pub use scene_build::build_scene;
+pub use settings::{
+    unit_in_metres, ChordSetting, Length, PartSettings, Resolved, Resolver, Rule, Settings, SettingsError,
+};
 pub use step_parser::{read, read_with, ParseError, ReadOptions, ReadReport, StepModel, Warning};
 pub use summary::{
     summarize, BoxSummary, ColourSummary, LayerSummary, NodeSummary, PartSummary, Summary, UnitsSummary,

@@ -22,7 +22,7 @@ enum Command {
     ///
     /// Exit codes: 0 written cleanly, 3 written but some faces failed (listed on stderr and in
     /// the report), 1 nothing written (unreadable input, bad options, write error), 2 usage.
-    Convert(ConvertArgs),
+    Convert(Box<ConvertArgs>),
     /// Describe a STEP file: schema, units, entity counts, assembly, faces, colours, box, warnings.
     Info {
         /// The STEP file.
@@ -33,6 +33,10 @@ enum Command {
         /// List every warning instead of the first 20.
         #[arg(long)]
         all_warnings: bool,
+        /// List only the parts: index, name and assembly paths, which `convert --part` and the
+        /// settings file's patterns match against.
+        #[arg(long)]
+        parts: bool,
     },
 }
 
@@ -42,8 +46,8 @@ const EXIT_WITH_FAILURES: u8 = 3;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Convert(args) => cmd_convert::run(args).map(|clean| if clean { 0 } else { EXIT_WITH_FAILURES }),
-        Command::Info { file, json, all_warnings } => info(&file, json, all_warnings).map(|()| 0),
+        Command::Convert(args) => cmd_convert::run(*args).map(|clean| if clean { 0 } else { EXIT_WITH_FAILURES }),
+        Command::Info { file, json, all_warnings, parts } => info(&file, json, all_warnings, parts).map(|()| 0),
     };
     match result {
         Ok(code) => ExitCode::from(code),
@@ -58,14 +62,19 @@ fn main() -> ExitCode {
     }
 }
 
-fn info(file: &std::path::Path, json: bool, all_warnings: bool) -> anyhow::Result<()> {
+fn info(file: &std::path::Path, json: bool, all_warnings: bool, parts: bool) -> anyhow::Result<()> {
     {
         {
             let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
             let read =
                 cadto3d::read(&bytes).with_context(|| format!("{} is not a readable STEP file", file.display()))?;
-            let s = cadto3d::summarize(&read);
             let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            if parts {
+                print_parts(&mut out, &read.model, json)?;
+                out.flush()?;
+                return Ok(());
+            }
+            let s = cadto3d::summarize(&read);
             if json {
                 serde_json::to_writer_pretty(&mut out, &s)?;
                 writeln!(out)?;
@@ -76,6 +85,30 @@ fn info(file: &std::path::Path, json: bool, all_warnings: bool) -> anyhow::Resul
             Ok(())
         }
     }
+}
+
+/// The parts with their assembly paths, as text or JSON.
+fn print_parts(out: &mut impl Write, model: &cadto3d::nurbs::Model, json: bool) -> anyhow::Result<()> {
+    let paths = cadto3d::assembly_paths(model);
+    if json {
+        let list: Vec<serde_json::Value> = model
+            .parts
+            .iter()
+            .zip(&paths)
+            .enumerate()
+            .map(|(i, (p, paths))| serde_json::json!({ "index": i, "name": p.name, "paths": paths }))
+            .collect();
+        serde_json::to_writer_pretty(&mut *out, &list)?;
+        writeln!(out)?;
+        return Ok(());
+    }
+    for (i, (p, paths)) in model.parts.iter().zip(&paths).enumerate() {
+        writeln!(out, "[{i}] {}", p.name)?;
+        for path in paths {
+            writeln!(out, "    {path}")?;
+        }
+    }
+    Ok(())
 }
 
 fn print_text(

@@ -1,9 +1,11 @@
 //! From a meshed model to an export scene: one mesh per part with one primitive per material,
 //! one node per placed instance (named instance-else-product), one material per distinct colour
-//! and sidedness. Items' own placements are baked into their part's mesh.
+//! and sidedness. Items' own placements are baked into their part's mesh. With several levels of
+//! detail, each instance's node is a group holding one child per level, `Name_LOD0..n`, the
+//! convention Unity's importer turns into a LOD group.
 
 use export::{Material, Mesh, Node, Primitive, Scene, Up};
-use mesher::{ItemMesh, ModelMesh};
+use mesher::{ItemMesh, PartMesh};
 use nurbs::{ColourId, Model, ShapeKind, Transform};
 use std::collections::BTreeMap;
 
@@ -35,12 +37,24 @@ fn triangle_colours(model: &Model, item: &ItemMesh) -> Vec<Option<ColourId>> {
     item.mesh.face_of_triangle.iter().map(|f| topo.faces[f.index()].colour.or(item_colour)).collect()
 }
 
-/// Builds the scene of a meshed model. `up` is the model's up axis.
-pub fn build_scene(model: &Model, mesh: &ModelMesh, up: Up) -> Scene {
+/// The name of an instance: its occurrence's name, else its part's.
+pub(crate) fn instance_name(model: &Model, inst: &nurbs::Instance) -> String {
+    let part = &model.parts[inst.part.index()];
+    match inst.occurrence.map(|o| &model.occurrences[o as usize]) {
+        Some(occ) if !occ.name.trim().is_empty() => occ.name.clone(),
+        _ => part.name.clone(),
+    }
+}
+
+/// Builds the scene of a meshed model: `levels` holds the part meshes of each level of detail,
+/// finest first (one level for a plain scene). `up` is the model's up axis.
+pub fn build_scene(model: &Model, levels: &[Vec<&PartMesh>], up: Up) -> Scene {
     let mut scene = Scene::new(model.units.length.si_factor, up);
     let mut materials: BTreeMap<(Option<ColourId>, bool), usize> = BTreeMap::new();
-    let mut part_mesh: Vec<Option<usize>> = vec![None; model.parts.len()];
-    for pm in &mesh.parts {
+    // Per level, per part, its mesh in the scene.
+    let mut part_mesh: Vec<Vec<Option<usize>>> = vec![vec![None; model.parts.len()]; levels.len()];
+    let lods = levels.len() > 1;
+    for (level, pm) in levels.iter().enumerate().flat_map(|(l, pms)| pms.iter().map(move |pm| (l, *pm))) {
         let part = &model.parts[pm.part.index()];
         // Primitives by material, each with its own compacted vertex list.
         let mut prims: BTreeMap<usize, (Primitive, BTreeMap<u32, u32>)> = BTreeMap::new();
@@ -91,8 +105,9 @@ pub fn build_scene(model: &Model, mesh: &ModelMesh, up: Up) -> Scene {
         if prims.is_empty() {
             continue;
         }
-        part_mesh[pm.part.index()] = Some(scene.meshes.len());
-        scene.meshes.push(Mesh { name: part.name.clone(), primitives: prims.into_values().map(|(p, _)| p).collect() });
+        part_mesh[level][pm.part.index()] = Some(scene.meshes.len());
+        let name = if lods { format!("{}_LOD{level}", part.name) } else { part.name.clone() };
+        scene.meshes.push(Mesh { name, primitives: prims.into_values().map(|(p, _)| p).collect() });
     }
     // Materials in index order.
     let mut mats: Vec<(usize, (Option<ColourId>, bool))> = materials.into_iter().map(|(k, v)| (v, k)).collect();
@@ -116,21 +131,35 @@ pub fn build_scene(model: &Model, mesh: &ModelMesh, up: Up) -> Scene {
             },
         });
     }
-    // Nodes: one per placed instance, parents before children.
+    // Nodes: one per placed instance, parents before children (LOD children come between, so
+    // each instance's node is looked up).
+    let mut node_of: Vec<usize> = Vec::new();
     for inst in model.instances() {
-        let part = &model.parts[inst.part.index()];
-        let (name, local) = match inst.occurrence {
-            Some(o) => {
-                let occ = &model.occurrences[o as usize];
-                let name = if occ.name.trim().is_empty() { part.name.clone() } else { occ.name.clone() };
-                (name, matrix(&occ.transform))
-            }
-            None => (part.name.clone(), export::IDENTITY),
-        };
+        let name = instance_name(model, &inst);
+        let local = inst.occurrence.map_or(export::IDENTITY, |o| matrix(&model.occurrences[o as usize].transform));
         let idx = scene.nodes.len();
-        scene.nodes.push(Node { name, matrix: local, children: Vec::new(), mesh: part_mesh[inst.part.index()] });
+        let meshes: Vec<Option<usize>> = part_mesh.iter().map(|l| l[inst.part.index()]).collect();
+        if lods {
+            scene.nodes.push(Node { name: name.clone(), matrix: local, children: Vec::new(), mesh: None });
+            for (level, mesh) in meshes.iter().enumerate() {
+                if mesh.is_some() {
+                    let child = scene.nodes.len();
+                    let lod = Node {
+                        name: format!("{name}_LOD{level}"),
+                        matrix: export::IDENTITY,
+                        children: Vec::new(),
+                        mesh: *mesh,
+                    };
+                    scene.nodes.push(lod);
+                    scene.nodes[idx].children.push(child);
+                }
+            }
+        } else {
+            scene.nodes.push(Node { name, matrix: local, children: Vec::new(), mesh: meshes[0] });
+        }
+        node_of.push(idx);
         match inst.parent {
-            Some(p) => scene.nodes[p as usize].children.push(idx),
+            Some(p) => scene.nodes[node_of[p as usize]].children.push(idx),
             None => scene.roots.push(idx),
         }
     }

@@ -33,7 +33,7 @@ fn converts_the_example_to_a_watertight_glb_in_metres_y_up() -> Result<(), Box<d
     let run = cadto3d().args(["convert", EXAMPLE, "-o"]).arg(&out).arg("--report").arg(&report).output()?;
     assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
     let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report)?)?;
-    assert_eq!(r["schema"], "cadto3d.report/1");
+    assert_eq!(r["schema"], "cadto3d.report/2");
     assert_eq!(r["faces"], 26);
     assert_eq!(r["faces_meshed"], 26);
     let part = &r["parts"][0];
@@ -155,6 +155,104 @@ fn chord_with_a_unit_is_converted_to_the_file_unit() -> Result<(), Box<dyn std::
     assert!((counts[0].0 - 0.5).abs() < 1e-12 && (counts[1].0 - 0.05).abs() < 1e-12);
     assert!((counts[1].0 - counts[2].0).abs() < 1e-12 && counts[1].1 == counts[2].1, "{counts:?}");
     assert!(counts[0].1 < counts[1].1, "{counts:?}");
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+/// The report of a run, as JSON.
+fn run_report(args: &[&str], report: &std::path::Path) -> Result<serde_json::Value, Box<dyn std::error::Error>> {
+    let run = cadto3d().args(args).arg("--report").arg(report).output()?;
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    Ok(serde_json::from_slice(&std::fs::read(report)?)?)
+}
+
+fn part<'a>(r: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    r["parts"].as_array().and_then(|ps| ps.iter().find(|p| p["name"] == name)).unwrap_or(&serde_json::Value::Null)
+}
+
+#[test]
+fn a_part_rule_changes_that_part_only() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(fixture) = std::env::var_os("CADTO3D_FIXTURES").map(|d| PathBuf::from(d).join("assembly_colours.step"))
+    else {
+        eprintln!("skipped: CADTO3D_FIXTURES is not set");
+        return Ok(());
+    };
+    if !fixture.is_file() {
+        eprintln!("skipped: {} is missing", fixture.display());
+        return Ok(());
+    }
+    let d = scratch("part-rule")?;
+    let file = fixture.to_string_lossy().into_owned();
+    let out = d.join("a.glb").to_string_lossy().into_owned();
+    let plain = run_report(&["convert", &file, "-o", &out, "--chord", "0.1mm"], &d.join("plain.json"))?;
+    let ruled = run_report(
+        &["convert", &file, "-o", &out, "--chord", "0.1mm", "--part", "pin*=chord:0.002mm,angle:8"],
+        &d.join("ruled.json"),
+    )?;
+    // The same rule from a settings file.
+    let toml = d.join("settings.toml");
+    std::fs::write(
+        &toml,
+        "[defaults]\nchord = \"0.1mm\"\n\n[[part]]\nmatch = \"pin*\"\nchord = \"0.002mm\"\nangle = 8\n",
+    )?;
+    let filed =
+        run_report(&["convert", &file, "-o", &out, "--settings", &toml.to_string_lossy()], &d.join("filed.json"))?;
+    for r in [&ruled, &filed] {
+        let (pin, pin0) = (part(r, "pin_1"), part(&plain, "pin_1"));
+        assert!((pin["chord"].as_f64().unwrap_or(0.0) - 0.002).abs() < 1e-12, "{pin}");
+        assert!((pin["angle_deg"].as_f64().unwrap_or(0.0) - 8.0).abs() < 1e-9);
+        assert!(pin["max_chord_error"].as_f64().unwrap_or(1.0) <= 0.002);
+        assert_eq!(pin["rules"], serde_json::json!(["pin*"]));
+        assert!(
+            pin["triangles"].as_u64() > pin0["triangles"].as_u64(),
+            "{} vs {}",
+            pin["triangles"],
+            pin0["triangles"]
+        );
+        let (plate, plate0) = (part(r, "plate"), part(&plain, "plate"));
+        assert_eq!(plate["triangles"], plate0["triangles"]);
+        assert_eq!(plate["chord"], plate0["chord"]);
+        assert_eq!(plate["rules"], serde_json::json!([]));
+    }
+    // Mistakes are usage errors naming the rule.
+    let bad = cadto3d().args(["convert", &file, "-o", &out, "--part", "pin*=chrod:1"]).output()?;
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("chrod"));
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
+#[test]
+fn levels_of_detail_as_groups_or_as_files() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("lod")?;
+    let out = d.join("b.glb");
+    let r =
+        run_report(&["convert", EXAMPLE, "-o", &out.to_string_lossy(), "--lod", "0.05,0.5,2mm"], &d.join("r.json"))?;
+    let levels = r["levels"].as_array().cloned().unwrap_or_default();
+    assert_eq!(levels.len(), 3);
+    let tris: Vec<u64> = levels.iter().map(|l| l["triangles"].as_u64().unwrap_or(0)).collect();
+    assert!(tris[0] > tris[1] && tris[1] > tris[2], "{tris:?}");
+    let g = glb_json(&std::fs::read(&out)?)?;
+    let names: Vec<&str> =
+        g["nodes"].as_array().map(|n| n.iter().filter_map(|x| x["name"].as_str()).collect()).unwrap_or_default();
+    for i in 0..3 {
+        assert!(names.iter().any(|n| n.ends_with(&format!("_LOD{i}"))), "{names:?}");
+    }
+    assert_eq!(g["meshes"].as_array().map(Vec::len), Some(3));
+    // One file per level.
+    let files = d.join("f.glb");
+    run_report(
+        &["convert", EXAMPLE, "-o", &files.to_string_lossy(), "--lod", "0.05,0.5,2mm", "--lod-files"],
+        &d.join("f.json"),
+    )?;
+    let mut sizes = Vec::new();
+    for i in 0..3 {
+        let g = glb_json(&std::fs::read(d.join(format!("f_LOD{i}.glb")))?)?;
+        assert_eq!(g["meshes"].as_array().map(Vec::len), Some(1));
+        sizes.push(std::fs::metadata(d.join(format!("f_LOD{i}.glb")))?.len());
+    }
+    assert!(sizes[0] > sizes[1] && sizes[1] > sizes[2], "{sizes:?}");
+    assert!(!files.exists(), "--lod-files writes the levels only");
     std::fs::remove_dir_all(&d)?;
     Ok(())
 }

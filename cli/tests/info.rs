@@ -77,3 +77,26 @@ fn info_survives_a_closed_pipe() -> Result<(), Box<dyn std::error::Error>> {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
     Ok(())
 }
+
+#[test]
+fn info_parts_lists_names_and_assembly_paths() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(fixture) =
+        std::env::var_os("CADTO3D_FIXTURES").map(|d| std::path::PathBuf::from(d).join("assembly_colours.step"))
+    else {
+        eprintln!("skipped: CADTO3D_FIXTURES is not set");
+        return Ok(());
+    };
+    if !fixture.is_file() {
+        eprintln!("skipped: {} is missing", fixture.display());
+        return Ok(());
+    }
+    let out = cadto3d().args(["info", "--parts", "--json"]).arg(&fixture).output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let pin = v.as_array().and_then(|ps| ps.iter().find(|p| p["name"] == "pin_1")).cloned().unwrap_or_default();
+    assert_eq!(pin["paths"], serde_json::json!(["/pinned_plate/pin_1", "/pinned_plate/pin_2"]));
+    let text = cadto3d().args(["info", "--parts"]).arg(&fixture).output()?;
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("/pinned_plate/plate"), "{text}");
+    Ok(())
+}

@@ -6,15 +6,10 @@
 //! installed (`gltf-validate` on PATH, from ../shared/tools), every GLB must have 0 errors and
 //! 0 warnings. Faces not meshed are counted by reason, so progress shows.
 
-use cadto3d_tests::{closure, corpus_dir, fixtures_dir, step_files};
+use cadto3d_tests::{closure, corpus_dir, fixtures_dir, gltf_validator, step_files, validate_gltf};
 use mesher::{mesh_model, MeshOptions};
 use nurbs::{InversionOptions, ShapeKind};
 use std::collections::{BTreeMap, HashMap};
-
-fn validator() -> Option<std::path::PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path).map(|d| d.join("gltf-validate")).find(|p| p.is_file())
-}
 
 #[test]
 fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<dyn std::error::Error>> {
@@ -23,7 +18,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
         eprintln!("skipped: neither CADTO3D_CORPUS nor CADTO3D_FIXTURES is set");
         return Ok(());
     }
-    let validate = validator();
+    let validate = gltf_validator();
     let scratch = std::env::temp_dir().join(format!("cadto3d-closed-{}", std::process::id()));
     std::fs::create_dir_all(&scratch)?;
     let (mut total, mut complete, mut faces, mut faces_ok, mut triangles) = (0usize, 0usize, 0usize, 0usize, 0usize);
@@ -109,7 +104,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
                 }
             }
             // The GLB of the whole file.
-            let scene = cadto3d::build_scene(m, &mesh, cadto3d::export::Up::Z);
+            let scene = cadto3d::build_scene(m, &[mesh.parts.iter().collect()], cadto3d::export::Up::Z);
             let glb = cadto3d::export::to_glb(&scene)?;
             assert_eq!(&glb[..4], b"glTF", "{name}");
             assert_eq!(scene.nodes.len(), m.instances().len(), "{name}: one node per instance");
@@ -117,8 +112,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
             if let Some(v) = &validate {
                 let out = scratch.join(format!("{glbs}.glb"));
                 std::fs::write(&out, &glb)?;
-                let run = std::process::Command::new(v).arg("--summary").arg(&out).output()?;
-                let text = String::from_utf8_lossy(&run.stdout).into_owned();
+                let text = validate_gltf(v, &out)?;
                 assert!(text.contains("errors=0 warnings=0"), "{name}: validator says {text}");
                 validated += 1;
                 std::fs::remove_file(&out)?;
