@@ -1,7 +1,204 @@
-//! `uv` — automatic UVs for any triangle mesh: charts from CAD faces or normal
-//! discontinuities, disk topology, Boundary First Flattening, packing into \[0,1\]².
+//! `uv` — automatic UV atlases for any triangle mesh: charts from groups (CAD faces) or
+//! normal creases, disk topology, Boundary First Flattening, packing into \[0,1\]².
 //!
-//! **Status: not implemented yet.** This crate holds no code so far; the UV issue fills it.
+//! The front door is [`unwrap`]: a borrowed [`UvInput`] (positions, triangles, optional
+//! per-triangle groups and native (u,v)) and [`UvOptions`] give an owned [`Atlas`] with
+//! per-corner (u,v) inside the unit square, the chart of each triangle and per-chart
+//! figures ([`ChartInfo`]). [`metrics`] measures any atlas.
+//!
+//! ```
+//! # fn main() -> Result<(), uv::UvError> {
+//! let positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+//! let triangles = [[0, 1, 2], [0, 2, 3]];
+//! let atlas = uv::unwrap(&uv::UvInput::new(&positions, &triangles), &uv::UvOptions::default())?;
+//! assert_eq!(atlas.charts.len(), 1);
+//! assert_eq!(uv::metrics::flipped_triangles(&atlas.corner_uvs), 0);
+//! # Ok(()) }
+//! ```
+//!
+//! # Method
+//! 1. **Charts** ([`Candidate`] per chart): vertices are welded by identical position; one
+//!    chart per connected piece of a group, or without groups per region grown across
+//!    edges flatter than the crease angle. Non-manifold edges and bow-tie vertices are
+//!    split, triangles that repeat a vertex become their own (zero-area) charts.
+//! 2. **Disk topology**: a disk is flattened as is. A genus-0 chart with b ≥ 2 boundary
+//!    loops gets these candidates: hole filling (a centroid fan on every loop but the
+//!    longest, dropped after flattening), a cut joining all loops along shortest edge
+//!    paths, and (b ≥ 3) filling all loops but the two longest and cutting between those
+//!    two (a tube with cross holes). When exactly one cut joins two loops, the cut disk is
+//!    also flattened as a rectangle (π/2 prescribed at the four copies of the cut's end
+//!    points), which gives straight borders even when the cut zigzags on an irregular
+//!    mesh. A closed genus-0 chart is cut between two far-apart vertices. The input's
+//!    native (u,v), scaled per axis to the 3D metric, is a candidate whenever it is given.
+//! 3. **Flattening**: BFF with the minimal-area-distortion boundary condition (u = 0),
+//!    intrinsic mollified cotan Laplacian factorised once per candidate with faer's sparse
+//!    Cholesky (AMD ordering) and reused for every solve, harmonic extension of the closed
+//!    boundary curve. Prescribed corner angles add one factorisation of the grounded full
+//!    Laplacian (the Neumann problem for the boundary scale factors).
+//! 4. **Selection**: among candidates with no flipped or collapsed triangle and a boundary
+//!    that does not cross itself, the lowest area-weighted QC wins; ties (QC within 0.002,
+//!    0.01 for the rectangle, area distortion within 0.01) go to native, then rectangle,
+//!    then cuts. When nothing is valid, or the winner's area distortion exceeds
+//!    [`UvOptions::max_area_distortion`], the chart is split into 2–8 parts (geodesic
+//!    Voronoi regions of farthest-point seeds) and each part is unwrapped again, down to
+//!    single triangles. Closed charts of higher genus (tori) are handled this way.
+//! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
+//!    box (rotating calipers), skyline bottom-left packing in four sort orders with both
+//!    orientations, largest global scale by bisection, [`UvOptions::padding`] texels between
+//!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
+//!    depend on the thread count (faer runs sequentially inside a chart).
+//!
+//! # Conventions
+//! Positions in any unit; angles in radians; (u,v) in \[0,1\]² with counter-clockwise
+//! triangles; padding in texels at [`UvOptions::resolution`].
+//!
+//! # Status
+//! Works and is tested on generated meshes (disk, hemisphere, cylinders regular,
+//! anisotropic, irregular, with native (u,v) and with cross holes, cone frustum, sphere,
+//! torus, plane with holes, annulus, fillet chain, boxes with and without groups, smooth
+//! closed part, degenerate/non-manifold input): the hard gates (no flips, no overlapping
+//! texels at 1024² and 512², gutter ≥ 4 texels at 1024², inside the square,
+//! bit-identical output) and quality bounds. Missing: holomorphic extension (tried; no QC
+//! gain on the test meshes, so not kept), cone placement for closed/pole charts (they are
+//! split instead), tree–cotree cuts through handles (split instead), cut paths steered by a
+//! flow field (plain shortest edge paths; the rectangle candidate straightens the borders),
+//! rectangles for cone frusta (annular sectors instead), and merging of tangent-continuous
+//! groups ([`UvOptions::merge_tangent`] is accepted and ignored). Utilisation of one long
+//! chart is limited by its aspect ratio (charts are never split to pack better).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 #![deny(rustdoc::broken_intra_doc_links)]
+
+mod bff;
+mod candidates;
+mod chart_quality;
+mod charts;
+mod disk;
+mod error;
+mod geom;
+mod laplacian;
+mod mesh_topology;
+pub mod metrics;
+mod native;
+mod options;
+mod pack;
+mod paths;
+mod segments;
+mod split;
+mod union_find;
+
+use rayon::prelude::*;
+
+pub use error::UvError;
+pub use options::{UvInput, UvOptions};
+
+/// Which method produced a chart's (u,v).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Candidate {
+    /// The chart was a disk, flattened directly with BFF.
+    Disk,
+    /// Inner loops filled with centroid fans, then BFF.
+    HoleFill,
+    /// Cut along shortest paths joining all boundary loops, then BFF.
+    Cut,
+    /// Inner loops filled except the two longest, which are joined by a cut, then BFF.
+    FillCut,
+    /// A single cut between two loops with π/2 prescribed at the cut's four end copies:
+    /// the chart becomes a rectangle (straight borders).
+    Rectangle,
+    /// Closed chart cut between two far-apart vertices, then BFF.
+    ClosedCut,
+    /// The input's native (u,v), scaled per axis to the 3D metric.
+    Native,
+    /// A single triangle laid out isometrically (the last fallback).
+    Triangle,
+}
+
+/// Figures of one chart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChartInfo {
+    /// Number of triangles.
+    pub num_triangles: u32,
+    /// The winning method.
+    pub candidate: Candidate,
+    /// Area-weighted mean quasi-conformal error σ₁/σ₂ (1 = conformal).
+    pub qc_mean: f64,
+    /// Area-weighted mean max(r, 1/r) of the area ratio, normalised within the chart.
+    pub area_distortion: f64,
+    /// 3D area of the chart.
+    pub area_3d: f64,
+    /// (u,v) area of the chart in the atlas.
+    pub area_uv: f64,
+    /// How many times the input chart was split in two to get this one (0: not split).
+    pub split_level: u32,
+}
+
+/// The result of [`unwrap`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Atlas {
+    /// (u,v) of each triangle corner, inside \[0,1\]².
+    pub corner_uvs: Vec<[[f64; 2]; 3]>,
+    /// Chart index of each triangle.
+    pub chart_of_triangle: Vec<u32>,
+    /// Per chart figures.
+    pub charts: Vec<ChartInfo>,
+}
+
+/// Computes a UV atlas of the mesh. Errors only on invalid input or options, or when the
+/// charts cannot fit the square at the requested padding.
+pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
+    input.validate()?;
+    options.validate()?;
+    let seg = charts::segment(input, options.crease_angle);
+    let ctx = candidates::Context {
+        positions: input.positions,
+        welded: &seg.welded,
+        native: input.native_uv,
+        max_area_distortion: options.max_area_distortion,
+    };
+    let flat: Vec<candidates::FlatChart> = seg
+        .charts
+        .par_iter()
+        .map(|c| candidates::unwrap_chart(&ctx, c, 0))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect();
+    let items: Vec<pack::PackItem> = flat
+        .iter()
+        .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
+        .collect();
+    let gap = options.padding / options.resolution as f64;
+    let placements = pack::pack(&items, gap).map_err(|e| match e {
+        UvError::AtlasFull { num_charts, .. } => {
+            UvError::AtlasFull { num_charts, resolution: options.resolution, padding: options.padding }
+        }
+        other => other,
+    })?;
+    let nt = input.triangles.len();
+    let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];
+    let mut chart_of_triangle = vec![u32::MAX; nt];
+    let mut charts = Vec::with_capacity(flat.len());
+    for (ci, (c, p)) in flat.iter().zip(&placements).enumerate() {
+        let mut area_uv = 0.0;
+        for (&t, q) in c.triangles.iter().zip(&c.uv) {
+            let q2 = q.map(|x| p.apply(x));
+            area_uv += geom::signed_area2(q2[0], q2[1], q2[2]);
+            corner_uvs[t as usize] = q2;
+            chart_of_triangle[t as usize] = ci as u32;
+        }
+        charts.push(ChartInfo {
+            num_triangles: c.triangles.len() as u32,
+            candidate: c.candidate,
+            qc_mean: c.quality.qc,
+            area_distortion: c.quality.area_distortion,
+            area_3d: c.quality.area_3d,
+            area_uv,
+            split_level: c.split_level,
+        });
+    }
+    if chart_of_triangle.contains(&u32::MAX) {
+        return Err(UvError::Internal("a triangle got no chart".into()));
+    }
+    Ok(Atlas { corner_uvs, chart_of_triangle, charts })
+}

@@ -1,0 +1,186 @@
+//! Boundary First Flattening (Sawhney & Crane 2017) of a disk-topology mesh, with the
+//! minimal-area-distortion boundary condition u = 0 on the boundary:
+//!
+//! 1. interior log scale factors from the Poisson problem `L_II u_I = −K_I`;
+//! 2. target boundary curvature from the Cherrier condition `k̃ = k + (L u)_B`;
+//! 3. a closed boundary polygon from the tangent angles `φ_i = Σ_{j≤i} k̃_j` and the lengths
+//!    projected (in the 1/ℓ-weighted norm) onto those that close the curve;
+//! 4. harmonic extension of the polygon into the interior with the same factorised `L_II`.
+//!
+//! One Cholesky factorisation, three back-substitutions (one with two right-hand sides).
+
+use std::f64::consts::PI;
+
+use crate::error::UvError;
+use crate::geom::{V2, V3};
+use crate::laplacian::{InteriorSolver, Intrinsic};
+
+/// A disk mesh ready to flatten.
+pub(crate) struct DiskMesh {
+    /// Vertex positions.
+    pub positions: Vec<V3>,
+    /// Triangles over those vertices.
+    pub triangles: Vec<[u32; 3]>,
+    /// The boundary loop as `(triangle, slot)` half-edges in order, interior on the left.
+    pub boundary: Vec<(u32, u8)>,
+}
+
+impl DiskMesh {
+    fn boundary_vertex(&self, i: usize) -> u32 {
+        let (t, k) = self.boundary[i];
+        self.triangles[t as usize][k as usize]
+    }
+}
+
+/// Target boundary curvature: `None` for the minimal-area-distortion default (u = 0 on the
+/// boundary), or a prescribed turning angle per boundary vertex in loop order (summing to
+/// 2π), e.g. π/2 at four corners for a rectangle; the boundary scale factors then come from
+/// the Neumann problem (a second factorisation, of the full Laplacian grounded at one
+/// vertex).
+pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>) -> Result<Vec<V2>, UvError> {
+    let nv = disk.positions.len();
+    let nb = disk.boundary.len();
+    if nb < 3 {
+        return Err(UvError::Internal("disk boundary with fewer than 3 edges".into()));
+    }
+    let intr = Intrinsic::new(&disk.positions, &disk.triangles);
+    let mut fixed = vec![false; nv];
+    for i in 0..nb {
+        fixed[disk.boundary_vertex(i) as usize] = true;
+    }
+    let solver = InteriorSolver::new(&intr, &disk.triangles, &fixed)?;
+    let sums = intr.angle_sums(&disk.triangles, nv);
+
+    let lengths0: Vec<f64> = disk.boundary.iter().map(|&(t, k)| intr.lengths[t as usize][k as usize]).collect();
+    // Turning angles k̃ at the boundary vertices (loop order) and target boundary lengths.
+    let (ktilde, lengths): (Vec<f64>, Vec<f64>) = match target_curvature {
+        Some(k) if k.len() == nb => {
+            // Neumann → Dirichlet: (L u)_I = −K_I, (L u)_B = k̃ − k, grounded at one vertex
+            // (the right-hand side sums to zero when Σk̃ = 2π, so dropping a row is exact).
+            let ground = disk.boundary_vertex(0) as usize;
+            let mut only_ground = vec![false; nv];
+            only_ground[ground] = true;
+            let neumann = InteriorSolver::new(&intr, &disk.triangles, &only_ground)?;
+            let mut rhs: Vec<f64> = (0..nv).map(|v| sums[v] - 2.0 * PI).collect();
+            for (i, &kt) in k.iter().enumerate() {
+                let v = disk.boundary_vertex(i) as usize;
+                rhs[v] = kt - (PI - sums[v]);
+            }
+            let u = neumann.solve(&[rhs])?.remove(0);
+            let lengths = (0..nb)
+                .map(|i| {
+                    let (a, b) = (disk.boundary_vertex(i) as usize, disk.boundary_vertex((i + 1) % nb) as usize);
+                    (0.5 * (u[a] + u[b])).exp() * lengths0[i]
+                })
+                .collect::<Vec<f64>>();
+            if lengths.iter().any(|l| !l.is_finite()) {
+                return Err(UvError::Internal("scale factors overflow".into()));
+            }
+            (k.to_vec(), lengths)
+        }
+        Some(_) => return Err(UvError::Internal("target curvature length".into())),
+        None => {
+            let minus_k: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI }).collect();
+            let u = solver.solve(&[minus_k])?.remove(0);
+            let mut lu = vec![0.0; nv];
+            intr.apply(&disk.triangles, &u, &mut lu);
+            let kt = (0..nb)
+                .map(|i| {
+                    let v = disk.boundary_vertex(i) as usize;
+                    (PI - sums[v]) + lu[v]
+                })
+                .collect();
+            (kt, lengths0)
+        }
+    };
+
+    // Unit tangents.
+    let mut phi = 0.0;
+    let tangents: Vec<V2> = ktilde
+        .iter()
+        .map(|&k| {
+            phi += k;
+            [phi.cos(), phi.sin()]
+        })
+        .collect();
+    // Close the curve: l̃ = l* − N⁻¹Tᵀ(T N⁻¹ Tᵀ)⁻¹ T l*, with N⁻¹ = diag(l*).
+    let (mut m00, mut m01, mut m11, mut r0, mut r1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (l, t) in lengths.iter().zip(&tangents) {
+        m00 += l * t[0] * t[0];
+        m01 += l * t[0] * t[1];
+        m11 += l * t[1] * t[1];
+        r0 += l * t[0];
+        r1 += l * t[1];
+    }
+    let det = m00 * m11 - m01 * m01;
+    if det == 0.0 || !det.is_finite() {
+        return Err(UvError::Internal("boundary tangents do not span the plane".into()));
+    }
+    let s0 = (m11 * r0 - m01 * r1) / det;
+    let s1 = (m00 * r1 - m01 * r0) / det;
+    let mut gamma = [vec![0.0; nv], vec![0.0; nv]];
+    let mut p = [0.0, 0.0];
+    for i in 0..nb {
+        let v = disk.boundary_vertex(i) as usize;
+        gamma[0][v] = p[0];
+        gamma[1][v] = p[1];
+        let t = tangents[i];
+        let lt = lengths[i] - lengths[i] * (t[0] * s0 + t[1] * s1);
+        p[0] += lt * t[0];
+        p[1] += lt * t[1];
+    }
+
+    // Harmonic extension: L_II x_I = −L_IB γ_B.
+    let mut rhs = [vec![0.0; nv], vec![0.0; nv]];
+    for c in 0..2 {
+        intr.apply(&disk.triangles, &gamma[c], &mut rhs[c]);
+        rhs[c].iter_mut().for_each(|x| *x = -*x);
+    }
+    let x = solver.solve(&rhs)?;
+    let uv: Vec<V2> = (0..nv).map(|v| if fixed[v] { [gamma[0][v], gamma[1][v]] } else { [x[0][v], x[1][v]] }).collect();
+    Ok(uv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh_topology::Topology;
+
+    /// A planar grid flattens to itself up to a rigid motion: QC exactly 1 within 1e-9.
+    #[test]
+    fn planar_grid_is_isometric() -> Result<(), UvError> {
+        let n = 6;
+        let mut positions = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                let (x, y) = (i as f64, j as f64);
+                positions.push([x + 0.1 * y, y, 0.0]);
+            }
+        }
+        let mut tris = Vec::new();
+        let id = |i: u32, j: u32| j * (n + 1) + i;
+        for j in 0..n {
+            for i in 0..n {
+                tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let topo = Topology::build(&tris, &|_, _| false)?;
+        assert!(topo.is_disk());
+        let disk = DiskMesh {
+            positions: topo.vertex_source.iter().map(|&v| positions[v as usize]).collect(),
+            triangles: topo.triangles.clone(),
+            boundary: topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect(),
+        };
+        let uv = flatten(&disk, None)?;
+        for t in &disk.triangles {
+            let p = t.map(|v| disk.positions[v as usize]);
+            let q = t.map(|v| uv[v as usize]);
+            let (s1, s2, det) =
+                crate::geom::jacobian_singular_values(p, q).ok_or_else(|| UvError::Internal("degenerate".into()))?;
+            assert!(det > 0.0);
+            assert!((s1 - 1.0).abs() < 1e-9 && (s2 - 1.0).abs() < 1e-9, "{s1} {s2}");
+        }
+        Ok(())
+    }
+}

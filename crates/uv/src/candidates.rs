@@ -1,0 +1,223 @@
+//! One chart from segmentation to a flip-free flattening: topology, the disk-ification
+//! candidates, BFF on each, the native (u,v), selection of the best valid candidate, and
+//! recursive splitting when nothing is valid or the area distortion is too high.
+
+use crate::bff::flatten;
+use crate::chart_quality::{evaluate, Quality};
+use crate::disk::{prepare, Diskify};
+use crate::geom::{dist3, V2, V3};
+use crate::mesh_topology::Topology;
+use crate::native::scaled_native;
+use crate::split::split_into;
+use crate::Candidate;
+use rayon::prelude::*;
+
+/// QC differences below this are ties; ties go to the candidate with straighter borders
+/// (see [`preference`]), provided its area distortion is within [`AREA_TIE`] of the best.
+const QC_TIE: f64 = 2e-3;
+/// A rectangle (straight borders, texture grids line up) may cost this much more QC than
+/// the best candidate.
+const RECTANGLE_QC_TIE: f64 = 1e-2;
+/// Area distortion tolerance of a tie.
+const AREA_TIE: f64 = 1e-2;
+/// Splits triggered by area distortion stop at this depth (splits for validity do not).
+const MAX_DISTORTION_SPLITS: u32 = 6;
+/// Most parts a chart is split into at once.
+const MAX_SPLIT_PARTS: usize = 8;
+/// Charts with fewer triangles are never split for area distortion.
+const MIN_SPLIT_TRIANGLES: usize = 16;
+
+/// Shared, read-only context of an unwrap.
+pub(crate) struct Context<'a> {
+    pub positions: &'a [V3],
+    /// Welded triangles of the whole mesh.
+    pub welded: &'a [[u32; 3]],
+    pub native: Option<&'a [[V2; 3]]>,
+    pub max_area_distortion: f64,
+}
+
+/// A flattened chart in its own frame (any rotation/translation, metric scale).
+pub(crate) struct FlatChart {
+    pub triangles: Vec<u32>,
+    pub uv: Vec<[V2; 3]>,
+    pub candidate: Candidate,
+    pub quality: Quality,
+    pub split_level: u32,
+}
+
+/// Lower is preferred among candidates whose QC is within [`QC_TIE`].
+fn preference(c: Candidate) -> u8 {
+    match c {
+        Candidate::Native => 0,
+        Candidate::Rectangle => 1,
+        Candidate::Cut | Candidate::FillCut => 2,
+        Candidate::Disk | Candidate::ClosedCut => 3,
+        Candidate::HoleFill => 4,
+        Candidate::Triangle => 5,
+    }
+}
+
+fn is_degenerate(t: [u32; 3]) -> bool {
+    t[0] == t[1] || t[1] == t[2] || t[0] == t[2]
+}
+
+/// Lays one triangle out isometrically (counter-clockwise).
+fn triangle_layout(p: [V3; 3]) -> [V2; 3] {
+    let c = dist3(p[0], p[1]);
+    let b = dist3(p[0], p[2]);
+    let a = dist3(p[1], p[2]);
+    if c <= 0.0 {
+        return [[0.0, 0.0], [0.0, 0.0], [0.0, b]];
+    }
+    let x = ((b * b + c * c - a * a) / (2.0 * c)).clamp(-b, b);
+    let y = (b * b - x * x).max(0.0).sqrt();
+    [[0.0, 0.0], [c, 0.0], [x, y]]
+}
+
+fn single(ctx: &Context, t: u32, level: u32) -> FlatChart {
+    let p = ctx.welded[t as usize].map(|v| ctx.positions[v as usize]);
+    let uv = vec![triangle_layout(p)];
+    let topo = Topology::build(&[[0, 1, 2]], &|_, _| false);
+    let quality = match topo {
+        Ok(tp) => evaluate(&tp, &[p], &uv),
+        Err(_) => Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 0.0, area_uv: 0.0 },
+    };
+    FlatChart { triangles: vec![t], uv, candidate: Candidate::Triangle, quality, split_level: level }
+}
+
+/// Unwraps the triangles `tris` (ids into the whole mesh) as one or more charts.
+pub(crate) fn unwrap_chart(ctx: &Context, tris: &[u32], level: u32) -> Vec<FlatChart> {
+    let mut out = Vec::new();
+    let (good, bad): (Vec<u32>, Vec<u32>) = tris.iter().partition(|&&t| !is_degenerate(ctx.welded[t as usize]));
+    out.extend(bad.iter().map(|&t| single(ctx, t, level)));
+    if good.is_empty() {
+        return out;
+    }
+    let local: Vec<[u32; 3]> = good.iter().map(|&t| ctx.welded[t as usize]).collect();
+    let topo = match Topology::build(&local, &|_, _| false) {
+        Ok(t) => t,
+        Err(_) => {
+            out.extend(split_or_single(ctx, &good, None, level, 2));
+            return out;
+        }
+    };
+    if topo.num_components > 1 {
+        let mut parts = vec![Vec::new(); topo.num_components];
+        for (i, &c) in topo.component.iter().enumerate() {
+            parts[c as usize].push(good[i]);
+        }
+        for p in parts {
+            out.extend(unwrap_chart(ctx, &p, level));
+        }
+        return out;
+    }
+    out.extend(unwrap_component(ctx, &good, &topo, level));
+    out
+}
+
+fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec<FlatChart> {
+    let positions: Vec<V3> = topo.vertex_source.iter().map(|&v| ctx.positions[v as usize]).collect();
+    let p3: Vec<[V3; 3]> = topo.triangles.iter().map(|t| t.map(|v| positions[v as usize])).collect();
+    let mut plans = Vec::new();
+    let (b, genus) = (topo.loops.len(), topo.genus());
+    if topo.is_disk() {
+        plans.push((Candidate::Disk, Diskify::AsIs));
+    } else if b >= 2 && genus == 0 {
+        plans.push((Candidate::HoleFill, Diskify::FillAndCut { keep: 1 }));
+        plans.push((Candidate::Cut, Diskify::FillAndCut { keep: b }));
+        if b >= 3 {
+            plans.push((Candidate::FillCut, Diskify::FillAndCut { keep: 2 }));
+        }
+    } else if b == 0 && genus == 0 {
+        plans.push((Candidate::ClosedCut, Diskify::ClosedCut));
+    }
+    let mut results: Vec<(Candidate, Vec<[V2; 3]>, Quality)> = Vec::new();
+    for (cand, how) in plans {
+        let Ok(Some(prep)) = prepare(topo, &positions, how) else { continue };
+        let mut targets = vec![(cand, None)];
+        if !prep.rectangle_corners.is_empty() {
+            let mut k = vec![0.0; prep.disk.boundary.len()];
+            for &i in &prep.rectangle_corners {
+                k[i] = 0.5 * std::f64::consts::PI;
+            }
+            targets.push((Candidate::Rectangle, Some(k)));
+        }
+        for (cand, k) in targets {
+            if let Ok(uvv) = flatten(&prep.disk, k.as_deref()) {
+                let uv: Vec<[V2; 3]> =
+                    (0..tris.len()).map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize])).collect();
+                let q = evaluate(topo, &p3, &uv);
+                results.push((cand, uv, q));
+            }
+        }
+    }
+    if let Some(native) = ctx.native {
+        let nat: Vec<[V2; 3]> = tris.iter().map(|&t| native[t as usize]).collect();
+        let local: Vec<[u32; 3]> = tris.iter().map(|&t| ctx.welded[t as usize]).collect();
+        if let Some(uv) = scaled_native(ctx.positions, &local, &nat) {
+            let q = evaluate(topo, &p3, &uv);
+            results.push((Candidate::Native, uv, q));
+        }
+    }
+    let lowest = results.iter().filter(|r| r.2.valid).min_by(|a, b| a.2.qc.total_cmp(&b.2.qc));
+    let (best_qc, best_ad) = lowest.map_or((f64::INFINITY, f64::INFINITY), |r| (r.2.qc, r.2.area_distortion));
+    let best = results
+        .into_iter()
+        .filter(|r| {
+            let tie = if r.0 == Candidate::Rectangle { RECTANGLE_QC_TIE } else { QC_TIE };
+            r.2.valid && r.2.qc <= best_qc + tie && r.2.area_distortion <= best_ad + AREA_TIE
+        })
+        .min_by(|a, b| preference(a.0).cmp(&preference(b.0)).then(a.2.qc.total_cmp(&b.2.qc)));
+    match best {
+        Some((cand, uv, q)) => {
+            let too_distorted = q.area_distortion > ctx.max_area_distortion
+                && tris.len() >= MIN_SPLIT_TRIANGLES
+                && level < MAX_DISTORTION_SPLITS;
+            if !too_distorted {
+                return vec![FlatChart {
+                    triangles: tris.to_vec(),
+                    uv,
+                    candidate: cand,
+                    quality: q,
+                    split_level: level,
+                }];
+            }
+            // Enough parts that each should meet the bound (the excess distortion of a
+            // part shrinks roughly with its size).
+            let excess = (q.area_distortion - 1.0) / (ctx.max_area_distortion - 1.0);
+            let k = if excess.is_finite() { (excess.ceil() as usize).clamp(2, MAX_SPLIT_PARTS) } else { 2 };
+            split_or_single(ctx, tris, Some((topo, &positions)), level, k)
+        }
+        None => split_or_single(ctx, tris, Some((topo, &positions)), level, 2),
+    }
+}
+
+/// Splits the chart into `k` parts (geodesic Voronoi regions of far-apart seeds) and
+/// unwraps each part (in parallel, results in part order); a single triangle is laid out
+/// directly. Without a topology the triangle list is halved.
+fn split_or_single(
+    ctx: &Context,
+    tris: &[u32],
+    topo: Option<(&Topology, &[V3])>,
+    level: u32,
+    k: usize,
+) -> Vec<FlatChart> {
+    if tris.len() == 1 {
+        return vec![single(ctx, tris[0], level)];
+    }
+    let label: Vec<u32> = match topo {
+        Some((t, pos)) => split_into(t, pos, k),
+        None => (0..tris.len()).map(|i| u32::from(i >= tris.len() / 2)).collect(),
+    };
+    let n = label.iter().map(|&l| l as usize + 1).max().unwrap_or(1);
+    let mut parts: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (&t, &l) in tris.iter().zip(&label) {
+        parts[l as usize].push(t);
+    }
+    parts.retain(|p| !p.is_empty());
+    if parts.len() < 2 {
+        let mid = tris.len() / 2;
+        parts = vec![tris[..mid].to_vec(), tris[mid..].to_vec()];
+    }
+    parts.par_iter().map(|p| unwrap_chart(ctx, p, level + 1)).collect::<Vec<_>>().into_iter().flatten().collect()
+}

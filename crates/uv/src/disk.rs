@@ -1,0 +1,190 @@
+//! Disk-ification of a chart: hole filling (a centroid fan per filled loop), cuts joining
+//! the remaining boundary loops along shortest paths, and a cut through a closed genus-0
+//! chart between two far-apart vertices. The result is a [`DiskMesh`] plus the map from
+//! the chart's corners to the disk's vertices.
+
+use std::collections::HashSet;
+
+use crate::bff::DiskMesh;
+use crate::error::UvError;
+use crate::geom::{dist3, V3};
+use crate::mesh_topology::{HalfEdge, Topology};
+use crate::paths::{farthest, path_edges, Graph};
+
+/// How to make a chart a disk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Diskify {
+    /// The chart is a disk already.
+    AsIs,
+    /// Fill every loop except the `keep` longest, then cut to join the kept loops.
+    FillAndCut {
+        /// Number of (longest) loops kept open.
+        keep: usize,
+    },
+    /// Closed genus-0 chart: cut along the shortest path between two far vertices.
+    ClosedCut,
+}
+
+/// A disk built from a chart.
+pub(crate) struct Prepared {
+    /// The disk to flatten (may hold extra filler vertices and triangles after the chart's).
+    pub disk: DiskMesh,
+    /// Disk vertex of every chart corner (`3 * t + k`).
+    pub chart_corner: Vec<u32>,
+    /// For a single cut between two loops: the boundary positions (indices into
+    /// `disk.boundary`) of the four copies of the cut's end points, in loop order — the
+    /// corners of a rectangle. Empty otherwise.
+    pub rectangle_corners: Vec<usize>,
+}
+
+fn loop_length(topo: &Topology, positions: &[V3], lp: &[HalfEdge]) -> f64 {
+    lp.iter().map(|&h| dist3(positions[topo.start(h) as usize], positions[topo.end(h) as usize])).sum()
+}
+
+fn no_seam(_: u32, _: u32) -> bool {
+    false
+}
+
+/// Builds the disk. `positions` are indexed by the chart topology's local vertices.
+/// Returns `Ok(None)` when the method does not yield a disk for this chart.
+pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result<Option<Prepared>, UvError> {
+    let nt = topo.triangles.len();
+    let mut pos = positions.to_vec();
+    let mut tris = topo.triangles.clone();
+    let mut closed_cut = false;
+    match how {
+        Diskify::AsIs => {}
+        Diskify::ClosedCut => closed_cut = true,
+        Diskify::FillAndCut { keep } => {
+            let mut order: Vec<(f64, usize)> =
+                topo.loops.iter().enumerate().map(|(i, l)| (loop_length(topo, positions, l), i)).collect();
+            order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            for &(_, li) in order.iter().skip(keep.max(1)) {
+                let lp = &topo.loops[li];
+                // Centroid of the loop polygon, weighted by edge length.
+                let (mut c, mut w) = ([0.0; 3], 0.0);
+                for &h in lp {
+                    let (a, b) = (positions[topo.start(h) as usize], positions[topo.end(h) as usize]);
+                    let l = dist3(a, b);
+                    for d in 0..3 {
+                        c[d] += 0.5 * l * (a[d] + b[d]);
+                    }
+                    w += l;
+                }
+                if w <= 0.0 || w.is_nan() {
+                    return Ok(None);
+                }
+                let cv = pos.len() as u32;
+                pos.push(c.map(|x| x / w));
+                for &h in lp {
+                    tris.push([topo.end(h), topo.start(h), cv]);
+                }
+            }
+        }
+    }
+    let (filled, fpos) = if tris.len() == nt {
+        (topo.clone(), pos)
+    } else {
+        let f = Topology::build(&tris, &no_seam)?;
+        let fp: Vec<V3> = f.vertex_source.iter().map(|&v| pos[v as usize]).collect();
+        (f, fp)
+    };
+
+    // Seams on the filled topology's local vertices.
+    let mut seams: HashSet<(u32, u32)> = HashSet::new();
+    let mut endpoints: Vec<u32> = Vec::new();
+    let need_join = filled.loops.len() > 1;
+    if need_join || (closed_cut && filled.loops.is_empty()) {
+        let edges: Vec<(u32, u32)> = filled
+            .interior
+            .iter()
+            .map(|&(t, k, _, _)| {
+                let tri = filled.triangles[t as usize];
+                (tri[k as usize], tri[(k as usize + 1) % 3])
+            })
+            .collect();
+        let graph = Graph::new(filled.num_vertices(), &edges, &fpos);
+        let (mut dist, mut pred) = (Vec::new(), Vec::new());
+        if need_join {
+            let mut loop_of = vec![u32::MAX; filled.num_vertices()];
+            let mut lengths: Vec<(f64, usize)> = Vec::new();
+            for (i, lp) in filled.loops.iter().enumerate() {
+                for &h in lp {
+                    loop_of[filled.start(h) as usize] = i as u32;
+                }
+                lengths.push((loop_length(&filled, &fpos, lp), i));
+            }
+            lengths.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            let root = lengths[0].1;
+            let mut joined = vec![false; filled.loops.len()];
+            joined[root] = true;
+            let mut sources: Vec<u32> = filled.loops[root].iter().map(|&h| filled.start(h)).collect();
+            for _ in 1..filled.loops.len() {
+                let target = graph.dijkstra(
+                    &sources,
+                    &|v| loop_of[v as usize] != u32::MAX && !joined[loop_of[v as usize] as usize],
+                    &mut dist,
+                    &mut pred,
+                );
+                let Some(t) = target else { return Ok(None) };
+                let path = path_edges(&pred, t);
+                if filled.loops.len() == 2 {
+                    endpoints.push(t);
+                    endpoints.push(path.last().map_or(t, |e| e.0));
+                }
+                for (a, b) in path {
+                    seams.insert((a.min(b), a.max(b)));
+                    sources.push(a);
+                    sources.push(b);
+                }
+                let li = loop_of[t as usize] as usize;
+                joined[li] = true;
+                sources.extend(filled.loops[li].iter().map(|&h| filled.start(h)));
+                sources.sort_unstable();
+                sources.dedup();
+            }
+        } else {
+            graph.dijkstra(&[0], &|_| false, &mut dist, &mut pred);
+            let Some(a) = farthest(&dist) else { return Ok(None) };
+            graph.dijkstra(&[a], &|_| false, &mut dist, &mut pred);
+            let Some(b) = farthest(&dist) else { return Ok(None) };
+            if a == b {
+                return Ok(None);
+            }
+            for (x, y) in path_edges(&pred, b) {
+                seams.insert((x.min(y), x.max(y)));
+            }
+        }
+    }
+    let cut = if seams.is_empty() {
+        filled
+    } else {
+        let seam = |a: u32, b: u32| seams.contains(&(a.min(b), a.max(b)));
+        let cut = Topology::build(&filled.triangles, &seam)?;
+        let cpos: Vec<V3> = cut.vertex_source.iter().map(|&v| fpos[v as usize]).collect();
+        return Ok(finish(cut, cpos, nt, &endpoints));
+    };
+    Ok(finish(cut, fpos, nt, &[]))
+}
+
+fn finish(topo: Topology, positions: Vec<V3>, nt: usize, endpoints: &[u32]) -> Option<Prepared> {
+    if !topo.is_disk() {
+        return None;
+    }
+    let chart_corner = topo.corner_vertex[..3 * nt].to_vec();
+    let mut rectangle_corners: Vec<usize> = topo.loops[0]
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| endpoints.contains(&topo.vertex_source[topo.start(**h) as usize]))
+        .map(|(i, _)| i)
+        .collect();
+    if rectangle_corners.len() != 4 || endpoints.len() != 2 || endpoints[0] == endpoints[1] {
+        rectangle_corners.clear();
+    }
+    let boundary = topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect();
+    Some(Prepared {
+        disk: DiskMesh { positions, triangles: topo.triangles, boundary },
+        chart_corner,
+        rectangle_corners,
+    })
+}

@@ -1,0 +1,174 @@
+//! Intrinsic geometry of a chart (mollified edge lengths, corner angles, cotan weights) and
+//! the Dirichlet cotan Laplacian `L_II`, factorised once with faer's sparse Cholesky
+//! (supernodal/simplicial LLᵀ with AMD ordering) and reused for every solve of the chart.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+
+use crate::error::UvError;
+use crate::geom::{dist3, V3};
+
+/// Relative margin of the triangle inequality after mollification (BFF v1.6 uses 1e-6 of
+/// the mean edge length).
+const MOLLIFY_MARGIN: f64 = 1e-6;
+
+/// Intrinsic data per triangle. Slot `k` is the edge from corner `k` to corner `k + 1`,
+/// opposite corner `k + 2`.
+pub(crate) struct Intrinsic {
+    /// Mollified edge lengths per slot.
+    pub lengths: Vec<[f64; 3]>,
+    /// Interior angle per corner.
+    pub angles: Vec<[f64; 3]>,
+    /// ½·cot of the angle opposite each slot's edge.
+    pub weights: Vec<[f64; 3]>,
+}
+
+impl Intrinsic {
+    pub(crate) fn new(positions: &[V3], tris: &[[u32; 3]]) -> Self {
+        let mut lengths: Vec<[f64; 3]> = tris
+            .iter()
+            .map(|t| [0, 1, 2].map(|k| dist3(positions[t[k] as usize], positions[t[(k + 1) % 3] as usize])))
+            .collect();
+        let mean = lengths.iter().flatten().sum::<f64>() / (3 * tris.len().max(1)) as f64;
+        let delta = MOLLIFY_MARGIN * mean.max(f64::MIN_POSITIVE);
+        let mut eps = 0.0f64;
+        for l in &lengths {
+            for k in 0..3 {
+                eps = eps.max(delta - (l[k] + l[(k + 1) % 3] - l[(k + 2) % 3]));
+            }
+        }
+        if eps > 0.0 {
+            for l in &mut lengths {
+                for x in l.iter_mut() {
+                    *x += eps;
+                }
+            }
+        }
+        let mut angles = Vec::with_capacity(tris.len());
+        let mut weights = Vec::with_capacity(tris.len());
+        for l in &lengths {
+            let (a, b, c) = (l[0], l[1], l[2]);
+            let s = 0.5 * (a + b + c);
+            let area = (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt().max(f64::MIN_POSITIVE);
+            // Corner k lies between edges k (to k+1) and k+2 (from k+2); opposite edge k+1.
+            let mut ang = [0.0; 3];
+            let mut w = [0.0; 3];
+            for k in 0..3 {
+                let opp = l[(k + 1) % 3];
+                let e1 = l[k];
+                let e2 = l[(k + 2) % 3];
+                let cosn = e1 * e1 + e2 * e2 - opp * opp;
+                ang[k] = (4.0 * area).atan2(cosn);
+                // Slot (k+1)'s edge is opposite corner k.
+                w[(k + 1) % 3] = 0.5 * cosn / (4.0 * area);
+            }
+            angles.push(ang);
+            weights.push(w);
+        }
+        Self { lengths, angles, weights }
+    }
+
+    /// `out = L x` for the positive semi-definite cotan Laplacian.
+    pub(crate) fn apply(&self, tris: &[[u32; 3]], x: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (t, w) in tris.iter().zip(&self.weights) {
+            for k in 0..3 {
+                let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                let d = w[k] * (x[i] - x[j]);
+                out[i] += d;
+                out[j] -= d;
+            }
+        }
+    }
+
+    /// Angle sum at each vertex.
+    pub(crate) fn angle_sums(&self, tris: &[[u32; 3]], nv: usize) -> Vec<f64> {
+        let mut s = vec![0.0; nv];
+        for (t, a) in tris.iter().zip(&self.angles) {
+            for k in 0..3 {
+                s[t[k] as usize] += a[k];
+            }
+        }
+        s
+    }
+}
+
+/// The interior block `L_II` of the cotan Laplacian, factorised.
+pub(crate) struct InteriorSolver {
+    /// Interior index of each vertex, `u32::MAX` for fixed (boundary) vertices.
+    pub index: Vec<u32>,
+    num_interior: usize,
+    llt: Option<faer::sparse::linalg::solvers::Llt<u32, f64>>,
+}
+
+impl InteriorSolver {
+    /// Factorises `L_II` where `fixed[v]` marks the Dirichlet vertices.
+    pub(crate) fn new(intr: &Intrinsic, tris: &[[u32; 3]], fixed: &[bool]) -> Result<Self, UvError> {
+        let mut index = vec![u32::MAX; fixed.len()];
+        let mut n = 0u32;
+        for (v, &f) in fixed.iter().enumerate() {
+            if !f {
+                index[v] = n;
+                n += 1;
+            }
+        }
+        let num_interior = n as usize;
+        if num_interior == 0 {
+            return Ok(Self { index, num_interior, llt: None });
+        }
+        let mut trip = Vec::with_capacity(tris.len() * 9);
+        for (t, w) in tris.iter().zip(&intr.weights) {
+            for k in 0..3 {
+                let (i, j) = (index[t[k] as usize], index[t[(k + 1) % 3] as usize]);
+                let wk = w[k];
+                if i != u32::MAX {
+                    trip.push(Triplet::new(i, i, wk));
+                }
+                if j != u32::MAX {
+                    trip.push(Triplet::new(j, j, wk));
+                }
+                if i != u32::MAX && j != u32::MAX {
+                    trip.push(Triplet::new(i, j, -wk));
+                    trip.push(Triplet::new(j, i, -wk));
+                }
+            }
+        }
+        let mat = SparseColMat::<u32, f64>::try_new_from_triplets(num_interior, num_interior, &trip)
+            .map_err(|e| UvError::Internal(format!("sparse matrix: {e:?}")))?;
+        let llt =
+            mat.sp_cholesky(Side::Lower).map_err(|e| UvError::Internal(format!("cholesky of L_II failed: {e:?}")))?;
+        Ok(Self { index, num_interior, llt: Some(llt) })
+    }
+
+    /// Solves `L_II x = rhs` for several right-hand sides given per vertex (entries at fixed
+    /// vertices are ignored); returns per-vertex solutions with 0 at fixed vertices.
+    pub(crate) fn solve(&self, rhs: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, UvError> {
+        let nv = self.index.len();
+        let Some(llt) = &self.llt else {
+            return Ok(rhs.iter().map(|_| vec![0.0; nv]).collect());
+        };
+        let mut b = Mat::<f64>::zeros(self.num_interior, rhs.len());
+        for (c, r) in rhs.iter().enumerate() {
+            for (v, &i) in self.index.iter().enumerate() {
+                if i != u32::MAX {
+                    b[(i as usize, c)] = r[v];
+                }
+            }
+        }
+        llt.solve_in_place(b.as_mut());
+        let mut out = vec![vec![0.0; nv]; rhs.len()];
+        for (c, o) in out.iter_mut().enumerate() {
+            for (v, &i) in self.index.iter().enumerate() {
+                if i != u32::MAX {
+                    let x = b[(i as usize, c)];
+                    if !x.is_finite() {
+                        return Err(UvError::Internal("non-finite Laplacian solve".into()));
+                    }
+                    o[v] = x;
+                }
+            }
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,339 @@
+//! Packing: every chart scaled to one texel density (UV area ∝ 3D area), rotated to its
+//! minimum-area oriented bounding box (rotating calipers on the convex hull), laid
+//! landscape, sorted by height and packed bottom-left on a skyline (both orientations
+//! tried) into the unit square. The global scale is the largest that fits, found by
+//! bisection. Padding: every chart rectangle is inflated by the gap, so two charts are at
+//! least `gap` apart and at least `gap / 2` from the square's border.
+
+use crate::error::UvError;
+use crate::geom::{orient2, V2};
+
+/// Bisection steps on the global scale (relative precision 2⁻³⁰).
+const BISECTION_STEPS: usize = 30;
+/// The gap is inflated by this relative amount so that rounding never brings two charts
+/// closer than the requested gap.
+const GAP_SAFETY: f64 = 1e-6;
+
+/// One chart to pack: per-corner (u,v) in any frame and its 3D area.
+pub(crate) struct PackItem<'a> {
+    pub uv: &'a [[V2; 3]],
+    pub area_3d: f64,
+    pub area_uv: f64,
+}
+
+/// Where each chart went: `uv' = scale · R(cos, sin) · uv + offset`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Placement {
+    pub scale: f64,
+    pub cos: f64,
+    pub sin: f64,
+    pub offset: V2,
+}
+
+impl Placement {
+    pub(crate) fn apply(&self, p: V2) -> V2 {
+        [
+            self.scale * (self.cos * p[0] - self.sin * p[1]) + self.offset[0],
+            self.scale * (self.sin * p[0] + self.cos * p[1]) + self.offset[1],
+        ]
+    }
+}
+
+/// Convex hull (counter-clockwise, no collinear points), Andrew's monotone chain.
+pub(crate) fn convex_hull(points: &[V2]) -> Vec<V2> {
+    let mut p: Vec<V2> = points.to_vec();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let mut h: Vec<V2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &V2>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        for &q in iter {
+            while h.len() >= start + 2 && orient2(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// Rotation (cos, sin) that makes the minimum-area bounding box of `points` axis-aligned.
+pub(crate) fn obb_rotation(points: &[V2]) -> (f64, f64, f64) {
+    let hull = convex_hull(points);
+    let n = hull.len();
+    let mut best = (f64::INFINITY, 1.0, 0.0);
+    if n < 3 {
+        return (0.0, 1.0, 0.0);
+    }
+    for i in 0..n {
+        let (a, b) = (hull[i], hull[(i + 1) % n]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l = dx.hypot(dy);
+        if l <= 0.0 {
+            continue;
+        }
+        // Rotate by −angle of the edge: the edge becomes horizontal.
+        let (c, s) = (dx / l, -dy / l);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in &hull {
+            let r = [c * q[0] - s * q[1], s * q[0] + c * q[1]];
+            for d in 0..2 {
+                lo[d] = lo[d].min(r[d]);
+                hi[d] = hi[d].max(r[d]);
+            }
+        }
+        let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+        if area < best.0 {
+            best = (area, c, s);
+        }
+    }
+    best
+}
+
+#[derive(Clone, Copy)]
+struct Seg {
+    x: f64,
+    y: f64,
+    w: f64,
+}
+
+/// Skyline bottom-left packing of rectangles (already inflated) into width 1. Returns the
+/// lower-left corner and whether the rectangle was turned by 90°, or `None` if the stack
+/// exceeds height 1.
+fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
+    let mut sky = vec![Seg { x: 0.0, y: 0.0, w: 1.0 }];
+    let mut out = vec![(0.0, 0.0, false); rects.len()];
+    for &i in order {
+        let mut best: Option<(f64, f64, usize, bool)> = None; // top, x, seg index, turned
+        for turned in [false, true] {
+            let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+            for s in 0..sky.len() {
+                let x = sky[s].x;
+                if x + w > 1.0 {
+                    break;
+                }
+                let mut y: f64 = 0.0;
+                let mut j = s;
+                while j < sky.len() && sky[j].x < x + w {
+                    y = y.max(sky[j].y);
+                    j += 1;
+                }
+                let top = y + h;
+                if top <= 1.0 && best.is_none_or(|b| top < b.0 || (top == b.0 && x < b.1)) {
+                    best = Some((top, x, s, turned));
+                }
+            }
+        }
+        let (top, x, _, turned) = best?;
+        let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+        out[i] = (x, top - h, turned);
+        // Insert the new segment [x, x + w) at height `top`.
+        let x1 = x + w;
+        let mut next = Vec::with_capacity(sky.len() + 2);
+        for sg in &sky {
+            let (a, b) = (sg.x, sg.x + sg.w);
+            if b <= x || a >= x1 {
+                next.push(*sg);
+                continue;
+            }
+            if a < x {
+                next.push(Seg { x: a, y: sg.y, w: x - a });
+            }
+            if b > x1 {
+                next.push(Seg { x: x1, y: sg.y, w: b - x1 });
+            }
+        }
+        next.push(Seg { x, y: top, w });
+        next.sort_by(|p, q| p.x.total_cmp(&q.x));
+        let mut merged: Vec<Seg> = Vec::with_capacity(next.len());
+        for sg in next {
+            match merged.last_mut() {
+                Some(l) if l.y == sg.y => l.w = sg.x + sg.w - l.x,
+                _ => merged.push(sg),
+            }
+        }
+        sky = merged;
+    }
+    Some(out)
+}
+
+/// Per chart: density scale, rotation (cos, sin), lower corner and extent of the rotated box.
+type Frame = (f64, f64, f64, [f64; 2], [f64; 2]);
+/// Lower-left corner and quarter-turn flag of each packed rectangle.
+type Spots = Vec<(f64, f64, bool)>;
+
+/// Largest global scale (by bisection) at which the skyline packs `order`, with the
+/// placements; `None` when even scale 0 does not fit.
+fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64) -> Option<(f64, Spots)> {
+    let try_scale = |scale: f64| {
+        // Landscape: the short side is the height.
+        let rects: Vec<(f64, f64)> = frames
+            .iter()
+            .map(|f| {
+                let (w, h) = (f.4[0].max(f.4[1]), f.4[0].min(f.4[1]));
+                (scale * w + gap, scale * h + gap)
+            })
+            .collect();
+        skyline(&rects, order)
+    };
+    let mut hi = if total > 0.0 { 1.0 / total.sqrt() } else { 1.0 };
+    let mut lo = 0.0;
+    let mut best = try_scale(lo)?;
+    if let Some(p) = try_scale(hi) {
+        lo = hi;
+        best = p;
+        hi *= 2.0;
+    }
+    for _ in 0..BISECTION_STEPS {
+        let mid = 0.5 * (lo + hi);
+        match try_scale(mid) {
+            Some(p) => {
+                lo = mid;
+                best = p;
+            }
+            None => hi = mid,
+        }
+    }
+    Some((lo, best))
+}
+
+/// Packs the charts; `gap` is in UV units of the unit square.
+pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvError> {
+    let gap = gap * (1.0 + GAP_SAFETY);
+    // Per chart: density scale, rotation, and extents of the rotated, scaled chart.
+    let mut frames: Vec<Frame> = Vec::with_capacity(items.len());
+    for it in items {
+        let s = if it.area_3d > 0.0 && it.area_uv > 0.0 { (it.area_3d / it.area_uv).sqrt() } else { 1.0 };
+        let pts: Vec<V2> = it.uv.iter().flatten().map(|p| [s * p[0], s * p[1]]).collect();
+        let (_, c, sn) = obb_rotation(&pts);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in &pts {
+            let r = [c * q[0] - sn * q[1], sn * q[0] + c * q[1]];
+            for d in 0..2 {
+                lo[d] = lo[d].min(r[d]);
+                hi[d] = hi[d].max(r[d]);
+            }
+        }
+        if pts.is_empty() {
+            lo = [0.0; 2];
+            hi = [0.0; 2];
+        }
+        frames.push((s, c, sn, lo, [hi[0] - lo[0], hi[1] - lo[1]]));
+    }
+    let total: f64 = frames.iter().map(|f| f.4[0] * f.4[1]).sum();
+    let key = |i: usize| {
+        let e = frames[i].4;
+        (e[0].min(e[1]), e[0].max(e[1]))
+    };
+    // Several orders (short side, long side, area, perimeter; all descending, ties by
+    // index); the one that allows the largest scale wins (the first on ties).
+    let metric: [&dyn Fn(usize) -> f64; 4] =
+        [&|i| key(i).0, &|i| key(i).1, &|i| key(i).0 * key(i).1, &|i| key(i).0 + key(i).1];
+    let mut winner: Option<(f64, Spots)> = None;
+    for m in metric {
+        let mut order: Vec<usize> = (0..items.len()).collect();
+        order.sort_by(|&a, &b| m(b).total_cmp(&m(a)).then(key(b).1.total_cmp(&key(a).1)).then(a.cmp(&b)));
+        let (lo, placed) = best_scale(&frames, &order, total, gap).ok_or(UvError::AtlasFull {
+            num_charts: items.len(),
+            resolution: 0,
+            padding: 0.0,
+        })?;
+        if winner.as_ref().is_none_or(|w| lo > w.0) {
+            winner = Some((lo, placed));
+        }
+    }
+    let Some((lo, best)) = winner else { return Ok(Vec::new()) };
+    let scale = lo;
+    Ok(frames
+        .iter()
+        .zip(&best)
+        .map(|(f, &(x, y, turned))| {
+            let (s, c, sn, lo, e) = *f;
+            let landscape_turn = e[1] > e[0];
+            // Chart frame → rotated (c, sn) → maybe a quarter turn to landscape → maybe the
+            // packer's quarter turn. Two quarter turns are a half turn.
+            let quarter = landscape_turn as u8 + turned as u8;
+            let (qc, qs) = match quarter % 4 {
+                0 => (1.0, 0.0),
+                1 => (0.0, 1.0),
+                _ => (-1.0, 0.0),
+            };
+            let (cc, ss) = (qc * c - qs * sn, qs * c + qc * sn);
+            // Bounding box of the chart after the full rotation, from the rotated box.
+            let corners = [[lo[0], lo[1]], [lo[0] + e[0], lo[1]], [lo[0], lo[1] + e[1]], [lo[0] + e[0], lo[1] + e[1]]];
+            let (mut mn, mut mx) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for q in corners {
+                let r = [qc * q[0] - qs * q[1], qs * q[0] + qc * q[1]];
+                for d in 0..2 {
+                    mn[d] = mn[d].min(r[d]);
+                    mx[d] = mx[d].max(r[d]);
+                }
+            }
+            let _ = mx;
+            let k = scale * s;
+            Placement {
+                scale: k,
+                cos: cc,
+                sin: ss,
+                offset: [x + 0.5 * gap - scale * mn[0], y + 0.5 * gap - scale * mn[1]],
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Packed boxes never overlap, keep the gap and stay inside the square.
+    #[test]
+    fn packed_boxes_are_disjoint() -> Result<(), UvError> {
+        let mut charts = Vec::new();
+        for i in 0..40 {
+            let (w, h) = (0.2 + 0.05 * (i % 7) as f64, 0.1 + 0.03 * (i % 5) as f64);
+            charts.push(vec![[[0.0, 0.0], [w, 0.0], [w, h]], [[0.0, 0.0], [w, h], [0.0, h]]]);
+        }
+        let items: Vec<PackItem> = charts
+            .iter()
+            .map(|c| {
+                let a: f64 = c.iter().map(|q| crate::geom::signed_area2(q[0], q[1], q[2])).sum();
+                PackItem { uv: c, area_3d: a, area_uv: a }
+            })
+            .collect();
+        let gap = 4.0 / 1024.0;
+        let placed = pack(&items, gap)?;
+        let boxes: Vec<([f64; 2], [f64; 2])> = charts
+            .iter()
+            .zip(&placed)
+            .map(|(c, p)| {
+                let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+                for q in c.iter().flatten() {
+                    let r = p.apply(*q);
+                    for d in 0..2 {
+                        lo[d] = lo[d].min(r[d]);
+                        hi[d] = hi[d].max(r[d]);
+                    }
+                }
+                (lo, hi)
+            })
+            .collect();
+        let mut used = 0.0;
+        for (i, a) in boxes.iter().enumerate() {
+            assert!(
+                a.0[0] >= 0.5 * gap && a.0[1] >= 0.5 * gap && a.1[0] <= 1.0 - 0.5 * gap && a.1[1] <= 1.0 - 0.5 * gap
+            );
+            used += (a.1[0] - a.0[0]) * (a.1[1] - a.0[1]);
+            for b in &boxes[i + 1..] {
+                let sep = (b.0[0] - a.1[0]).max(a.0[0] - b.1[0]).max(b.0[1] - a.1[1]).max(a.0[1] - b.1[1]);
+                assert!(sep >= gap, "boxes {i} too close: {sep}");
+            }
+        }
+        assert!(used > 0.7, "utilisation {used}");
+        Ok(())
+    }
+}
