@@ -24,6 +24,14 @@ pub enum UpArg {
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum UvArg {
+    /// A packed atlas per part mesh.
+    Atlas,
+    /// No UVs.
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum ProgressArg {
     /// A progress bar when stderr is a terminal, nothing otherwise.
     Auto,
@@ -79,6 +87,17 @@ pub struct ConvertArgs {
     /// With --lod: one output file per level (`name_LOD0.glb`, ...) instead of LOD groups.
     #[arg(long, requires = "lod")]
     lod_files: bool,
+    /// UVs: `atlas` gives every part mesh a packed, non-overlapping atlas in TEXCOORD_0 (charts
+    /// along the B-rep faces, flattened with Boundary First Flattening); `off` writes none.
+    /// A part's settings can switch it off with `uv:off`.
+    #[arg(long, value_enum, default_value = "atlas")]
+    uv: UvArg,
+    /// The atlas resolution the padding is measured at, texels.
+    #[arg(long, default_value_t = 1024)]
+    uv_resolution: u32,
+    /// The gutter between charts, texels at --uv-resolution (half of it to the border).
+    #[arg(long, default_value_t = 4.0)]
+    uv_padding: f64,
     /// The STEP data's up axis; the output is always +Y up.
     #[arg(long, value_enum, default_value = "z")]
     up: UpArg,
@@ -177,6 +196,15 @@ fn options(a: &ConvertArgs) -> anyhow::Result<Options> {
     o.output_unit_in_metres =
         cadto3d::unit_in_metres(&a.units).with_context(|| format!("--units {:?}: use mm, cm, m or in", a.units))?;
     o.read.strict = a.strict;
+    o.uv = match a.uv {
+        UvArg::Off => None,
+        UvArg::Atlas => {
+            if a.uv_resolution < 16 || !(a.uv_padding.is_finite() && a.uv_padding >= 0.0) {
+                bail!("--uv-resolution must be at least 16 and --uv-padding a non-negative number of texels");
+            }
+            Some(uv::UvOptions { resolution: a.uv_resolution, padding: a.uv_padding, ..uv::UvOptions::default() })
+        }
+    };
     Ok(o)
 }
 
@@ -298,6 +326,9 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
     for p in &r.parts {
         for f in &p.failures {
             eprintln!("warning: part {:?}: face {} ({}) not meshed: {}", p.name, f.entity, f.surface, f.reason);
+        }
+        if let Some(e) = p.uv.as_ref().and_then(|u| u.error.as_ref()) {
+            eprintln!("warning: part {:?}: written without UVs: {e}", p.name);
         }
     }
     for e in &r.edge_failures {

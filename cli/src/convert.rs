@@ -1,7 +1,7 @@
 //! `convert`: STEP bytes → meshes → a scene → GLB / glTF / OBJ / STL, with a report.
 
 use crate::document::{Document, Tessellation};
-use crate::scene_build::build_scene;
+use crate::scene_build::build_scene_with_uvs;
 use crate::settings::{Length, Resolver, Settings, SettingsError};
 use export::{Scene, Up};
 use mesher::MeshProgress;
@@ -50,8 +50,11 @@ pub struct Options {
     /// part that comes out with no fewer triangles than at the finer level keeps the finer mesh,
     /// which meets the looser bounds too.
     pub lods: Vec<Length>,
-    /// With levels of detail: one scene per level in [`Converted::level_scenes`] as well.
+    /// With levels of detail: one scene per level in [`Converted::level_scenes`] instead.
     pub lod_files: bool,
+    /// The UV atlas options; `None` writes no UVs. Parts whose settings say `uv: off` get none
+    /// either. Default: one atlas per part mesh at 1024² with a 4-texel gutter.
+    pub uv: Option<uv::UvOptions>,
     /// Reading options (lenient by default: malformed records are skipped with a warning).
     pub read: step_parser::ReadOptions,
     /// The up axis of the STEP data (CAD files are Z-up). glTF output is always +Y up.
@@ -66,6 +69,7 @@ impl Default for Options {
             settings: Settings::default(),
             lods: Vec::new(),
             lod_files: false,
+            uv: Some(uv::UvOptions::default()),
             read: step_parser::ReadOptions::default(),
             up: Up::Z,
             output_unit_in_metres: 1.0,
@@ -124,6 +128,8 @@ pub struct PartReport {
     pub crease_deg: f64,
     /// The patterns of the rules that set this part's options, least specific first.
     pub rules: Vec<String>,
+    /// Its UV atlas (`None`: no UVs asked for).
+    pub uv: Option<crate::UvReport>,
     /// The largest deviation measured between a triangle and its surface, model units.
     pub max_chord_error: f64,
     /// Closed shells and solids.
@@ -209,7 +215,8 @@ impl Report {
 #[derive(Clone, Debug)]
 pub struct Converted {
     /// The scene, in model units and axes (the writers convert). With levels of detail, every
-    /// level is in it as `Name_LOD0..n` children of each instance's node.
+    /// level is in it as `Name_LOD0..n` children of each instance's node (with
+    /// [`Options::lod_files`]: level 0 alone).
     pub scene: Scene,
     /// With [`Options::lod_files`], one scene per level, finest first; else empty.
     pub level_scenes: Vec<Scene>,
@@ -247,6 +254,7 @@ fn part_reports(model: &nurbs::Model, tess: &Tessellation) -> Vec<PartReport> {
             max_edge: pm.options.max_edge,
             crease_deg: pm.options.crease_angle.to_degrees(),
             rules: mp.rules.clone(),
+            uv: None,
             max_chord_error: pm.max_error(),
             closed_items: closed.len(),
             watertight_items: closed.iter().filter(|i| i.mesh.failures.is_empty() && i.mesh.is_watertight()).count(),
@@ -365,14 +373,38 @@ pub fn convert_document(
     progress(Progress::Writing);
     let t = Instant::now();
     let all: Vec<Vec<&mesher::PartMesh>> = levels.iter().map(|l| l.meshed().map(|m| &m.mesh).collect()).collect();
-    let scene = build_scene(model, &all, options.up);
-    let level_scenes = if options.lod_files && levels.len() > 1 {
-        all.iter().map(|l| build_scene(model, std::slice::from_ref(l), options.up)).collect()
+    let uv_on: Vec<bool> =
+        levels.first().map(|l| l.parts.iter().map(|p| p.as_ref().is_some_and(|p| p.uv)).collect()).unwrap_or_default();
+    let uv_of = |p: nurbs::PartId| options.uv.filter(|_| uv_on.get(p.index()).copied().unwrap_or(false));
+    let mut uv_reports: Vec<Vec<Option<crate::UvReport>>> = Vec::new();
+    let (scene, level_scenes) = if options.lod_files && all.len() > 1 {
+        let mut scenes = Vec::with_capacity(all.len());
+        for l in &all {
+            let (s, mut r) = build_scene_with_uvs(model, std::slice::from_ref(l), options.up, &uv_of);
+            uv_reports.append(&mut r);
+            scenes.push(s);
+        }
+        (scenes[0].clone(), scenes)
     } else {
-        Vec::new()
+        let (s, r) = build_scene_with_uvs(model, &all, options.up, &uv_of);
+        uv_reports = r;
+        (s, Vec::new())
     };
     let with_scales: Vec<(&Tessellation, f64)> = levels.iter().zip(scales.iter().copied()).collect();
     let mut report = report(model, &with_scales, doc.read_report().warnings.len());
+    // The atlases' figures, per level and part (in the same part order as the meshes).
+    for (l, ur) in uv_reports.into_iter().enumerate() {
+        if l == 0 {
+            for (p, u) in report.parts.iter_mut().zip(&ur) {
+                p.uv = u.clone();
+            }
+        }
+        if let Some(level) = report.levels.get_mut(l) {
+            for (p, u) in level.parts.iter_mut().zip(ur) {
+                p.uv = u;
+            }
+        }
+    }
     let (read_s, prepare_s) = doc.open_seconds();
     report.timings.read_s = read_s;
     report.timings.prepare_s = prepare_s;

@@ -36,6 +36,8 @@ pub struct MeshedPart {
     pub mesh: PartMesh,
     /// The patterns of the rules that matched, least specific first.
     pub rules: Vec<String>,
+    /// Whether it gets a UV atlas.
+    pub uv: bool,
     /// Seconds its faces took to mesh, summed over threads (a measurement).
     pub face_seconds: f64,
 }
@@ -224,7 +226,8 @@ impl Document {
         out.timings = mesh.timings;
         for (pm, secs) in mesh.parts.into_iter().zip(mesh.part_face_seconds) {
             let i = pm.part.index();
-            out.parts[i] = Some(MeshedPart { rules: resolved[i].rules.clone(), mesh: pm, face_seconds: secs });
+            let r = &resolved[i];
+            out.parts[i] = Some(MeshedPart { rules: r.rules.clone(), uv: r.uv, mesh: pm, face_seconds: secs });
         }
         Ok(out)
     }

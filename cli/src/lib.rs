@@ -4,7 +4,7 @@
 //! per part, per level of detail, with [`Settings`]) and [`summarize`] (what `cadto3d info`
 //! prints).
 //!
-//! UVs are not implemented yet.
+//! Conversions carry a UV atlas per part mesh (TEXCOORD_0, [`uv`]) unless it is switched off.
 //!
 //! # Example
 //! ```
@@ -23,6 +23,7 @@
 
 mod convert;
 mod document;
+mod part_uv;
 mod scene_build;
 mod settings;
 mod summary;
@@ -35,7 +36,8 @@ pub use document::{assembly_paths, Document, MeshedPart, Tessellation};
 pub use export;
 pub use mesher;
 pub use nurbs;
-pub use scene_build::build_scene;
+pub use part_uv::UvReport;
+pub use scene_build::{build_scene, build_scene_with_uvs};
 pub use settings::{
     unit_in_metres, ChordSetting, Length, PartSettings, Resolved, Resolver, Rule, Settings, SettingsError,
 };
@@ -44,3 +46,4 @@ pub use summary::{
     summarize, BoxSummary, ColourSummary, LayerSummary, NodeSummary, PartSummary, Summary, UnitsSummary,
     WarningSummary, INFO_SCHEMA,
 };
+pub use uv;

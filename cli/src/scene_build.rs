@@ -4,9 +4,11 @@
 //! detail, each instance's node is a group holding one child per level, `Name_LOD0..n`, the
 //! convention Unity's importer turns into a LOD group.
 
+use crate::part_uv::{is_mirroring, unwrap_part, written_items, ItemUvs, UvReport};
 use export::{Material, Mesh, Node, Primitive, Scene, Up};
 use mesher::{ItemMesh, PartMesh};
-use nurbs::{ColourId, Model, ShapeKind, Transform};
+use nurbs::{ColourId, Model, PartId, ShapeKind, Transform};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Column-major 4×4 of a nurbs transform.
@@ -46,49 +48,80 @@ pub(crate) fn instance_name(model: &Model, inst: &nurbs::Instance) -> String {
     }
 }
 
-/// Builds the scene of a meshed model: `levels` holds the part meshes of each level of detail,
-/// finest first (one level for a plain scene). `up` is the model's up axis.
+/// Builds the scene of a meshed model without UVs: `levels` holds the part meshes of each level
+/// of detail, finest first (one level for a plain scene). `up` is the model's up axis.
 pub fn build_scene(model: &Model, levels: &[Vec<&PartMesh>], up: Up) -> Scene {
+    build_scene_with_uvs(model, levels, up, &|_| None).0
+}
+
+/// [`build_scene`] with a UV atlas (TEXCOORD_0) for every part mesh `uv_of` gives options for.
+/// Returns the scene and, per level and part mesh (in `levels` order), how its atlas came out. A
+/// part whose unwrap fails is written without UVs and says why.
+pub fn build_scene_with_uvs(
+    model: &Model,
+    levels: &[Vec<&PartMesh>],
+    up: Up,
+    uv_of: &(dyn Fn(PartId) -> Option<uv::UvOptions> + Sync),
+) -> (Scene, Vec<Vec<Option<UvReport>>>) {
     let mut scene = Scene::new(model.units.length.si_factor, up);
     let mut materials: BTreeMap<(Option<ColourId>, bool), usize> = BTreeMap::new();
     // Per level, per part, its mesh in the scene.
     let mut part_mesh: Vec<Vec<Option<usize>>> = vec![vec![None; model.parts.len()]; levels.len()];
     let lods = levels.len() > 1;
-    for (level, pm) in levels.iter().enumerate().flat_map(|(l, pms)| pms.iter().map(move |pm| (l, *pm))) {
-        let part = &model.parts[pm.part.index()];
-        // Primitives by material, each with its own compacted vertex list.
-        let mut prims: BTreeMap<usize, (Primitive, BTreeMap<u32, u32>)> = BTreeMap::new();
-        for item in &pm.items {
-            let shape = &part.items[item.item];
-            if shape.invisible || item.mesh.triangles.is_empty() {
-                continue;
+    // The atlases, every part of every level in parallel.
+    type Unwrapped = (Option<ItemUvs>, Option<UvReport>);
+    let jobs: Vec<(usize, usize)> =
+        levels.iter().enumerate().flat_map(|(l, pms)| (0..pms.len()).map(move |i| (l, i))).collect();
+    let unwrapped: Vec<Unwrapped> = jobs
+        .par_iter()
+        .map(|&(l, i)| match uv_of(levels[l][i].part) {
+            Some(o) => {
+                let (uvs, report) = unwrap_part(model, levels[l][i], &o);
+                (uvs, Some(report))
             }
+            None => (None, None),
+        })
+        .collect();
+    let mut reports: Vec<Vec<Option<UvReport>>> = levels.iter().map(|l| vec![None; l.len()]).collect();
+    for (&(level, i), (uvs, report)) in jobs.iter().zip(unwrapped) {
+        let pm = levels[level][i];
+        reports[level][i] = report;
+        let part = &model.parts[pm.part.index()];
+        // Primitives by material, each with its own compacted vertex list: a vertex is one
+        // (mesh vertex, (u,v)) pair, so vertices split only where a UV seam runs.
+        type Remap = BTreeMap<(u32, [u32; 2]), u32>;
+        let mut prims: BTreeMap<usize, (Primitive, Remap)> = BTreeMap::new();
+        for (w, item) in written_items(model, pm).enumerate() {
+            let shape = &part.items[item.item];
+            let item_uvs = uvs.as_ref().and_then(|u| u.get(w));
             let colours = triangle_colours(model, item);
             let double_sided = !item.closed;
             let t = &shape.transform;
             // A mirroring placement turns the winding over: the triangles are turned back.
-            let m = &t.m;
-            let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-            let mirrored = det < 0.0;
+            let mirrored = is_mirroring(t);
             for (ti, tri) in item.mesh.triangles.iter().enumerate() {
                 let key = (colours[ti], double_sided);
                 let next = materials.len();
                 let mi = *materials.entry(key).or_insert(next);
-                let (prim, remap) = prims
-                    .entry(mi)
-                    .or_insert_with(|| (Primitive { material: mi, ..Primitive::default() }, BTreeMap::new()));
+                let (prim, remap) = prims.entry(mi).or_insert_with(|| {
+                    let uvs = item_uvs.map(|_| Vec::new());
+                    (Primitive { material: mi, uvs, ..Primitive::default() }, BTreeMap::new())
+                });
+                let corner_uvs = item_uvs.and_then(|u| u.get(ti));
                 let mut out = [0u32; 3];
                 for k in 0..3 {
                     let v = tri[k];
+                    let uv = corner_uvs.map_or([0.0f32; 2], |c| c[k]);
                     let n = prim.positions.len() as u32;
-                    let id = *remap.entry(v).or_insert(n);
+                    let id = *remap.entry((v, uv.map(f32::to_bits))).or_insert(n);
                     if id == n {
                         let p = t.apply_point(item.mesh.positions[v as usize]);
                         let nn = t.apply_vector(item.mesh.normals[v as usize]).try_normalize().unwrap_or_default();
                         prim.positions.push(p.to_array());
                         prim.normals.push(nn.to_array());
+                        if let Some(u) = prim.uvs.as_mut() {
+                            u.push(uv);
+                        }
                     }
                     out[k] = id;
                 }
@@ -163,5 +196,5 @@ pub fn build_scene(model: &Model, levels: &[Vec<&PartMesh>], up: Up) -> Scene {
             None => scene.roots.push(idx),
         }
     }
-    scene
+    (scene, reports)
 }

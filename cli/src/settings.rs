@@ -90,11 +90,13 @@ pub struct PartSettings {
     pub max_edge: Option<Length>,
     /// Normals split at edges sharper than this, radians.
     pub crease_angle: Option<f64>,
+    /// A UV atlas for the part (when the conversion makes UVs at all).
+    pub uv: Option<bool>,
 }
 
 impl PartSettings {
     /// Parses `chord:0.01mm,angle:10` (keys: quality, chord, chord_rel, angle, max_edge,
-    /// crease; angles in degrees).
+    /// crease, uv; angles in degrees, uv on or off).
     pub fn parse_list(s: &str) -> Result<PartSettings, SettingsError> {
         let mut out = PartSettings::default();
         for kv in s.split(',').map(str::trim).filter(|kv| !kv.is_empty()) {
@@ -122,9 +124,16 @@ impl PartSettings {
             "angle" => self.angle = Some(number(value)?.to_radians()),
             "max_edge" | "max-edge" => self.max_edge = Some(Length::parse(value)?),
             "crease" => self.crease_angle = Some(number(value)?.to_radians()),
+            "uv" => {
+                self.uv = Some(match value {
+                    "on" | "true" | "atlas" => true,
+                    "off" | "false" => false,
+                    _ => return Err(SettingsError::Value(format!("uv: {value:?} (on or off)"))),
+                })
+            }
             _ => {
                 return Err(SettingsError::Value(format!(
-                    "unknown setting {key:?} (quality, chord, chord_rel, angle, max_edge, crease)"
+                    "unknown setting {key:?} (quality, chord, chord_rel, angle, max_edge, crease, uv)"
                 )))
             }
         }
@@ -221,6 +230,8 @@ pub struct Resolved {
     pub mesh: MeshOptions,
     /// The patterns of the rules that matched, least specific first (the last one decided).
     pub rules: Vec<String>,
+    /// Whether the part gets a UV atlas (default yes).
+    pub uv: bool,
 }
 
 /// A rule's pattern, compiled.
@@ -297,7 +308,12 @@ impl<'a> Resolver<'a> {
             };
             o.angle = (o.angle * self.scale.sqrt()).min(LOD_MAX_ANGLE.max(o.angle));
         }
-        Resolved { mesh: o, rules: hits.iter().map(|&i| self.settings.rules[i].pattern.clone()).collect() }
+        let uv = hits.iter().rev().find_map(|&i| self.settings.rules[i].settings.uv).or(self.settings.defaults.uv);
+        Resolved {
+            mesh: o,
+            rules: hits.iter().map(|&i| self.settings.rules[i].pattern.clone()).collect(),
+            uv: uv.unwrap_or(true),
+        }
     }
 }
 
@@ -320,6 +336,7 @@ struct FileLayer {
     angle: Option<f64>,
     max_edge: Option<toml::Value>,
     crease: Option<f64>,
+    uv: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -358,6 +375,7 @@ impl FileLayer {
         if let Some(c) = self.crease {
             s.set("crease", &c.to_string())?;
         }
+        s.uv = self.uv;
         Ok(s)
     }
 }
@@ -420,7 +438,7 @@ mod tests {
                 Rule::parse("bolt*=chord:0.02,angle:10")?,
                 Rule::parse("bolt_m6=chord:0.01")?,
                 Rule::parse("/asm/**/bolt_m6=max_edge:1mm")?,
-                Rule::parse("*=crease:45")?,
+                Rule::parse("*=crease:45,uv:off")?,
             ],
         };
         let r = Resolver::new(&settings, 1e-3)?;
@@ -431,6 +449,7 @@ mod tests {
         assert_eq!(got.mesh.max_edge, Some(1.0));
         assert!((got.mesh.crease_angle - 45f64.to_radians()).abs() < 1e-12);
         assert_eq!(got.rules, ["*", "bolt*", "bolt_m6", "/asm/**/bolt_m6"]);
+        assert!(!got.uv);
         let other = r.resolve("plate", &["/asm/plate".to_string()]);
         assert_eq!(other.mesh.chord, Chord::Absolute(0.1));
         assert_eq!(other.rules, ["*"]);

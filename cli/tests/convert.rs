@@ -256,3 +256,27 @@ fn levels_of_detail_as_groups_or_as_files() -> Result<(), Box<dyn std::error::Er
     std::fs::remove_dir_all(&d)?;
     Ok(())
 }
+
+#[test]
+fn uvs_by_default_and_off_on_request() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("uv")?;
+    let (on, off) = (d.join("on.glb"), d.join("off.glb"));
+    let r = run_report(&["convert", EXAMPLE, "-o", &on.to_string_lossy()], &d.join("on.json"))?;
+    let uv = &r["parts"][0]["uv"];
+    assert!(uv["charts"].as_u64().unwrap_or(0) >= 26, "one chart or more per face: {uv}");
+    assert!(uv["qc_mean"].as_f64().unwrap_or(9.0) < 1.05, "{uv}");
+    assert!(uv["error"].is_null());
+    let g = glb_json(&std::fs::read(&on)?)?;
+    let prim = &g["meshes"][0]["primitives"][0];
+    let acc = &g["accessors"][prim["attributes"]["TEXCOORD_0"].as_u64().ok_or("no TEXCOORD_0")? as usize];
+    assert_eq!(acc["type"], "VEC2");
+    run_report(&["convert", EXAMPLE, "-o", &off.to_string_lossy(), "--uv", "off"], &d.join("off.json"))?;
+    let g = glb_json(&std::fs::read(&off)?)?;
+    assert!(g["meshes"][0]["primitives"][0]["attributes"].get("TEXCOORD_0").is_none());
+    // A part rule switches it off too.
+    run_report(&["convert", EXAMPLE, "-o", &off.to_string_lossy(), "--part", "*=uv:off"], &d.join("rule.json"))?;
+    let g = glb_json(&std::fs::read(&off)?)?;
+    assert!(g["meshes"][0]["primitives"][0]["attributes"].get("TEXCOORD_0").is_none());
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}

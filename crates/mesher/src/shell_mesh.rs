@@ -25,6 +25,9 @@ pub struct ShellMesh {
     pub triangles: Vec<[u32; 3]>,
     /// The B-rep face of each triangle (empty for tessellated items).
     pub face_of_triangle: Vec<FaceId>,
+    /// The face's own surface parameters (u,v) at each triangle corner, in triangle order
+    /// (empty for tessellated items): what a UV unwrap can fall back on.
+    pub corner_uvs: Vec<[[f64; 2]; 3]>,
     /// The welded vertex of each vertex: vertices split only for normals share it. Triangles
     /// mapped through it form the closed 2-manifold of a closed shell.
     pub welded: Vec<u32>,
@@ -139,12 +142,18 @@ pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMes
             local.push(v);
         }
         for t in &fm.triangles {
+            let mut uv = t.map(|i| {
+                let (u, v) = fm.uvs[i as usize];
+                [u, v]
+            });
             let mut t = t.map(|i| local[i as usize]);
             if flip {
                 t.swap(1, 2);
+                uv.swap(1, 2);
             }
             out.triangles.push(t);
             out.face_of_triangle.push(face);
+            out.corner_uvs.push(uv);
         }
         out.max_error = out.max_error.max(fm.max_error);
     }
