@@ -145,6 +145,20 @@ fn discretize_all(model: &Model, edges: &[(EdgeId, EdgeBounds)]) -> Vec<Result<E
     edges.par_iter().map(|(e, b)| discretize_edge(model, *e, b)).collect()
 }
 
+/// A tessellated item's triangles, wound counter-clockwise seen from outside: a closed item
+/// (`TESSELLATED_SOLID`) that encloses negative volume is turned over whole. (The reader has
+/// already turned each triangle to agree with the file's normals where it gives them.)
+fn orient_tessellated(tm: &nurbs::TriangleMesh) -> Vec<[u32; 3]> {
+    let p = |i: u32| tm.positions[i as usize];
+    let o = tm.positions.first().copied().unwrap_or_default();
+    let volume: f64 = tm.triangles.iter().map(|t| (p(t[0]) - o).dot((p(t[1]) - o).cross(p(t[2]) - o))).sum();
+    if tm.is_solid && volume < 0.0 {
+        tm.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect()
+    } else {
+        tm.triangles.clone()
+    }
+}
+
 /// The finer of two bounds, field by field.
 fn finer(a: EdgeBounds, b: EdgeBounds) -> EdgeBounds {
     EdgeBounds {
@@ -322,7 +336,8 @@ pub fn mesh_prepared(
                     let mesh = match item.kind {
                         ShapeKind::Mesh(m) => {
                             let tm = &topo.meshes[m.index()];
-                            let mut sm = crease_normals(&tm.positions, &tm.triangles, o.crease_angle);
+                            let tris = orient_tessellated(tm);
+                            let mut sm = crease_normals(&tm.positions, &tris, o.crease_angle);
                             if tm.normals.len() == tm.positions.len() {
                                 // The file's own normals, where it gives one per vertex.
                                 for (n, w) in sm.normals.iter_mut().zip(&sm.welded) {

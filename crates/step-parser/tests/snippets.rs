@@ -373,6 +373,29 @@ fn tessellated_shell_is_read_as_triangles() -> Result<(), ParseError> {
 }
 
 #[test]
+fn tessellated_triangles_follow_their_normals() -> Result<(), ParseError> {
+    // The same triangle and strip as above, with normals that say the other side is out: one
+    // for the whole face, and one per point for the strip.
+    let data =
+        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901)) REPRESENTATION_CONTEXT('',''));
+#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
+#1=COORDINATES_LIST('',4,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.),(0.,0.,1.)));
+#2=TRIANGULATED_FACE('',#1,3,((0.,0.,1.)),$,(1,3,2),((1,2,3)));
+#3=COMPLEX_TRIANGULATED_FACE('',#1,4,((0.,1.,0.),(0.,1.,0.),(0.,1.,0.),(0.,1.,0.)),$,(),((1,2,4,3)),());
+#4=TESSELLATED_SOLID('tet',(#2,#3),$);
+"
+        .to_string()
+            + &product(100, "tet", "#4")
+                .replace("SHAPE_REPRESENTATION('tet'", "TESSELLATED_SHAPE_REPRESENTATION('tet'");
+    let r = read(&file(&data))?;
+    let mesh = &r.model.topology.meshes[0];
+    // [0,2,1] faces −z: turned to face +z. The strip's [0,1,3] faces −y: turned to +y; its
+    // [3,1,2] faces (1,1,1)/√3, whose y is positive: kept.
+    assert_eq!(mesh.triangles, [[0, 1, 2], [0, 3, 1], [3, 1, 2]]);
+    Ok(())
+}
+
+#[test]
 fn voids_oriented_shells_and_faceted_breps() -> Result<(), ParseError> {
     let data = format!(
         "{SPHERE}#20=ORIENTED_CLOSED_SHELL('',*,#8,.F.);\n#21=BREP_WITH_VOIDS('hollow',#8,(#20));\n\

@@ -129,10 +129,40 @@ impl<'r, 'a> Ctx<'r, 'a> {
                 tris.push([t[0], t[1], t[2]]);
             }
         }
-        for t in tris {
-            let t = [resolve(t[0])?, resolve(t[1])?, resolve(t[2])?];
+        // The normals (one for the whole face, or one per point index): writers disagree on the
+        // winding of strips and lists, the normals say which side is out.
+        let normals: Vec<Vec3> = match a.get(3).and_then(|p| p.list()) {
+            Some(l) => l
+                .iter()
+                .filter_map(|n| {
+                    let c = n.list()?;
+                    let v: Vec<f64> = c.iter().filter_map(|x| x.real()).collect();
+                    (v.len() == 3).then(|| Vec3::new(v[0], v[1], v[2]))
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let normal_of = |t: [u32; 3]| -> Option<Vec3> {
+            match normals.len() {
+                0 => None,
+                1 => Some(normals[0]),
+                _ => {
+                    let at = |i: u32| normals.get((i as usize).checked_sub(1)?).copied();
+                    Some(at(t[0])? + at(t[1])? + at(t[2])?)
+                }
+            }
+        };
+        for t0 in tris {
+            let t = [resolve(t0[0])?, resolve(t0[1])?, resolve(t0[2])?];
             if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
-                mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
+                let mut tri = [base + t[0], base + t[1], base + t[2]];
+                if let Some(n) = normal_of(t0) {
+                    let p = |i: u32| mesh.positions[i as usize];
+                    if (p(tri[1]) - p(tri[0])).cross(p(tri[2]) - p(tri[0])).dot(n) < 0.0 {
+                        tri.swap(1, 2);
+                    }
+                }
+                mesh.triangles.push(tri);
             }
         }
         mesh.num_faces += u32::from(is_face);
