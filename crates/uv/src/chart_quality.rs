@@ -7,6 +7,44 @@ use crate::mesh_topology::Topology;
 
 /// A ratio above this (or below its inverse) is clamped, so that means stay finite.
 pub(crate) const MAX_RATIO: f64 = 1e6;
+/// A triangle whose (u,v) is thinner than its 3D shape by more than this factor (aspect
+/// 2·area / longest edge²) is collapsed, even when its orientation is still positive.
+const MAX_THINNING: f64 = 1e3;
+/// A candidate whose collapsed triangles carry more than this fraction of the 3D area is
+/// invalid: its (u,v) area says nothing of the 3D area (the packing density would explode).
+/// Below it (3D slivers squeezed further), the atlas-level check makes them their own charts
+/// if they are at risk of flipping.
+const MAX_COLLAPSED_FRACTION: f64 = 1e-4;
+/// A candidate with a mean area distortion above this is invalid whatever its size (the
+/// split for distortion only applies to large charts): a few triangles would take all the
+/// (u,v) area and the packing density of the chart would explode.
+const MAX_VALID_AREA_DISTORTION: f64 = 10.0;
+
+/// 2·area / longest edge² of a triangle (0 when degenerate).
+fn aspect(a2: f64, l2max: f64) -> f64 {
+    if l2max > 0.0 {
+        a2 / l2max
+    } else {
+        0.0
+    }
+}
+
+fn longest2_3(p: &[V3; 3]) -> f64 {
+    (0..3).map(|k| dist2_3(p[k], p[(k + 1) % 3])).fold(0.0, f64::max)
+}
+
+fn longest2_2(q: &[V2; 3]) -> f64 {
+    (0..3)
+        .map(|k| {
+            let (a, b) = (q[k], q[(k + 1) % 3]);
+            (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn dist2_3(a: V3, b: V3) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
 
 /// Quality of a candidate.
 #[derive(Debug, Clone, Copy)]
@@ -25,16 +63,31 @@ pub(crate) struct Quality {
 
 /// Evaluates `uv` (per corner of `topo.triangles`) against the 3D `positions` (per corner).
 pub(crate) fn evaluate(topo: &Topology, p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quality {
-    let mut valid = true;
+    let (mut q, collapsed) = measure(p3, uv);
+    let flipped = p3.iter().zip(uv).any(|(p, q)| {
+        let o = orient2(q[0], q[1], q[2]);
+        o < 0.0 || (o == 0.0 && area3(p[0], p[1], p[2]) > 0.0) || q.iter().flatten().any(|x| !x.is_finite())
+    });
+    q.valid = !flipped
+        && collapsed <= MAX_COLLAPSED_FRACTION * q.area_3d
+        && q.area_distortion <= MAX_VALID_AREA_DISTORTION
+        && !boundary_self_intersects(topo, uv);
+    q
+}
+
+/// Distortion and areas of `uv` against `p3` (no validity check: `valid` is true), and the
+/// 3D area of the collapsed triangles (thinned by more than [`MAX_THINNING`]).
+fn measure(p3: &[[V3; 3]], uv: &[[V2; 3]]) -> (Quality, f64) {
     let (mut a3, mut auv) = (0.0, 0.0);
     let mut areas = Vec::with_capacity(uv.len());
+    let mut collapsed = 0.0;
     for (p, q) in p3.iter().zip(uv) {
         let a = area3(p[0], p[1], p[2]);
-        let o = orient2(q[0], q[1], q[2]);
-        if o < 0.0 || (o == 0.0 && a > 0.0) || q.iter().flatten().any(|x| !x.is_finite()) {
-            valid = false;
-        }
         let s = signed_area2(q[0], q[1], q[2]);
+        let kept = MAX_THINNING * aspect(2.0 * s, longest2_2(q));
+        if a > 0.0 && (kept.is_nan() || kept < aspect(2.0 * a, longest2_3(p))) {
+            collapsed += a;
+        }
         a3 += a;
         auv += s;
         areas.push((a, s));
@@ -55,10 +108,7 @@ pub(crate) fn evaluate(topo: &Topology, p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quali
         w += a;
     }
     let (qc, ad) = if w > 0.0 { (qc / w, ad / w) } else { (1.0, 1.0) };
-    if valid {
-        valid = !boundary_self_intersects(topo, uv);
-    }
-    Quality { valid, qc, area_distortion: ad, area_3d: a3, area_uv: auv }
+    (Quality { valid: true, qc, area_distortion: ad, area_3d: a3, area_uv: auv }, collapsed)
 }
 
 /// UV boundary segments: topological boundary half-edges, plus both sides of every interior
@@ -87,4 +137,24 @@ pub(crate) fn uv_boundary(topo: &Topology, uv: &[[V2; 3]]) -> Vec<[V2; 2]> {
 fn boundary_self_intersects(topo: &Topology, uv: &[[V2; 3]]) -> bool {
     let segs = uv_boundary(topo, uv);
     crate::segments::any_proper_intersection(&segs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A native (u,v) that squeezes a proper triangle onto a line (still counter-clockwise
+    /// by a hair) is collapsed: invalid, else its (u,v) area would set the chart's packing
+    /// density and shrink every other chart to nothing.
+    #[test]
+    fn squeezed_triangle_is_invalid() -> Result<(), crate::UvError> {
+        let p3 = [[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]];
+        let topo = Topology::build(&[[0, 1, 2]], &|_, _| false)?;
+        let good = evaluate(&topo, &p3, &[[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]]);
+        assert!(good.valid);
+        let squeezed = [[[0.0, 0.0], [1.0, 0.0], [0.5, 1e-9]]];
+        assert!(orient2(squeezed[0][0], squeezed[0][1], squeezed[0][2]) > 0.0);
+        assert!(!evaluate(&topo, &p3, &squeezed).valid);
+        Ok(())
+    }
 }

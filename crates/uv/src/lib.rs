@@ -35,7 +35,9 @@
 //!    Cholesky (AMD ordering) and reused for every solve, harmonic extension of the closed
 //!    boundary curve. Prescribed corner angles add one factorisation of the grounded full
 //!    Laplacian (the Neumann problem for the boundary scale factors).
-//! 4. **Selection**: among candidates with no flipped or collapsed triangle and a boundary
+//! 4. **Selection**: among candidates with no flipped or collapsed triangle (a triangle
+//!    thinned 1000× relative to its 3D shape counts as collapsed when such triangles carry
+//!    more than 10⁻⁴ of the area), a mean area distortion of at most 10 and a boundary
 //!    that does not cross itself, the lowest area-weighted QC wins; ties (QC within 0.002,
 //!    0.01 for the rectangle, area distortion within 0.01) go to native, then rectangle,
 //!    then cuts. When nothing is valid, or the winner's area distortion exceeds
@@ -47,6 +49,11 @@
 //!    orientations, largest global scale by bisection, [`UvOptions::padding`] texels between
 //!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
 //!    depend on the thread count (faer runs sequentially inside a chart).
+//! 6. **Rounding**: no triangle is clockwise in the atlas, in f64 or once the corners are
+//!    narrowed to f32. A one-triangle chart is written f32-exact, its apex pushed off the
+//!    longest edge by f32 ulps if rounding left it clockwise; a triangle of a larger chart
+//!    that the placement's f64 rounding or the narrowing would make clockwise (a sliver a
+//!    few f32 ulps thick) is collapsed onto its longest edge (exactly zero area).
 //!
 //! # Conventions
 //! Positions in any unit; angles in radians; (u,v) in \[0,1\]² with counter-clockwise
@@ -75,6 +82,7 @@ mod chart_quality;
 mod charts;
 mod disk;
 mod error;
+mod finish;
 mod geom;
 mod laplacian;
 mod mesh_topology;
@@ -136,7 +144,8 @@ pub struct ChartInfo {
 /// The result of [`unwrap`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Atlas {
-    /// (u,v) of each triangle corner, inside \[0,1\]².
+    /// (u,v) of each triangle corner, inside \[0,1\]²; every triangle counter-clockwise or
+    /// of exactly zero area, in f64 and after narrowing to f32.
     pub corner_uvs: Vec<[[f64; 2]; 3]>,
     /// Chart index of each triangle.
     pub chart_of_triangle: Vec<u32>,
@@ -164,6 +173,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         .into_iter()
         .flatten()
         .collect();
+    let p3 = |t: u32| seg.welded[t as usize].map(|v| input.positions[v as usize]);
     let items: Vec<pack::PackItem> = flat
         .iter()
         .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
@@ -180,9 +190,13 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     let mut chart_of_triangle = vec![u32::MAX; nt];
     let mut charts = Vec::with_capacity(flat.len());
     for (ci, (c, p)) in flat.iter().zip(&placements).enumerate() {
+        let zero_area = |i: usize| {
+            let q = p3(c.triangles[i]);
+            geom::area3(q[0], q[1], q[2]) == 0.0
+        };
+        let placed = finish::place(&c.uv, p, &zero_area);
         let mut area_uv = 0.0;
-        for (&t, q) in c.triangles.iter().zip(&c.uv) {
-            let q2 = q.map(|x| p.apply(x));
+        for (&t, q2) in c.triangles.iter().zip(placed) {
             area_uv += geom::signed_area2(q2[0], q2[1], q2[2]);
             corner_uvs[t as usize] = q2;
             chart_of_triangle[t as usize] = ci as u32;

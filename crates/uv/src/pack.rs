@@ -10,9 +10,13 @@ use crate::geom::{orient2, V2};
 
 /// Bisection steps on the global scale (relative precision 2⁻³⁰).
 const BISECTION_STEPS: usize = 30;
-/// The gap is inflated by this relative amount so that rounding never brings two charts
-/// closer than the requested gap.
-const GAP_SAFETY: f64 = 1e-6;
+/// The gap is inflated by this relative amount, plus [`GAP_SAFETY_ABS`], so that rounding
+/// (f64 placement, then every corner rounded to f32 and the apex of a one-triangle chart
+/// pushed by a few f32 ulps, see `finish`) never brings two charts closer than the
+/// requested gap, nor a chart closer than half of it to the square's border.
+const GAP_SAFETY: f64 = 1e-4;
+/// Absolute part of the gap inflation: 16 f32 ulps at 1.
+const GAP_SAFETY_ABS: f64 = 1.0 / (1u64 << 20) as f64;
 
 /// One chart to pack: per-corner (u,v) in any frame and its 3D area.
 pub(crate) struct PackItem<'a> {
@@ -204,7 +208,7 @@ fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64) -> Option
 
 /// Packs the charts; `gap` is in UV units of the unit square.
 pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvError> {
-    let gap = gap * (1.0 + GAP_SAFETY);
+    let gap = gap * (1.0 + GAP_SAFETY) + GAP_SAFETY_ABS;
     // Per chart: density scale, rotation, and extents of the rotated, scaled chart.
     let mut frames: Vec<Frame> = Vec::with_capacity(items.len());
     for it in items {
