@@ -77,3 +77,65 @@ pub fn closure(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> (usize, usi
     let misoriented = count.values().filter(|c| c.0 == 2 && c.1 != 0).count();
     (open, misoriented, volume)
 }
+
+/// Per triangle its chart in a written atlas: connected components through corners at the same
+/// (u,v), to within 1e-7 (a ten-thousandth of a texel at 1024²; f32 rounding and an unwrap's
+/// nudges of degenerate triangles move corners by less). Charts are kept at least a gutter
+/// apart, so corners that close are in one chart.
+pub fn uv_charts(triangles: &[[u32; 3]], corner_uvs: &[[[f64; 2]; 3]]) -> Vec<u32> {
+    const SNAP: f64 = 1e-7;
+    let mut corner_id: std::collections::HashMap<[i64; 2], usize> = std::collections::HashMap::new();
+    let mut parent: Vec<usize> = Vec::new();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    let mut first: Vec<usize> = Vec::with_capacity(triangles.len());
+    for uv in corner_uvs.iter().take(triangles.len()) {
+        let ids: Vec<usize> = (0..3)
+            .map(|k| {
+                let next = parent.len();
+                let id = *corner_id.entry(uv[k].map(|x| (x / SNAP).round() as i64)).or_insert(next);
+                if id == next {
+                    parent.push(next);
+                }
+                id
+            })
+            .collect();
+        let a = find(&mut parent, ids[0]);
+        for &v in &ids[1..] {
+            let b = find(&mut parent, v);
+            parent[b] = a;
+        }
+        first.push(ids[0]);
+    }
+    let mut id = std::collections::BTreeMap::new();
+    first
+        .into_iter()
+        .map(|c| {
+            let r = find(&mut parent, c);
+            let next = id.len() as u32;
+            *id.entry(r).or_insert(next)
+        })
+        .collect()
+}
+
+/// A written mesh's atlas: its primitives' positions, triangles and per-corner (u,v), merged
+/// (a part's atlas spans all its primitives); `None` when a primitive has no UVs.
+#[allow(clippy::type_complexity)]
+pub fn mesh_atlas(mesh: &export::Mesh) -> Option<(Vec<[f64; 3]>, Vec<[u32; 3]>, Vec<[[f64; 2]; 3]>)> {
+    let (mut positions, mut tris, mut corner_uvs) = (Vec::new(), Vec::new(), Vec::new());
+    for p in &mesh.primitives {
+        let uvs = p.uvs.as_ref()?;
+        let base = positions.len() as u32;
+        positions.extend(p.positions.iter().copied());
+        for t in &p.triangles {
+            corner_uvs.push(t.map(|i| uvs[i as usize].map(f64::from)));
+            tris.push(t.map(|i| i + base));
+        }
+    }
+    Some((positions, tris, corner_uvs))
+}

@@ -20,6 +20,10 @@ pub struct UvReport {
     pub area_distortion: f64,
     /// Fraction of the unit square the charts cover.
     pub utilisation: f64,
+    /// The narrowest gutter between two charts, in texels at the atlas resolution, measured on
+    /// the (u,v) as written (f32); searched up to twice the padding asked for (that value means
+    /// no two charts are closer; infinite with one chart).
+    pub min_gap_texels: f64,
     /// Why the part has no UVs, when unwrapping failed (the mesh is written without them).
     pub error: Option<String>,
 }
@@ -86,6 +90,14 @@ pub(crate) fn unwrap_part(model: &Model, pm: &PartMesh, options: &uv::UvOptions)
         report.area_distortion += w * c.area_distortion;
         report.utilisation += c.area_uv;
     }
+    let written: Vec<[[f64; 2]; 3]> =
+        atlas.corner_uvs.iter().map(|c| c.map(|p| p.map(|x| f64::from(x as f32)))).collect();
+    report.min_gap_texels = uv::metrics::min_gap_texels(
+        &written,
+        &atlas.chart_of_triangle,
+        options.resolution,
+        2.0 * options.padding.max(1.0),
+    );
     let mut per_item = Vec::with_capacity(spans.len());
     for (k, &(start, mirrored)) in spans.iter().enumerate() {
         let end = spans.get(k + 1).map_or(triangles.len(), |s| s.0);

@@ -1,0 +1,133 @@
+//! The UV issue's figures on real files: converts each file with UVs (the default options, and
+//! once more with a 2-texel gutter for the utilisation figure) and prints, per file, the part
+//! meshes' charts per B-rep face, area-weighted QC (mean of meshes and worst), area distortion,
+//! texel-density spread across charts (p95 / p5), utilisation at 4 and at 2 texels, the fill of
+//! the cylindrical faces' charts in their oriented boxes, flipped triangles, overlapping texels
+//! at 1024², and the UV time per 100k triangles; then medians and worst over files.
+//!
+//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR...`
+//! (run with `RAYON_NUM_THREADS=1` for the single-threaded speed figure)
+
+use cadto3d_tests::{mesh_atlas, step_files, uv_charts};
+use std::time::Instant;
+use uv::metrics;
+
+fn median(v: &[f64]) -> f64 {
+    let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut files = Vec::new();
+    for a in std::env::args().skip(1) {
+        let p = std::path::PathBuf::from(a);
+        if p.is_dir() {
+            files.extend(step_files(&p));
+        } else {
+            files.push(p);
+        }
+    }
+    println!(
+        "{:<44} {:>7} {:>6} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} {:>7}",
+        "file", "tris", "ch/f", "qc", "qc_max", "area", "spread", "util4", "util2", "cylfil", "flip", "ovlap", "s/100k"
+    );
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 9];
+    for path in files {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let bytes = std::fs::read(&path)?;
+        let Ok(doc) = cadto3d::Document::open(&bytes, &cadto3d::ReadOptions::default()) else { continue };
+        let no_uv = cadto3d::Options { uv: None, ..cadto3d::Options::default() };
+        let t = Instant::now();
+        let plain = cadto3d::convert_document(&doc, &no_uv, &|_| {})?;
+        let t_plain = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let out = cadto3d::convert_document(&doc, &cadto3d::Options::default(), &|_| {})?;
+        let uv_s = (t.elapsed().as_secs_f64() - t_plain).max(0.0);
+        let pad2 = cadto3d::Options {
+            uv: Some(uv::UvOptions { padding: 2.0, ..uv::UvOptions::default() }),
+            ..cadto3d::Options::default()
+        };
+        let out2 = cadto3d::convert_document(&doc, &pad2, &|_| {})?;
+        let faces: usize = out.report.parts.iter().map(|p| p.faces_meshed).sum();
+        let charts: usize = out.report.parts.iter().filter_map(|p| p.uv.as_ref()).map(|u| u.charts).sum();
+        let (mut tris, mut flips, mut overlap) = (0usize, 0usize, 0usize);
+        let (mut qc, mut qc_max, mut area, mut spread, mut u4, mut u2, mut wsum) =
+            (0.0, 1.0f64, 0.0, 1.0f64, 0.0, 0.0, 0.0);
+        for (m, m2) in out.scene.meshes.iter().zip(&out2.scene.meshes) {
+            let (Some((pos, t, uv)), Some((_, _, uv2))) = (mesh_atlas(m), mesh_atlas(m2)) else { continue };
+            if t.is_empty() {
+                continue;
+            }
+            let w = t.len() as f64;
+            let q = metrics::qc_mean(&pos, &t, &uv);
+            qc += w * q;
+            qc_max = qc_max.max(q);
+            area += w * metrics::area_distortion_mean(&pos, &t, &uv);
+            let ch = uv_charts(&t, &uv);
+            spread = spread.max(metrics::texel_density_spread(&pos, &t, &uv, &ch));
+            u4 += w * metrics::utilisation(&uv);
+            u2 += w * metrics::utilisation(&uv2);
+            wsum += w;
+            tris += t.len();
+            flips += metrics::flipped_triangles(&uv);
+            overlap += metrics::overlap_texels(&uv, 1024);
+        }
+        // Charts of cylindrical faces: from the plain mesh's face ids, per part, level 0.
+        let mut fills = Vec::new();
+        let t_doc = doc.tessellate(None, &cadto3d::Settings::default(), &|_| {})?;
+        for mp in t_doc.meshed() {
+            for it in &mp.mesh.items {
+                let sm = &it.mesh;
+                if sm.face_of_triangle.is_empty() {
+                    continue;
+                }
+                let pos: Vec<[f64; 3]> = sm.positions.iter().map(|p| p.to_array()).collect();
+                let groups: Vec<u32> = sm.face_of_triangle.iter().map(|f| f.index() as u32).collect();
+                let input = uv::UvInput::new(&pos, &sm.triangles).with_groups(&groups).with_native_uv(&sm.corner_uvs);
+                let Ok(atlas) = uv::unwrap(&input, &uv::UvOptions::default()) else { continue };
+                let mut by_chart: std::collections::BTreeMap<u32, Vec<[[f64; 2]; 3]>> = Default::default();
+                for (i, &c) in atlas.chart_of_triangle.iter().enumerate() {
+                    let f = sm.face_of_triangle[i];
+                    let cyl = doc.model().topology.faces[f.index()]
+                        .surface
+                        .is_some_and(|s| doc.model().geometry.surfaces[s.index()].type_name() == "CYLINDRICAL_SURFACE");
+                    if cyl {
+                        by_chart.entry(c).or_default().push(atlas.corner_uvs[i]);
+                    }
+                }
+                fills.extend(by_chart.values().map(|uv| metrics::obb_fill(uv)));
+            }
+        }
+        let _ = plain;
+        let row = [
+            charts as f64 / faces.max(1) as f64,
+            qc / wsum,
+            qc_max,
+            area / wsum,
+            spread,
+            u4 / wsum,
+            u2 / wsum,
+            median(&fills),
+            uv_s / (tris.max(1) as f64 / 1e5),
+        ];
+        println!(
+            "{:<44} {:>7} {:>6.3} {:>7.4} {:>7.4} {:>7.4} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>5} {:>6} {:>7.3}",
+            name, tris, row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], flips, overlap, row[8]
+        );
+        for (c, v) in cols.iter_mut().zip(row) {
+            c.push(v);
+        }
+    }
+    let names = ["charts/face", "qc", "qc_max", "area", "spread", "util4", "util2", "cyl fill", "s/100k"];
+    println!();
+    for (n, c) in names.iter().zip(&cols) {
+        let worst = if matches!(*n, "util4" | "util2" | "cyl fill") {
+            c.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min)
+        } else {
+            c.iter().copied().filter(|x| x.is_finite()).fold(f64::NEG_INFINITY, f64::max)
+        };
+        println!("{n:<12} median {:.4}  worst {:.4}  over {} files", median(c), worst, c.len());
+    }
+    Ok(())
+}
