@@ -54,7 +54,7 @@ pub(crate) fn unwrap_part(model: &Model, pm: &PartMesh, options: &uv::UvOptions)
     let mut groups: Vec<u32> = Vec::new();
     let mut native: Vec<[[f64; 2]; 3]> = Vec::new();
     let mut spans: Vec<(usize, bool)> = Vec::new();
-    let mut group_of: BTreeMap<(usize, Option<nurbs::FaceId>), u32> = BTreeMap::new();
+    let mut group_of: BTreeMap<(usize, nurbs::FaceId), u32> = BTreeMap::new();
     for item in written_items(model, pm) {
         let t = &part.items[item.item].transform;
         let mirrored = is_mirroring(t);
@@ -69,9 +69,15 @@ pub(crate) fn unwrap_part(model: &Model, pm: &PartMesh, options: &uv::UvOptions)
                 tri.swap(1, 2);
                 uv.swap(1, 2);
             }
-            let face = item.mesh.face_of_triangle.get(ti).copied();
-            let next = group_of.len() as u32;
-            groups.push(*group_of.entry((item.item, face)).or_insert(next));
+            // One group per (item, B-rep face); a tessellated item's triangles are split at
+            // creases instead.
+            match item.mesh.face_of_triangle.get(ti) {
+                Some(&face) => {
+                    let next = group_of.len() as u32;
+                    groups.push(*group_of.entry((item.item, face)).or_insert(next));
+                }
+                None => groups.push(uv::UNGROUPED),
+            }
             triangles.push(tri);
             native.push(uv);
         }

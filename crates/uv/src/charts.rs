@@ -1,6 +1,7 @@
 //! Initial segmentation into charts: vertices welded by exact position, then triangles
 //! grouped across manifold edges inside one group (or, without groups, across edges whose
-//! dihedral angle is below the crease angle). Each connected piece is one chart.
+//! dihedral angle is below the crease angle; triangles of the group [`crate::UNGROUPED`] are
+//! joined only across such edges). Each connected piece is one chart.
 
 use std::collections::HashMap;
 
@@ -66,12 +67,13 @@ pub(crate) fn segment(input: &UvInput, crease_angle: f64) -> Segmentation {
             let (h0, h1) = (keys[i].2 as usize, keys[i + 1].2 as usize);
             let (t0, t1) = (h0 / 3, h1 / 3);
             let opposite = welded[t0][h0 % 3] != welded[t1][h1 % 3];
+            let flat = match (normals[t0], normals[t1]) {
+                (Some(n0), Some(n1)) => dot3(n0, n1) > cos_crease,
+                _ => true,
+            };
             let joinable = match input.groups {
-                Some(g) => g[t0] == g[t1],
-                None => match (normals[t0], normals[t1]) {
-                    (Some(n0), Some(n1)) => dot3(n0, n1) > cos_crease,
-                    _ => true,
-                },
+                Some(g) => g[t0] == g[t1] && (g[t0] != crate::UNGROUPED || flat),
+                None => flat,
             };
             if opposite && joinable && t0 != t1 {
                 uf.union(t0 as u32, t1 as u32);

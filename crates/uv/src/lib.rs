@@ -100,6 +100,10 @@ use rayon::prelude::*;
 pub use error::UvError;
 pub use options::{UvInput, UvOptions};
 
+/// The group of triangles that belong to no group: charts among them are split at normal
+/// creases, as without groups.
+pub const UNGROUPED: u32 = u32::MAX;
+
 /// Which method produced a chart's (u,v).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Candidate {

@@ -11,7 +11,8 @@ pub struct UvInput<'a> {
     pub triangles: &'a [[u32; 3]],
     /// Optional group per triangle (e.g. the CAD face index). Charts never cross a group
     /// border. `None`: charts are split at normal creases sharper than
-    /// [`UvOptions::crease_angle`].
+    /// [`UvOptions::crease_angle`]; triangles in the group [`crate::UNGROUPED`] are split so too
+    /// (a mesh mixing CAD faces with bare triangles).
     pub groups: Option<&'a [u32]>,
     /// Optional per-corner native (u,v) of each triangle (the CAD surface parameters, metric
     /// scaled or not). Used as a candidate when it is flip-free and better than BFF, and as a
