@@ -45,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let settings = Settings {
         defaults: PartSettings { chord: Some(ChordSetting::Relative(chord_rel)), ..PartSettings::default() },
-        rules: Vec::new(),
+        ..Settings::default()
     };
     println!(
         "{:<40} {:>6} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>6} {:>8} {:>8}",

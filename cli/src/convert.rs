@@ -373,9 +373,11 @@ pub fn convert_document(
     progress(Progress::Writing);
     let t = Instant::now();
     let all: Vec<Vec<&mesher::PartMesh>> = levels.iter().map(|l| l.meshed().map(|m| &m.mesh).collect()).collect();
-    let uv_on: Vec<bool> =
-        levels.first().map(|l| l.parts.iter().map(|p| p.as_ref().is_some_and(|p| p.uv)).collect()).unwrap_or_default();
-    let uv_of = |p: nurbs::PartId| options.uv.filter(|_| uv_on.get(p.index()).copied().unwrap_or(false));
+    // UVs per part as level 0 resolved them (the same settings at every level).
+    let uv_of = |p: nurbs::PartId| -> Option<(uv::UvOptions, crate::UvLayout)> {
+        let mp = levels.first()?.parts.get(p.index())?.as_ref()?;
+        Some((options.uv?, mp.uv_layout.clone())).filter(|_| mp.uv)
+    };
     let mut uv_reports: Vec<Vec<Option<crate::UvReport>>> = Vec::new();
     let (scene, level_scenes) = if options.lod_files && all.len() > 1 {
         let mut scenes = Vec::with_capacity(all.len());

@@ -38,6 +38,8 @@ pub struct MeshedPart {
     pub rules: Vec<String>,
     /// Whether it gets a UV atlas.
     pub uv: bool,
+    /// Its forced UV chart merges and splits.
+    pub uv_layout: crate::UvLayout,
     /// Seconds its faces took to mesh, summed over threads (a measurement).
     pub face_seconds: f64,
 }
@@ -227,7 +229,13 @@ impl Document {
         for (pm, secs) in mesh.parts.into_iter().zip(mesh.part_face_seconds) {
             let i = pm.part.index();
             let r = &resolved[i];
-            out.parts[i] = Some(MeshedPart { rules: r.rules.clone(), uv: r.uv, mesh: pm, face_seconds: secs });
+            out.parts[i] = Some(MeshedPart {
+                rules: r.rules.clone(),
+                uv: r.uv,
+                uv_layout: r.uv_layout.clone(),
+                mesh: pm,
+                face_seconds: secs,
+            });
         }
         Ok(out)
     }

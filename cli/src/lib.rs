@@ -39,7 +39,8 @@ pub use nurbs;
 pub use part_uv::UvReport;
 pub use scene_build::{build_scene, build_scene_with_uvs};
 pub use settings::{
-    unit_in_metres, ChordSetting, Length, PartSettings, Resolved, Resolver, Rule, Settings, SettingsError,
+    unit_in_metres, ChartRule, ChartRuleKind, ChordSetting, Length, PartSettings, Resolved, Resolver, Rule, Settings,
+    SettingsError, UvLayout,
 };
 pub use step_parser::{read, read_with, ParseError, ReadOptions, ReadReport, StepModel, Warning};
 pub use summary::{

@@ -47,14 +47,19 @@ pub(crate) fn written_items<'a>(model: &'a Model, pm: &'a PartMesh) -> impl Iter
 
 /// Unwraps a part mesh. Returns, per written item (in [`written_items`] order), the (u,v) of
 /// each triangle corner in the item's own corner order, and the report.
-pub(crate) fn unwrap_part(model: &Model, pm: &PartMesh, options: &uv::UvOptions) -> (Option<ItemUvs>, UvReport) {
+pub(crate) fn unwrap_part(
+    model: &Model,
+    pm: &PartMesh,
+    options: &uv::UvOptions,
+    layout: &crate::UvLayout,
+) -> (Option<ItemUvs>, UvReport) {
     let part = &model.parts[pm.part.index()];
     let mut positions: Vec<[f64; 3]> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut groups: Vec<u32> = Vec::new();
     let mut native: Vec<[[f64; 2]; 3]> = Vec::new();
     let mut spans: Vec<(usize, bool)> = Vec::new();
-    let mut group_of: BTreeMap<(usize, nurbs::FaceId), u32> = BTreeMap::new();
+    let mut group_of: BTreeMap<(usize, Option<nurbs::FaceId>), u32> = BTreeMap::new();
     for item in written_items(model, pm) {
         let t = &part.items[item.item].transform;
         let mirrored = is_mirroring(t);
@@ -69,12 +74,14 @@ pub(crate) fn unwrap_part(model: &Model, pm: &PartMesh, options: &uv::UvOptions)
                 tri.swap(1, 2);
                 uv.swap(1, 2);
             }
-            // One group per (item, B-rep face); a tessellated item's triangles are split at
-            // creases instead.
+            // One group per (item, B-rep face), or per item for the faces a merge rule joins; a
+            // tessellated item's triangles are split at creases instead.
             match item.mesh.face_of_triangle.get(ti) {
                 Some(&face) => {
+                    let merged = layout.merged(model.topology.faces[face.index()].entity.0);
+                    let key = (item.item, if merged { None } else { Some(face) });
                     let next = group_of.len() as u32;
-                    groups.push(*group_of.entry((item.item, face)).or_insert(next));
+                    groups.push(*group_of.entry(key).or_insert(next));
                 }
                 None => groups.push(uv::UNGROUPED),
             }

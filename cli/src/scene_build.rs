@@ -5,6 +5,7 @@
 //! convention Unity's importer turns into a LOD group.
 
 use crate::part_uv::{is_mirroring, unwrap_part, written_items, ItemUvs, UvReport};
+use crate::UvLayout;
 use export::{Material, Mesh, Node, Primitive, Scene, Up};
 use mesher::{ItemMesh, PartMesh};
 use nurbs::{ColourId, Model, PartId, ShapeKind, Transform};
@@ -61,7 +62,7 @@ pub fn build_scene_with_uvs(
     model: &Model,
     levels: &[Vec<&PartMesh>],
     up: Up,
-    uv_of: &(dyn Fn(PartId) -> Option<uv::UvOptions> + Sync),
+    uv_of: &(dyn Fn(PartId) -> Option<(uv::UvOptions, UvLayout)> + Sync),
 ) -> (Scene, Vec<Vec<Option<UvReport>>>) {
     let mut scene = Scene::new(model.units.length.si_factor, up);
     let mut materials: BTreeMap<(Option<ColourId>, bool), usize> = BTreeMap::new();
@@ -75,8 +76,8 @@ pub fn build_scene_with_uvs(
     let unwrapped: Vec<Unwrapped> = jobs
         .par_iter()
         .map(|&(l, i)| match uv_of(levels[l][i].part) {
-            Some(o) => {
-                let (uvs, report) = unwrap_part(model, levels[l][i], &o);
+            Some((o, layout)) => {
+                let (uvs, report) = unwrap_part(model, levels[l][i], &o, &layout);
                 (uvs, Some(report))
             }
             None => (None, None),

@@ -221,6 +221,57 @@ pub struct Settings {
     pub defaults: PartSettings,
     /// Rules in the order given.
     pub rules: Vec<Rule>,
+    /// Forced UV chart merges and splits.
+    pub uv_charts: Vec<ChartRule>,
+}
+
+/// Whether a [`ChartRule`] merges faces into one chart or keeps them apart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChartRuleKind {
+    /// The faces are charted together: one chart where they meet (split again only where the
+    /// distortion bound requires it).
+    Merge,
+    /// The faces keep a chart each, whatever merge rule covers them.
+    Split,
+}
+
+/// A forced UV chart layout for faces of the parts a pattern matches (the `[[uv.merge]]` and
+/// `[[uv.split]]` tables of the settings file). By default every B-rep face is its own chart.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChartRule {
+    /// Merge or split.
+    pub kind: ChartRuleKind,
+    /// A pattern like a [`Rule`]'s: the part name, or its assembly paths when it starts with `/`.
+    pub pattern: String,
+    /// The faces' STEP entity ids (`#123` is 123); empty: every face of the part.
+    pub faces: Vec<u64>,
+}
+
+/// The chart layout a part resolved to.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct UvLayout {
+    merge_all: bool,
+    merge: std::collections::BTreeSet<u64>,
+    split_all: bool,
+    split: std::collections::BTreeSet<u64>,
+}
+
+impl UvLayout {
+    /// True when the face (by its STEP entity id) is merged with the part's other merged faces.
+    pub fn merged(&self, face: u64) -> bool {
+        (self.merge_all || self.merge.contains(&face)) && !(self.split_all || self.split.contains(&face))
+    }
+
+    fn add(&mut self, rule: &ChartRule) {
+        let (all, set) = match rule.kind {
+            ChartRuleKind::Merge => (&mut self.merge_all, &mut self.merge),
+            ChartRuleKind::Split => (&mut self.split_all, &mut self.split),
+        };
+        if rule.faces.is_empty() {
+            *all = true;
+        }
+        set.extend(rule.faces.iter().copied());
+    }
 }
 
 /// What a part resolved to.
@@ -232,6 +283,8 @@ pub struct Resolved {
     pub rules: Vec<String>,
     /// Whether the part gets a UV atlas (default yes).
     pub uv: bool,
+    /// Its forced chart merges and splits.
+    pub uv_layout: UvLayout,
 }
 
 /// A rule's pattern, compiled.
@@ -266,6 +319,7 @@ impl Matcher {
 pub struct Resolver<'a> {
     settings: &'a Settings,
     matchers: Vec<Matcher>,
+    chart_matchers: Vec<Matcher>,
     unit_in_metres: f64,
     /// Chords multiplied by this (a level of detail); angles by its square root, at most 60°.
     scale: f64,
@@ -278,7 +332,8 @@ impl<'a> Resolver<'a> {
     /// Compiles the patterns; `unit_in_metres` is the model's unit, for lengths given in metres.
     pub fn new(settings: &'a Settings, unit_in_metres: f64) -> Result<Resolver<'a>, SettingsError> {
         let matchers = settings.rules.iter().map(|r| Matcher::new(&r.pattern)).collect::<Result<_, _>>()?;
-        Ok(Resolver { settings, matchers, unit_in_metres, scale: 1.0 })
+        let chart_matchers = settings.uv_charts.iter().map(|r| Matcher::new(&r.pattern)).collect::<Result<_, _>>()?;
+        Ok(Resolver { settings, matchers, chart_matchers, unit_in_metres, scale: 1.0 })
     }
 
     /// The same resolver for a coarser level of detail: every chord (absolute or relative, in
@@ -309,10 +364,17 @@ impl<'a> Resolver<'a> {
             o.angle = (o.angle * self.scale.sqrt()).min(LOD_MAX_ANGLE.max(o.angle));
         }
         let uv = hits.iter().rev().find_map(|&i| self.settings.rules[i].settings.uv).or(self.settings.defaults.uv);
+        let mut uv_layout = UvLayout::default();
+        for (r, m) in self.settings.uv_charts.iter().zip(&self.chart_matchers) {
+            if m.matches(name, paths) {
+                uv_layout.add(r);
+            }
+        }
         Resolved {
             mesh: o,
             rules: hits.iter().map(|&i| self.settings.rules[i].pattern.clone()).collect(),
             uv: uv.unwrap_or(true),
+            uv_layout,
         }
     }
 }
@@ -325,6 +387,26 @@ struct FileSettings {
     defaults: FileLayer,
     #[serde(default)]
     part: Vec<FileRule>,
+    #[serde(default)]
+    uv: FileUv,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FileUv {
+    #[serde(default)]
+    merge: Vec<FileChartRule>,
+    #[serde(default)]
+    split: Vec<FileChartRule>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileChartRule {
+    #[serde(rename = "match")]
+    pattern: String,
+    #[serde(default)]
+    faces: Vec<u64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -407,7 +489,14 @@ impl Settings {
             rules.push(Rule { pattern: r.pattern.clone(), settings });
         }
         let defaults = f.defaults.to_settings().map_err(|e| SettingsError::File(format!("[defaults]: {e}")))?;
-        let s = Settings { defaults, rules };
+        let mut uv_charts = Vec::new();
+        for (kind, list) in [(ChartRuleKind::Merge, &f.uv.merge), (ChartRuleKind::Split, &f.uv.split)] {
+            for r in list {
+                Matcher::new(&r.pattern)?;
+                uv_charts.push(ChartRule { kind, pattern: r.pattern.clone(), faces: r.faces.clone() });
+            }
+        }
+        let s = Settings { defaults, rules, uv_charts };
         s.validate().map_err(|e| SettingsError::File(e.to_string()))?;
         Ok(s)
     }
@@ -440,6 +529,7 @@ mod tests {
                 Rule::parse("/asm/**/bolt_m6=max_edge:1mm")?,
                 Rule::parse("*=crease:45,uv:off")?,
             ],
+            ..Settings::default()
         };
         let r = Resolver::new(&settings, 1e-3)?;
         let paths = vec!["/asm/sub/bolt_m6".to_string()];
@@ -463,7 +553,7 @@ mod tests {
 
     #[test]
     fn levels_scale_chords_and_angles() -> Result<(), SettingsError> {
-        let settings = Settings { defaults: PartSettings::parse_list("chord:0.05mm,angle:20")?, rules: vec![] };
+        let settings = Settings { defaults: PartSettings::parse_list("chord:0.05mm,angle:20")?, ..Settings::default() };
         let r = Resolver::new(&settings, 1e-3)?.with_scale(4.0);
         let got = r.resolve("p", &[]);
         match got.mesh.chord {
@@ -499,6 +589,15 @@ mod tests {
         assert_eq!(s.rules.len(), 2);
         assert_eq!(s.rules[0].settings.chord, Some(ChordSetting::Length(Length::Model(0.01))));
         assert!(Settings::from_toml("[defaults]\nchrod = 1").is_err());
+        let charts = Settings::from_toml(
+            "[[uv.merge]]\nmatch = \"bracket*\"\n\n[[uv.merge]]\nmatch = \"plate\"\nfaces = [12, 15]\n\n[[uv.split]]\nmatch = \"*\"\nfaces = [15]\n",
+        )?;
+        let r = Resolver::new(&charts, 1e-3)?;
+        let plate = r.resolve("plate", &[]).uv_layout;
+        assert!(plate.merged(12) && !plate.merged(15) && !plate.merged(13));
+        let bracket = r.resolve("bracket_a", &[]).uv_layout;
+        assert!(bracket.merged(13) && !bracket.merged(15));
+        assert!(Settings::from_toml("[[uv.merge]]\nfaces = [1]").is_err(), "a merge needs a match");
         assert!(Settings::from_toml("[[part]]\nmatch = \"[\"\nchord = 1").is_err());
         assert!(Settings::from_toml("[[part]]\nmatch = \"a\"\nangle = \"x\"").is_err());
         assert!(Rule::parse("bolt=chord:0.01,colour:red").is_err());

@@ -273,6 +273,24 @@ fn uvs_by_default_and_off_on_request() -> Result<(), Box<dyn std::error::Error>>
     run_report(&["convert", EXAMPLE, "-o", &off.to_string_lossy(), "--uv", "off"], &d.join("off.json"))?;
     let g = glb_json(&std::fs::read(&off)?)?;
     assert!(g["meshes"][0]["primitives"][0]["attributes"].get("TEXCOORD_0").is_none());
+    // Forced merges and splits from the settings file: all faces merged into one group are
+    // charted together (and split again where the distortion bound requires: a box-like part
+    // does not flatten in one piece); a split of every face undoes it.
+    let charts = |r: &serde_json::Value| r["parts"][0]["uv"]["charts"].as_u64().unwrap_or(0);
+    let per_face = charts(&r);
+    let merge = d.join("merge.toml");
+    std::fs::write(&merge, "[[uv.merge]]\nmatch = \"*\"\n")?;
+    let merged = run_report(
+        &["convert", EXAMPLE, "-o", &on.to_string_lossy(), "--settings", &merge.to_string_lossy()],
+        &d.join("merged.json"),
+    )?;
+    assert_ne!(charts(&merged), per_face, "the merge rule changed nothing");
+    std::fs::write(&merge, "[[uv.merge]]\nmatch = \"*\"\n\n[[uv.split]]\nmatch = \"Open*\"\n")?;
+    let split = run_report(
+        &["convert", EXAMPLE, "-o", &on.to_string_lossy(), "--settings", &merge.to_string_lossy()],
+        &d.join("split.json"),
+    )?;
+    assert_eq!(charts(&split), per_face);
     // A part rule switches it off too.
     run_report(&["convert", EXAMPLE, "-o", &off.to_string_lossy(), "--part", "*=uv:off"], &d.join("rule.json"))?;
     let g = glb_json(&std::fs::read(&off)?)?;
