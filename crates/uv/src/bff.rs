@@ -37,21 +37,28 @@ impl DiskMesh {
 /// 2π), e.g. π/2 at four corners for a rectangle; the boundary scale factors then come from
 /// the Neumann problem (a second factorisation, of the full Laplacian grounded at one
 /// vertex).
-pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>) -> Result<Vec<V2>, UvError> {
+///
+/// With `delaunay`, the Laplacian lives on the intrinsic Delaunay triangulation (same
+/// vertices, boundary and metric): slivers and needles of a CAD mesh then no longer amplify
+/// small curvature errors, but a 3D sliver of the input may come out flipped (its error
+/// tolerance is its thickness), so the caller falls back to the input triangulation.
+pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>, delaunay: bool) -> Result<Vec<V2>, UvError> {
     let nv = disk.positions.len();
     let nb = disk.boundary.len();
     if nb < 3 {
         return Err(UvError::Internal("disk boundary with fewer than 3 edges".into()));
     }
-    let intr = Intrinsic::new(&disk.positions, &disk.triangles);
+    let input = Intrinsic::new(&disk.positions, &disk.triangles);
+    // The boundary lengths come from the input's boundary edges (never flipped).
+    let (tris, intr) = if delaunay { input.delaunay(&disk.triangles) } else { (disk.triangles.clone(), input.clone()) };
     let mut fixed = vec![false; nv];
     for i in 0..nb {
         fixed[disk.boundary_vertex(i) as usize] = true;
     }
-    let solver = InteriorSolver::new(&intr, &disk.triangles, &fixed)?;
-    let sums = intr.angle_sums(&disk.triangles, nv);
+    let solver = InteriorSolver::new(&intr, &tris, &fixed)?;
+    let sums = intr.angle_sums(&tris, nv);
 
-    let lengths0: Vec<f64> = disk.boundary.iter().map(|&(t, k)| intr.lengths[t as usize][k as usize]).collect();
+    let lengths0: Vec<f64> = disk.boundary.iter().map(|&(t, k)| input.lengths[t as usize][k as usize]).collect();
     // Turning angles k̃ at the boundary vertices (loop order) and target boundary lengths.
     let (ktilde, lengths): (Vec<f64>, Vec<f64>) = match target_curvature {
         Some(k) if k.len() == nb => {
@@ -60,7 +67,7 @@ pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>) -> Resu
             let ground = disk.boundary_vertex(0) as usize;
             let mut only_ground = vec![false; nv];
             only_ground[ground] = true;
-            let neumann = InteriorSolver::new(&intr, &disk.triangles, &only_ground)?;
+            let neumann = InteriorSolver::new(&intr, &tris, &only_ground)?;
             let mut rhs: Vec<f64> = (0..nv).map(|v| sums[v] - 2.0 * PI).collect();
             for (i, &kt) in k.iter().enumerate() {
                 let v = disk.boundary_vertex(i) as usize;
@@ -83,7 +90,7 @@ pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>) -> Resu
             let minus_k: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI }).collect();
             let u = solver.solve(&[minus_k])?.remove(0);
             let mut lu = vec![0.0; nv];
-            intr.apply(&disk.triangles, &u, &mut lu);
+            intr.apply(&tris, &u, &mut lu);
             let kt = (0..nb)
                 .map(|i| {
                     let v = disk.boundary_vertex(i) as usize;
@@ -133,7 +140,7 @@ pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>) -> Resu
     // Harmonic extension: L_II x_I = −L_IB γ_B.
     let mut rhs = [vec![0.0; nv], vec![0.0; nv]];
     for c in 0..2 {
-        intr.apply(&disk.triangles, &gamma[c], &mut rhs[c]);
+        intr.apply(&tris, &gamma[c], &mut rhs[c]);
         rhs[c].iter_mut().for_each(|x| *x = -*x);
     }
     let x = solver.solve(&rhs)?;
@@ -172,7 +179,7 @@ mod tests {
             triangles: topo.triangles.clone(),
             boundary: topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect(),
         };
-        let uv = flatten(&disk, None)?;
+        let uv = flatten(&disk, None, true)?;
         for t in &disk.triangles {
             let p = t.map(|v| disk.positions[v as usize]);
             let q = t.map(|v| uv[v as usize]);

@@ -50,7 +50,7 @@ fn preference(c: Candidate) -> u8 {
     match c {
         Candidate::Native => 0,
         Candidate::Rectangle => 1,
-        Candidate::Cut | Candidate::FillCut => 2,
+        Candidate::Cut | Candidate::FillCut | Candidate::ConeCut => 2,
         Candidate::Disk | Candidate::ClosedCut => 3,
         Candidate::HoleFill => 4,
         Candidate::Triangle => 5,
@@ -122,6 +122,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     let (b, genus) = (topo.loops.len(), topo.genus());
     if topo.is_disk() {
         plans.push((Candidate::Disk, Diskify::AsIs));
+        plans.push((Candidate::ConeCut, Diskify::ConeCut));
     } else if b >= 2 && genus == 0 {
         plans.push((Candidate::HoleFill, Diskify::FillAndCut { keep: 1 }));
         plans.push((Candidate::Cut, Diskify::FillAndCut { keep: b }));
@@ -143,11 +144,20 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             targets.push((Candidate::Rectangle, Some(k)));
         }
         for (cand, k) in targets {
-            if let Ok(uvv) = flatten(&prep.disk, k.as_deref()) {
-                let uv: Vec<[V2; 3]> =
-                    (0..tris.len()).map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize])).collect();
-                let q = evaluate(topo, &p3, &uv);
-                results.push((cand, uv, q));
+            // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
+            // flips a 3D sliver or fails.
+            for delaunay in [true, false] {
+                if let Ok(uvv) = flatten(&prep.disk, k.as_deref(), delaunay) {
+                    let uv: Vec<[V2; 3]> = (0..tris.len())
+                        .map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize]))
+                        .collect();
+                    let q = evaluate(topo, &p3, &uv);
+                    let valid = q.valid;
+                    results.push((cand, uv, q));
+                    if valid {
+                        break;
+                    }
+                }
             }
         }
     }

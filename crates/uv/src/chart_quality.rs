@@ -19,6 +19,13 @@ const MAX_COLLAPSED_FRACTION: f64 = 1e-4;
 /// split for distortion only applies to large charts): a few triangles would take all the
 /// (u,v) area and the packing density of the chart would explode.
 const MAX_VALID_AREA_DISTORTION: f64 = 10.0;
+/// A triangle whose share of the chart's (u,v) area exceeds its share of the 3D area by
+/// more than this factor is inflated (a 3D sliver blown up by a degenerate native (u,v)).
+const MAX_INFLATION: f64 = 1e3;
+/// A candidate whose inflated triangles carry more than this fraction of the (u,v) area is
+/// invalid: the area-weighted distortion (3D weights) does not see them, yet they would set
+/// the chart's packing density and starve every other chart.
+const MAX_INFLATED_FRACTION: f64 = 1e-2;
 
 /// 2·area / longest edge² of a triangle (0 when degenerate).
 fn aspect(a2: f64, l2max: f64) -> f64 {
@@ -63,21 +70,23 @@ pub(crate) struct Quality {
 
 /// Evaluates `uv` (per corner of `topo.triangles`) against the 3D `positions` (per corner).
 pub(crate) fn evaluate(topo: &Topology, p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quality {
-    let (mut q, collapsed) = measure(p3, uv);
+    let (mut q, collapsed, inflated) = measure(p3, uv);
     let flipped = p3.iter().zip(uv).any(|(p, q)| {
         let o = orient2(q[0], q[1], q[2]);
         o < 0.0 || (o == 0.0 && area3(p[0], p[1], p[2]) > 0.0) || q.iter().flatten().any(|x| !x.is_finite())
     });
     q.valid = !flipped
         && collapsed <= MAX_COLLAPSED_FRACTION * q.area_3d
+        && inflated <= MAX_INFLATED_FRACTION * q.area_uv
         && q.area_distortion <= MAX_VALID_AREA_DISTORTION
         && !boundary_self_intersects(topo, uv);
     q
 }
 
 /// Distortion and areas of `uv` against `p3` (no validity check: `valid` is true), and the
-/// 3D area of the collapsed triangles (thinned by more than [`MAX_THINNING`]).
-fn measure(p3: &[[V3; 3]], uv: &[[V2; 3]]) -> (Quality, f64) {
+/// 3D area of the collapsed triangles (thinned by more than [`MAX_THINNING`]) and the (u,v)
+/// area of the inflated ones (by more than [`MAX_INFLATION`]).
+fn measure(p3: &[[V3; 3]], uv: &[[V2; 3]]) -> (Quality, f64, f64) {
     let (mut a3, mut auv) = (0.0, 0.0);
     let mut areas = Vec::with_capacity(uv.len());
     let mut collapsed = 0.0;
@@ -94,6 +103,7 @@ fn measure(p3: &[[V3; 3]], uv: &[[V2; 3]]) -> (Quality, f64) {
     }
     let (mut qc, mut ad, mut w) = (0.0, 0.0, 0.0);
     let norm = if auv > 0.0 && a3 > 0.0 { a3 / auv } else { 1.0 };
+    let inflated: f64 = areas.iter().filter(|&&(a, s)| s > 0.0 && s * norm > MAX_INFLATION * a).map(|&(_, s)| s).sum();
     for ((p, q), &(a, s)) in p3.iter().zip(uv).zip(&areas) {
         if a <= 0.0 {
             continue;
@@ -108,7 +118,7 @@ fn measure(p3: &[[V3; 3]], uv: &[[V2; 3]]) -> (Quality, f64) {
         w += a;
     }
     let (qc, ad) = if w > 0.0 { (qc / w, ad / w) } else { (1.0, 1.0) };
-    (Quality { valid: true, qc, area_distortion: ad, area_3d: a3, area_uv: auv }, collapsed)
+    (Quality { valid: true, qc, area_distortion: ad, area_3d: a3, area_uv: auv }, collapsed, inflated)
 }
 
 /// UV boundary segments: topological boundary half-edges, plus both sides of every interior
@@ -155,6 +165,25 @@ mod tests {
         let squeezed = [[[0.0, 0.0], [1.0, 0.0], [0.5, 1e-9]]];
         assert!(orient2(squeezed[0][0], squeezed[0][1], squeezed[0][2]) > 0.0);
         assert!(!evaluate(&topo, &p3, &squeezed).valid);
+        Ok(())
+    }
+
+    /// A degenerate native (u,v) (one axis scaled by 10¹³ to fit a collapsed triangle, as on
+    /// a B-spline face) blows a 3D sliver up to most of the chart's (u,v) area: the 3D-weighted
+    /// distortion hardly sees it, but the candidate is invalid (it would starve the atlas).
+    #[test]
+    fn inflated_sliver_is_invalid() -> Result<(), crate::UvError> {
+        let p3 = [
+            [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            [[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [1.5, 1e-12, 0.0]],
+        ];
+        let topo = Topology::build(&[[0, 1, 2], [1, 3, 4]], &|_, _| false)?;
+        let fine = [[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [2.0, 0.0], [1.5, 1e-12]]];
+        assert!(evaluate(&topo, &p3, &fine).valid);
+        let inflated = [[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], [[1.0, 0.0], [2.0, 0.0], [1.5, 2.0]]];
+        let q = evaluate(&topo, &p3, &inflated);
+        assert!(q.area_distortion <= MAX_VALID_AREA_DISTORTION, "{}", q.area_distortion);
+        assert!(!q.valid);
         Ok(())
     }
 }

@@ -4,10 +4,12 @@
 //! the chart's corners to the disk's vertices.
 
 use std::collections::HashSet;
+use std::f64::consts::PI;
 
 use crate::bff::DiskMesh;
 use crate::error::UvError;
 use crate::geom::{dist3, V3};
+use crate::laplacian::Intrinsic;
 use crate::mesh_topology::{HalfEdge, Topology};
 use crate::paths::{farthest, path_edges, Graph};
 
@@ -23,7 +25,16 @@ pub(crate) enum Diskify {
     },
     /// Closed genus-0 chart: cut along the shortest path between two far vertices.
     ClosedCut,
+    /// Disk chart with strongly curved interior vertices (cone apexes): cut along shortest
+    /// paths from each of them to the boundary (or to an earlier cut), so that the curvature
+    /// lands on the boundary — a cone's side then develops onto a circular sector.
+    ConeCut,
 }
+
+/// Interior vertices whose angle defect |2π − Σθ| exceeds this are cone points.
+const CONE_DEFECT: f64 = 1.0;
+/// Most cone points cut open (the largest defects).
+const MAX_CONES: usize = 8;
 
 /// A disk built from a chart.
 pub(crate) struct Prepared {
@@ -54,6 +65,16 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     let mut closed_cut = false;
     match how {
         Diskify::AsIs => {}
+        Diskify::ConeCut => {
+            if !topo.is_disk() {
+                return Ok(None);
+            }
+            let Some(seams) = cone_seams(topo, positions) else { return Ok(None) };
+            let seam = |a: u32, b: u32| seams.contains(&(a.min(b), a.max(b)));
+            let cut = Topology::build(&topo.triangles, &seam)?;
+            let cpos: Vec<V3> = cut.vertex_source.iter().map(|&v| positions[v as usize]).collect();
+            return Ok(finish(cut, cpos, nt, &[]));
+        }
         Diskify::ClosedCut => closed_cut = true,
         Diskify::FillAndCut { keep } => {
             let mut order: Vec<(f64, usize)> =
@@ -165,6 +186,58 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
         return Ok(finish(cut, cpos, nt, &endpoints));
     };
     Ok(finish(cut, fpos, nt, &[]))
+}
+
+/// Seams joining the cone points of a disk chart to its boundary: repeated multi-source
+/// shortest paths from the boundary and the seams so far to the nearest remaining cone.
+/// `None` when the chart has no cone point.
+fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> {
+    let nv = topo.num_vertices();
+    let mut on_boundary = vec![false; nv];
+    for lp in &topo.loops {
+        for &h in lp {
+            on_boundary[topo.start(h) as usize] = true;
+        }
+    }
+    let sums = Intrinsic::new(positions, &topo.triangles).angle_sums(&topo.triangles, nv);
+    let mut cones: Vec<(f64, u32)> = (0..nv)
+        .filter(|&v| !on_boundary[v])
+        .map(|v| ((2.0 * PI - sums[v]).abs(), v as u32))
+        .filter(|&(d, _)| d > CONE_DEFECT)
+        .collect();
+    if cones.is_empty() {
+        return None;
+    }
+    cones.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    cones.truncate(MAX_CONES);
+    let mut is_cone = vec![false; nv];
+    for &(_, v) in &cones {
+        is_cone[v as usize] = true;
+    }
+    let edges: Vec<(u32, u32)> = topo
+        .interior
+        .iter()
+        .map(|&(t, k, _, _)| {
+            let tri = topo.triangles[t as usize];
+            (tri[k as usize], tri[(k as usize + 1) % 3])
+        })
+        .collect();
+    let graph = Graph::new(nv, &edges, positions);
+    let (mut dist, mut pred) = (Vec::new(), Vec::new());
+    let mut sources: Vec<u32> = (0..nv as u32).filter(|&v| on_boundary[v as usize]).collect();
+    let mut seams = HashSet::new();
+    for _ in 0..cones.len() {
+        let t = graph.dijkstra(&sources, &|v| is_cone[v as usize], &mut dist, &mut pred)?;
+        is_cone[t as usize] = false;
+        for (a, b) in path_edges(&pred, t) {
+            seams.insert((a.min(b), a.max(b)));
+            sources.push(a);
+            sources.push(b);
+        }
+        sources.sort_unstable();
+        sources.dedup();
+    }
+    Some(seams)
 }
 
 fn finish(topo: Topology, positions: Vec<V3>, nt: usize, endpoints: &[u32]) -> Option<Prepared> {

@@ -15,6 +15,7 @@ const MOLLIFY_MARGIN: f64 = 1e-6;
 
 /// Intrinsic data per triangle. Slot `k` is the edge from corner `k` to corner `k + 1`,
 /// opposite corner `k + 2`.
+#[derive(Clone)]
 pub(crate) struct Intrinsic {
     /// Mollified edge lengths per slot.
     pub lengths: Vec<[f64; 3]>,
@@ -45,8 +46,13 @@ impl Intrinsic {
                 }
             }
         }
-        let mut angles = Vec::with_capacity(tris.len());
-        let mut weights = Vec::with_capacity(tris.len());
+        Self::from_lengths(lengths)
+    }
+
+    /// Angles and cotan weights of triangles with the given edge lengths per slot.
+    fn from_lengths(lengths: Vec<[f64; 3]>) -> Self {
+        let mut angles = Vec::with_capacity(lengths.len());
+        let mut weights = Vec::with_capacity(lengths.len());
         for l in &lengths {
             let (a, b, c) = (l[0], l[1], l[2]);
             let s = 0.5 * (a + b + c);
@@ -67,6 +73,88 @@ impl Intrinsic {
             weights.push(w);
         }
         Self { lengths, angles, weights }
+    }
+
+    /// The intrinsic Delaunay triangulation of the same vertices and metric: interior edges
+    /// whose opposite angles sum above π (negative cotan weight) are flipped, with the new
+    /// edge's length from the unfolded pair, until none is left (or a flip would duplicate
+    /// an edge). Boundary edges, vertex angle sums and the flat metric are unchanged, and the
+    /// cotan Laplacian becomes an M-matrix: slivers and needles of a CAD mesh no longer
+    /// amplify small curvature errors in the harmonic extension. Returns the triangles.
+    pub(crate) fn delaunay(&self, tris: &[[u32; 3]]) -> (Vec<[u32; 3]>, Self) {
+        use std::collections::HashMap;
+        let mut tris = tris.to_vec();
+        let mut lengths = self.lengths.clone();
+        let key = |a: u32, b: u32| (a.min(b), a.max(b));
+        // Each undirected edge → its (triangle, slot) half-edges.
+        let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(3 * tris.len());
+        for (t, tri) in tris.iter().enumerate() {
+            for k in 0..3 {
+                edges.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push((t as u32, k as u8));
+            }
+        }
+        let mut stack: Vec<(u32, u32)> = edges.iter().filter(|(_, h)| h.len() == 2).map(|(&e, _)| e).collect();
+        stack.sort_unstable();
+        let cot_opposite = |l: &[f64; 3], k: usize| {
+            // Cotangent of the angle opposite slot k's edge.
+            let (opp, e1, e2) = (l[k], l[(k + 1) % 3], l[(k + 2) % 3]);
+            let s = 0.5 * (opp + e1 + e2);
+            let area = (s * (s - opp) * (s - e1) * (s - e2)).max(0.0).sqrt();
+            (e1 * e1 + e2 * e2 - opp * opp) / (4.0 * area).max(f64::MIN_POSITIVE)
+        };
+        let mut budget = 50 * tris.len() + 100;
+        while let Some(e) = stack.pop() {
+            if budget == 0 {
+                break;
+            }
+            let Some(h) = edges.get(&e) else { continue };
+            if h.len() != 2 {
+                continue;
+            }
+            let ((t1, k1), (t2, k2)) = ((h[0].0 as usize, h[0].1 as usize), (h[1].0 as usize, h[1].1 as usize));
+            let (l1, l2) = (lengths[t1], lengths[t2]);
+            if cot_opposite(&l1, k1) + cot_opposite(&l2, k2) >= -1e-12 {
+                continue;
+            }
+            // t1 = (a, b, c), t2 = (b, a, d) with slot k1 = a→b, k2 = b→a.
+            let (a, b, c) = (tris[t1][k1], tris[t1][(k1 + 1) % 3], tris[t1][(k1 + 2) % 3]);
+            let d = tris[t2][(k2 + 2) % 3];
+            if tris[t2][k2] != b || c == d || edges.contains_key(&key(c, d)) {
+                continue;
+            }
+            let lab = l1[k1];
+            let (lbc, lca) = (l1[(k1 + 1) % 3], l1[(k1 + 2) % 3]);
+            let (lad, ldb) = (l2[(k2 + 1) % 3], l2[(k2 + 2) % 3]);
+            // Unfold: a = (0,0), b = (lab,0), c above, d below.
+            let cx = (lca * lca + lab * lab - lbc * lbc) / (2.0 * lab);
+            let cy = (lca * lca - cx * cx).max(0.0).sqrt();
+            let dx = (lad * lad + lab * lab - ldb * ldb) / (2.0 * lab);
+            let dy = -(lad * lad - dx * dx).max(0.0).sqrt();
+            let lcd = ((cx - dx).powi(2) + (cy - dy).powi(2)).sqrt();
+            if !(lcd.is_finite() && lcd > 0.0) {
+                continue;
+            }
+            budget -= 1;
+            // New t1 = (c, a, d): slots c→a, a→d, d→c; new t2 = (d, b, c): d→b, b→c, c→d.
+            tris[t1] = [c, a, d];
+            lengths[t1] = [lca, lad, lcd];
+            tris[t2] = [d, b, c];
+            lengths[t2] = [ldb, lbc, lcd];
+            edges.remove(&e);
+            let (t1, t2) = (t1 as u32, t2 as u32);
+            for (t, k, x, y) in [(t1, 0u8, c, a), (t1, 1, a, d), (t2, 0, d, b), (t2, 1, b, c)] {
+                if let Some(v) = edges.get_mut(&key(x, y)) {
+                    for hh in v.iter_mut() {
+                        if hh.0 == t1 || hh.0 == t2 {
+                            *hh = (t, k);
+                        }
+                    }
+                }
+                stack.push(key(x, y));
+            }
+            edges.insert(key(c, d), vec![(t1, 2), (t2, 2)]);
+        }
+        (tris, Self::from_lengths(lengths))
     }
 
     /// `out = L x` for the positive semi-definite cotan Laplacian.

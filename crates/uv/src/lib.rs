@@ -21,7 +21,9 @@
 //!    chart per connected piece of a group, or without groups per region grown across
 //!    edges flatter than the crease angle. Non-manifold edges and bow-tie vertices are
 //!    split, triangles that repeat a vertex become their own (zero-area) charts.
-//! 2. **Disk topology**: a disk is flattened as is. A genus-0 chart with b ≥ 2 boundary
+//! 2. **Disk topology**: a disk is flattened as is, and also cut from its cone points
+//!    (interior vertices with an angle defect above 1 rad, e.g. a cone's apex) to the
+//!    boundary along shortest edge paths, so that a cone develops onto a sector. A genus-0 chart with b ≥ 2 boundary
 //!    loops gets these candidates: hole filling (a centroid fan on every loop but the
 //!    longest, dropped after flattening), a cut joining all loops along shortest edge
 //!    paths, and (b ≥ 3) filling all loops but the two longest and cutting between those
@@ -31,13 +33,15 @@
 //!    mesh. A closed genus-0 chart is cut between two far-apart vertices. The input's
 //!    native (u,v), scaled per axis to the 3D metric, is a candidate whenever it is given.
 //! 3. **Flattening**: BFF with the minimal-area-distortion boundary condition (u = 0),
-//!    intrinsic mollified cotan Laplacian factorised once per candidate with faer's sparse
+//!    intrinsic mollified cotan Laplacian on the intrinsic Delaunay triangulation (edge
+//!    flips; the input triangulation's Laplacian when that flips a 3D sliver) factorised once per candidate with faer's sparse
 //!    Cholesky (AMD ordering) and reused for every solve, harmonic extension of the closed
 //!    boundary curve. Prescribed corner angles add one factorisation of the grounded full
 //!    Laplacian (the Neumann problem for the boundary scale factors).
 //! 4. **Selection**: among candidates with no flipped or collapsed triangle (a triangle
 //!    thinned 1000× relative to its 3D shape counts as collapsed when such triangles carry
-//!    more than 10⁻⁴ of the area), a mean area distortion of at most 10 and a boundary
+//!    more than 10⁻⁴ of the area; a triangle whose (u,v) area share exceeds its 3D share
+//!    1000× is inflated, and such triangles may carry at most 1 % of the (u,v) area), a mean area distortion of at most 10 and a boundary
 //!    that does not cross itself, the lowest area-weighted QC wins; ties (QC within 0.002,
 //!    0.01 for the rectangle, area distortion within 0.01) go to native, then rectangle,
 //!    then cuts. When nothing is valid, or the winner's area distortion exceeds
@@ -120,6 +124,9 @@ pub enum Candidate {
     Rectangle,
     /// Closed chart cut between two far-apart vertices, then BFF.
     ClosedCut,
+    /// Disk chart cut from its cone points (interior vertices with an angle defect above
+    /// 1 rad, e.g. a cone's apex) to the boundary, then BFF.
+    ConeCut,
     /// The input's native (u,v), scaled per axis to the 3D metric.
     Native,
     /// A single triangle laid out isometrically (the last fallback).

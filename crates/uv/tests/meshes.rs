@@ -118,6 +118,25 @@ fn cone_frustum_flattens() -> Result<(), UvError> {
     Ok(())
 }
 
+/// A cone up to its apex is a disk whose apex concentrates all the curvature: cut from the
+/// apex to the base circle, it develops onto a circular sector (QC ≈ 1), which neither the
+/// uncut disk nor the native (angle, height) achieves.
+#[test]
+fn cone_with_apex_develops() -> Result<(), UvError> {
+    let m = cone_with_apex(64, 16, 10.0, 20.0);
+    let (atlas, r) = check_gates("cone with apex", &m, &opts())?;
+    println!("{}", describe("cone with apex", &atlas, &r));
+    let main = atlas
+        .charts
+        .iter()
+        .max_by(|a, b| a.area_3d.total_cmp(&b.area_3d))
+        .ok_or(UvError::Internal("no chart".into()))?;
+    assert_eq!(main.candidate, Candidate::ConeCut);
+    assert!(r.qc_mean <= 1.01, "qc {}", r.qc_mean);
+    assert!(r.area_distortion <= 1.01, "area {}", r.area_distortion);
+    Ok(())
+}
+
 #[test]
 fn closed_sphere() -> Result<(), UvError> {
     let m = sphere_band(48, 24, 0.0, PI);

@@ -187,6 +187,20 @@ pub fn cone_frustum(nu: usize, nv: usize) -> Mesh {
     })
 }
 
+/// A cone of radius `radius` and height `height` up to its apex: the grid's top row is the
+/// apex (`nu + 1` bit-identical copies), as a CAD mesher makes it; native (u,v) is the
+/// (angle, height) parameter, which is not conformal near the apex.
+pub fn cone_with_apex(nu: usize, nv: usize, radius: f64, height: f64) -> Mesh {
+    param_grid(nu, nv, true, false, None, &|u, v| {
+        if v >= 1.0 {
+            return [0.0, 0.0, height];
+        }
+        let a = 2.0 * PI * u;
+        let r = radius * (1.0 - v);
+        [r * a.cos(), r * a.sin(), height * v]
+    })
+}
+
 pub fn annulus(nu: usize, nv: usize) -> Mesh {
     param_grid(nu, nv, true, false, None, &|u, v| {
         let a = 2.0 * PI * u;
