@@ -8,8 +8,8 @@
 //! ```text
 //! cargo run --release -p cadto3d --example retessellate -- FILE... [--chord-rel 0.0005] [--repeat 3]
 //! ```
-//! Each timing is the median of `--repeat` runs. Parts whose share is under 1 ms are listed
-//! but left out of the one-part summary (their time is the call's fixed cost).
+//! Each timing is the median of `--repeat` runs. Parts whose share is under 1 ms are not timed
+//! alone (their time would be the call's fixed cost); `timed` counts the others.
 
 use cadto3d::{ChordSetting, Document, PartSettings, Settings};
 use std::time::Instant;

@@ -71,7 +71,7 @@ pub struct ConvertArgs {
     #[arg(long)]
     crease: Option<f64>,
     /// Per-part settings, `PATTERN=key:value,...`, repeatable: keys quality, chord, chord_rel,
-    /// angle, max_edge, crease. PATTERN is a glob on the part name, or on its assembly paths when
+    /// angle, max_edge, crease, uv (on/off). PATTERN is a glob on the part name, or on its assembly paths when
     /// it starts with `/` (`cadto3d info --parts` lists both). The most specific match wins.
     #[arg(long = "part", value_name = "PATTERN=SETTINGS")]
     parts: Vec<String>,
@@ -333,6 +333,16 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
     }
     for e in &r.edge_failures {
         eprintln!("warning: {e}");
+    }
+    for l in r.levels.iter().skip(1) {
+        for p in &l.parts {
+            for f in &p.failures {
+                eprintln!(
+                    "warning: LOD{} part {:?}: face {} ({}) not meshed: {}",
+                    l.level, p.name, f.entity, f.surface, f.reason
+                );
+            }
+        }
     }
     for l in &r.levels {
         eprintln!(

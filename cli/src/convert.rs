@@ -294,7 +294,12 @@ pub fn report(model: &nurbs::Model, levels: &[(&Tessellation, f64)], read_warnin
         triangles: parts.iter().map(|p| p.triangles).sum(),
         triangles_placed: parts.iter().map(|p| p.triangles as u64 * p.instances).sum(),
         read_warnings,
-        edge_failures: levels.iter().flat_map(|(t, _)| t.edge_failures.iter().cloned()).collect(),
+        edge_failures: {
+            let mut all: Vec<String> = levels.iter().flat_map(|(t, _)| t.edge_failures.iter().cloned()).collect();
+            all.sort();
+            all.dedup();
+            all
+        },
         parts,
         levels: level_reports,
         timings: PhaseTimes {
@@ -357,9 +362,15 @@ pub fn convert_document(
     let mut settings = options.settings.clone();
     let mut scales = vec![1.0];
     if let Some(first) = options.lods.first() {
+        let chords: Vec<f64> = options.lods.iter().map(|l| l.in_model(unit)).collect();
+        if chords.iter().any(|c| !(c.is_finite() && *c > 0.0)) || chords.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(SettingsError::Value(format!(
+                "levels of detail need positive chords growing from level to level, got {chords:?} (model units)"
+            ))
+            .into());
+        }
         settings.defaults.chord = Some(crate::settings::ChordSetting::Length(*first));
-        let c0 = first.in_model(unit);
-        scales = options.lods.iter().map(|l| l.in_model(unit) / c0).collect();
+        scales = chords.iter().map(|c| c / chords[0]).collect();
     }
     let mut levels: Vec<Tessellation> = Vec::with_capacity(scales.len());
     for &scale in &scales {

@@ -18,7 +18,8 @@ pub fn assembly_paths(model: &Model) -> Vec<Vec<String>> {
     let instances = model.instances();
     let mut path_of: Vec<String> = Vec::with_capacity(instances.len());
     for inst in &instances {
-        let name = crate::scene_build::instance_name(model, inst);
+        // A `/` inside a name would read as a level: it is written `_` in paths.
+        let name = crate::scene_build::instance_name(model, inst).replace('/', "_");
         let parent = inst.parent.map_or("", |p| path_of[p as usize].as_str());
         let path = format!("{parent}/{name}");
         if let Some(paths) = out.get_mut(inst.part.index()) {
@@ -81,14 +82,15 @@ impl Tessellation {
     }
 
     /// For a coarser level of detail: a part whose mesh has at least as many triangles as in
-    /// `finer` takes `finer`'s mesh instead. That mesh meets the coarser bounds too (they are
-    /// looser), so triangle counts never grow from one level to the next. Returns how many
-    /// parts were taken.
+    /// `finer`, or more failed faces, takes `finer`'s mesh instead. That mesh meets the coarser
+    /// bounds too (they are looser), so triangle counts never grow from one level to the next
+    /// and a level never loses faces its finer level has. Returns how many parts were taken.
     pub fn at_most(&mut self, finer: &Tessellation) -> usize {
         let mut taken = 0;
         for (mine, theirs) in self.parts.iter_mut().zip(&finer.parts) {
             if let (Some(m), Some(f)) = (mine.as_mut(), theirs) {
-                if m.mesh.triangle_count() >= f.mesh.triangle_count() && m.mesh != f.mesh {
+                let more_failures = m.mesh.failures().count() > f.mesh.failures().count();
+                if (m.mesh.triangle_count() >= f.mesh.triangle_count() || more_failures) && m.mesh != f.mesh {
                     *m = f.clone();
                     taken += 1;
                 }

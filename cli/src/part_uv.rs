@@ -59,7 +59,8 @@ pub(crate) fn unwrap_part(
     let mut groups: Vec<u32> = Vec::new();
     let mut native: Vec<[[f64; 2]; 3]> = Vec::new();
     let mut spans: Vec<(usize, bool)> = Vec::new();
-    let mut group_of: BTreeMap<(usize, Option<nurbs::FaceId>), u32> = BTreeMap::new();
+    // Group keys: (item, its own face) or (item, a merge group).
+    let mut group_of: BTreeMap<(usize, Result<nurbs::FaceId, usize>), u32> = BTreeMap::new();
     for item in written_items(model, pm) {
         let t = &part.items[item.item].transform;
         let mirrored = is_mirroring(t);
@@ -78,8 +79,10 @@ pub(crate) fn unwrap_part(
             // tessellated item's triangles are split at creases instead.
             match item.mesh.face_of_triangle.get(ti) {
                 Some(&face) => {
-                    let merged = layout.merged(model.topology.faces[face.index()].entity.0);
-                    let key = (item.item, if merged { None } else { Some(face) });
+                    let key = match layout.merge_group(model.topology.faces[face.index()].entity.0) {
+                        Some(g) => (item.item, Err(g)),
+                        None => (item.item, Ok(face)),
+                    };
                     let next = group_of.len() as u32;
                     groups.push(*group_of.entry(key).or_insert(next));
                 }

@@ -73,9 +73,19 @@ pub fn build_scene_with_uvs(
     type Unwrapped = (Option<ItemUvs>, Option<UvReport>);
     let jobs: Vec<(usize, usize)> =
         levels.iter().enumerate().flat_map(|(l, pms)| (0..pms.len()).map(move |i| (l, i))).collect();
+    // A level that kept its finer level's mesh (`Tessellation::at_most`) shares it in the scene:
+    // one mesh, one atlas.
+    let alias: Vec<Option<usize>> = jobs
+        .iter()
+        .map(|&(l, i)| {
+            let pm = levels[l][i];
+            (l > 0).then(|| levels[l - 1].iter().position(|q| q.part == pm.part && *q == pm)).flatten()
+        })
+        .collect();
     let unwrapped: Vec<Unwrapped> = jobs
         .par_iter()
-        .map(|&(l, i)| match uv_of(levels[l][i].part) {
+        .zip(&alias)
+        .map(|(&(l, i), a)| match uv_of(levels[l][i].part).filter(|_| a.is_none()) {
             Some((o, layout)) => {
                 let (uvs, report) = unwrap_part(model, levels[l][i], &o, &layout);
                 (uvs, Some(report))
@@ -84,8 +94,13 @@ pub fn build_scene_with_uvs(
         })
         .collect();
     let mut reports: Vec<Vec<Option<UvReport>>> = levels.iter().map(|l| vec![None; l.len()]).collect();
-    for (&(level, i), (uvs, report)) in jobs.iter().zip(unwrapped) {
+    for ((&(level, i), (uvs, report)), a) in jobs.iter().zip(unwrapped).zip(&alias) {
         let pm = levels[level][i];
+        if let Some(j) = *a {
+            part_mesh[level][pm.part.index()] = part_mesh[level - 1][pm.part.index()];
+            reports[level][i] = reports[level - 1][j].clone();
+            continue;
+        }
         reports[level][i] = report;
         let part = &model.parts[pm.part.index()];
         // Primitives by material, each with its own compacted vertex list: a vertex is one

@@ -250,27 +250,32 @@ pub struct ChartRule {
 /// The chart layout a part resolved to.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct UvLayout {
-    merge_all: bool,
-    merge: std::collections::BTreeSet<u64>,
+    /// Per matching merge rule, in order, its faces (`None`: every face of the part).
+    merges: Vec<Option<std::collections::BTreeSet<u64>>>,
     split_all: bool,
     split: std::collections::BTreeSet<u64>,
 }
 
 impl UvLayout {
-    /// True when the face (by its STEP entity id) is merged with the part's other merged faces.
-    pub fn merged(&self, face: u64) -> bool {
-        (self.merge_all || self.merge.contains(&face)) && !(self.split_all || self.split.contains(&face))
+    /// The merge group of a face (by its STEP entity id): the first matching merge rule that
+    /// lists it or covers every face, unless a split rule lists it. Faces of one group are
+    /// charted together; `None`: the face is a chart of its own.
+    pub fn merge_group(&self, face: u64) -> Option<usize> {
+        if self.split_all || self.split.contains(&face) {
+            return None;
+        }
+        self.merges.iter().position(|m| m.as_ref().is_none_or(|set| set.contains(&face)))
     }
 
     fn add(&mut self, rule: &ChartRule) {
-        let (all, set) = match rule.kind {
-            ChartRuleKind::Merge => (&mut self.merge_all, &mut self.merge),
-            ChartRuleKind::Split => (&mut self.split_all, &mut self.split),
-        };
-        if rule.faces.is_empty() {
-            *all = true;
+        let faces = (!rule.faces.is_empty()).then(|| rule.faces.iter().copied().collect());
+        match rule.kind {
+            ChartRuleKind::Merge => self.merges.push(faces),
+            ChartRuleKind::Split => match faces {
+                None => self.split_all = true,
+                Some(f) => self.split.extend(f),
+            },
         }
-        set.extend(rule.faces.iter().copied());
     }
 }
 
@@ -294,6 +299,27 @@ struct Matcher {
     specificity: (bool, usize),
 }
 
+/// The literal characters of a glob: not `*` or `?`, nothing inside `[...]` or `{...}`, and an
+/// escaped character (`\x`) once.
+fn literal_chars(pattern: &str) -> usize {
+    let (mut n, mut depth, mut escaped) = (0usize, 0usize, false);
+    for c in pattern.chars() {
+        if escaped {
+            escaped = false;
+            n += usize::from(depth == 0);
+            continue;
+        }
+        match c {
+            '\\' => escaped = true,
+            '[' | '{' => depth += 1,
+            ']' | '}' => depth = depth.saturating_sub(1),
+            '*' | '?' => {}
+            _ => n += usize::from(depth == 0),
+        }
+    }
+    n
+}
+
 impl Matcher {
     fn new(pattern: &str) -> Result<Matcher, SettingsError> {
         let on_paths = pattern.starts_with('/');
@@ -302,7 +328,7 @@ impl Matcher {
             .build()
             .map_err(|e| SettingsError::Pattern { pattern: pattern.to_string(), reason: e.kind().to_string() })?
             .compile_matcher();
-        let literal = pattern.chars().filter(|c| !"*?[]{}!".contains(*c)).count();
+        let literal = literal_chars(pattern);
         Ok(Matcher { glob, on_paths, specificity: (on_paths, literal) })
     }
 
@@ -445,6 +471,9 @@ impl FileLayer {
         if let Some(c) = &self.chord {
             s.set("chord", &text(c)?)?;
         }
+        if self.chord.is_some() && self.chord_rel.is_some() {
+            return Err(SettingsError::File("chord and chord_rel are alternatives: give one".into()));
+        }
         if let Some(r) = self.chord_rel {
             s.set("chord_rel", &r.to_string())?;
         }
@@ -543,6 +572,14 @@ mod tests {
         let other = r.resolve("plate", &["/asm/plate".to_string()]);
         assert_eq!(other.mesh.chord, Chord::Absolute(0.1));
         assert_eq!(other.rules, ["*"]);
+        // Characters inside [...] and {...} are not literal: `part_12` beats `part_1[0-4]`.
+        let classes = Settings {
+            rules: vec![Rule::parse("part_12=chord:0.3")?, Rule::parse("part_1[0-4]=chord:0.7")?],
+            ..Settings::default()
+        };
+        let r = Resolver::new(&classes, 1e-3)?;
+        assert_eq!(r.resolve("part_12", &[]).mesh.chord, Chord::Absolute(0.3));
+        assert_eq!(literal_chars("{bolt,nut}_[ab]\\*x"), 3);
         // `*` in a path pattern stays within one level.
         let one_level = Settings { rules: vec![Rule::parse("/asm/*=chord:0.5")?], ..Settings::default() };
         let r = Resolver::new(&one_level, 1e-3)?;
@@ -594,9 +631,15 @@ mod tests {
         )?;
         let r = Resolver::new(&charts, 1e-3)?;
         let plate = r.resolve("plate", &[]).uv_layout;
-        assert!(plate.merged(12) && !plate.merged(15) && !plate.merged(13));
+        assert_eq!([12, 15, 13].map(|f| plate.merge_group(f)), [Some(0), None, None]);
         let bracket = r.resolve("bracket_a", &[]).uv_layout;
-        assert!(bracket.merged(13) && !bracket.merged(15));
+        assert_eq!([13, 15].map(|f| bracket.merge_group(f)), [Some(0), None]);
+        // Two merge rules are two groups.
+        let two = Settings::from_toml(
+            "[[uv.merge]]\nmatch = \"*\"\nfaces = [1, 2]\n\n[[uv.merge]]\nmatch = \"*\"\nfaces = [3, 4]\n",
+        )?;
+        let l = Resolver::new(&two, 1e-3)?.resolve("x", &[]).uv_layout;
+        assert_eq!([1, 2, 3, 4, 5].map(|f| l.merge_group(f)), [Some(0), Some(0), Some(1), Some(1), None]);
         assert!(Settings::from_toml("[[uv.merge]]\nfaces = [1]").is_err(), "a merge needs a match");
         assert!(Settings::from_toml("[[part]]\nmatch = \"[\"\nchord = 1").is_err());
         assert!(Settings::from_toml("[[part]]\nmatch = \"a\"\nangle = \"x\"").is_err());

@@ -214,7 +214,7 @@ fn a_part_rule_changes_that_part_only() -> Result<(), Box<dyn std::error::Error>
         assert_eq!(plate["chord"], plate0["chord"]);
         assert_eq!(plate["rules"], serde_json::json!([]));
     }
-    // Mistakes are usage errors naming the rule.
+    // Mistakes fail the run (exit 1, nothing written) with a message naming the rule.
     let bad = cadto3d().args(["convert", &file, "-o", &out, "--part", "pin*=chrod:1"]).output()?;
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("chrod"));
@@ -257,6 +257,45 @@ fn levels_of_detail_as_groups_or_as_files() -> Result<(), Box<dyn std::error::Er
     Ok(())
 }
 
+/// The STEP ids of a planar face of the example and a cylindrical face meeting it tangentially
+/// (a bend fillet): their normals agree at a shared vertex.
+fn tangent_plane_and_cylinder() -> Result<(u64, u64), Box<dyn std::error::Error>> {
+    let read = cadto3d::read(&std::fs::read(EXAMPLE)?)?;
+    let (topo, geo) = (&read.model.topology, &read.model.geometry);
+    let kind = |f: usize| topo.faces[f].surface.map(|s| geo.surfaces[s.index()].type_name());
+    let mut faces_of_edge: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (fi, f) in topo.faces.iter().enumerate() {
+        for b in &f.bounds {
+            if let cadto3d::nurbs::Loop::Edges(es) = &b.lp {
+                for oe in es {
+                    faces_of_edge.entry(oe.edge.index()).or_default().push(fi);
+                }
+            }
+        }
+    }
+    let normal = |f: usize, p: cadto3d::nurbs::Point3| -> Option<cadto3d::nurbs::Vec3> {
+        let s = topo.faces[f].surface?;
+        let inv = geo.invert_surface(s, p, None, &Default::default()).ok()?;
+        let sp = geo.surface_point(s, inv.u, inv.v).ok()?;
+        sp.du.cross(sp.dv).try_normalize()
+    };
+    for (e, fs) in &faces_of_edge {
+        let [a, b] = fs[..] else { continue };
+        let (plane, cyl) = match (kind(a), kind(b)) {
+            (Some("PLANE"), Some("CYLINDRICAL_SURFACE")) => (a, b),
+            (Some("CYLINDRICAL_SURFACE"), Some("PLANE")) => (b, a),
+            _ => continue,
+        };
+        let p = topo.vertices[topo.edges[*e].start.index()].point;
+        if let (Some(n1), Some(n2)) = (normal(plane, p), normal(cyl, p)) {
+            if n1.dot(n2).abs() > 0.9999 {
+                return Ok((topo.faces[plane].entity.0, topo.faces[cyl].entity.0));
+            }
+        }
+    }
+    Err("no tangent plane and cylinder in the example".into())
+}
+
 #[test]
 fn uvs_by_default_and_off_on_request() -> Result<(), Box<dyn std::error::Error>> {
     let d = scratch("uv")?;
@@ -273,19 +312,22 @@ fn uvs_by_default_and_off_on_request() -> Result<(), Box<dyn std::error::Error>>
     run_report(&["convert", EXAMPLE, "-o", &off.to_string_lossy(), "--uv", "off"], &d.join("off.json"))?;
     let g = glb_json(&std::fs::read(&off)?)?;
     assert!(g["meshes"][0]["primitives"][0]["attributes"].get("TEXCOORD_0").is_none());
-    // Forced merges and splits from the settings file: all faces merged into one group are
-    // charted together (and split again where the distortion bound requires: a box-like part
-    // does not flatten in one piece); a split of every face undoes it.
+    // Forced merges and splits from the settings file. A plane and the fillet tangent to it
+    // develop onto one chart: merged, the part has one chart fewer; a split rule undoes it.
     let charts = |r: &serde_json::Value| r["parts"][0]["uv"]["charts"].as_u64().unwrap_or(0);
     let per_face = charts(&r);
+    let (plane, fillet) = tangent_plane_and_cylinder()?;
     let merge = d.join("merge.toml");
-    std::fs::write(&merge, "[[uv.merge]]\nmatch = \"*\"\n")?;
+    std::fs::write(&merge, format!("[[uv.merge]]\nmatch = \"*\"\nfaces = [{plane}, {fillet}]\n"))?;
     let merged = run_report(
         &["convert", EXAMPLE, "-o", &on.to_string_lossy(), "--settings", &merge.to_string_lossy()],
         &d.join("merged.json"),
     )?;
-    assert_ne!(charts(&merged), per_face, "the merge rule changed nothing");
-    std::fs::write(&merge, "[[uv.merge]]\nmatch = \"*\"\n\n[[uv.split]]\nmatch = \"Open*\"\n")?;
+    assert_eq!(charts(&merged), per_face - 1, "faces #{plane} and #{fillet} merged");
+    std::fs::write(
+        &merge,
+        format!("[[uv.merge]]\nmatch = \"*\"\nfaces = [{plane}, {fillet}]\n\n[[uv.split]]\nmatch = \"*\"\nfaces = [{fillet}]\n"),
+    )?;
     let split = run_report(
         &["convert", EXAMPLE, "-o", &on.to_string_lossy(), "--settings", &merge.to_string_lossy()],
         &d.join("split.json"),

@@ -1,10 +1,14 @@
 //! Re-tessellation through the library and levels of detail, on real input:
 //! - one part of the generated 60-part assembly re-tessellated alone follows its own settings
 //!   (more triangles, its achieved chord error within its own chord, the rule recorded) while
-//!   every other part keeps its mesh exactly;
+//!   every other part keeps its mesh exactly; meshing them again with the first settings gives
+//!   the first meshes back, and meshing with a reused `Prepared` equals a one-off `mesh_parts`;
 //! - levels of detail (`--lod 0.05,0.5,2mm` in the library) lose triangles level by level, and
 //!   every level is watertight and within its own chord wherever the finest level is, and
-//!   validator clean where the Khronos validator is installed.
+//!   validator clean where the Khronos validator is installed. The coarse levels are the
+//!   regression tests of two mesher fixes: a sphere at 2 mm / 60° used to lose its only face
+//!   (collapsed triangles across the seam were dropped, not split), and the m6 screw at 0.5 mm
+//!   lost a face to boundary chords crossing in (u,v) (now its edges are refined and retried).
 
 use cadto3d::{Document, Length, Options, Rule, Settings};
 use cadto3d_tests::{corpus_dir, fixtures_dir, gltf_validator, validate_gltf};
@@ -47,6 +51,21 @@ fn one_part_follows_its_own_settings_and_the_others_keep_their_meshes() -> Resul
             assert_eq!(a, b, "{name} was not re-tessellated and keeps its mesh");
         }
     }
+    // Meshing the picked parts again with the first settings gives back the first meshes: the
+    // prepared work reused by the document changes nothing.
+    let mut back = after.clone();
+    back.update(doc.tessellate(Some(&picked), &coarse, &|_| {})?);
+    for (b, a) in before.parts.iter().zip(&back.parts) {
+        assert_eq!(a.as_ref().map(|m| &m.mesh), b.as_ref().map(|m| &m.mesh));
+    }
+    // And the document's meshes are those of a one-off `mesh_parts` without the preparation.
+    let model = doc.model();
+    let parts: Vec<nurbs::PartId> = picked.clone();
+    let options = mesher::MeshOptions::default().with_chord(mesher::Chord::Absolute(0.2));
+    let one_off = mesher::mesh_parts(model, &parts, &|_| options, &|_| {})?;
+    let prepared = mesher::Prepared::new(model);
+    let reused = mesher::mesh_prepared(model, &prepared, &parts, &|_| options, &|_| {})?;
+    assert_eq!(one_off.parts, reused.parts);
     Ok(())
 }
 

@@ -28,7 +28,13 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
     for path in files {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let bytes = std::fs::read(&path)?;
-        let Ok(out) = cadto3d::convert(&bytes, &cadto3d::Options::default()) else { continue };
+        let out = match cadto3d::convert(&bytes, &cadto3d::Options::default()) {
+            Ok(o) => o,
+            Err(e) => {
+                eprintln!("{name}: skipped, not convertible: {e}");
+                continue;
+            }
+        };
         for part in &out.report.parts {
             match &part.uv {
                 Some(u) if u.error.is_some() => {

@@ -289,9 +289,15 @@ pub fn mesh_prepared(
             }
         }
         let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
-        for r in discretize_all(model, &changed).into_iter().flatten() {
-            let i = r.edge.index();
-            polylines[i] = Some(r);
+        for r in discretize_all(model, &changed) {
+            match r {
+                Ok(p) => {
+                    let i = p.edge.index();
+                    polylines[i] = Some(p);
+                }
+                // The coarser polyline stays; the failure is reported.
+                Err(e) => out.edge_failures.push(e),
+            }
         }
         let redo: Vec<usize> = (0..faces.len())
             .filter(|&i| face_edges(model, faces[i].0).any(|e| changed.binary_search_by_key(&e, |c| c.0).is_ok()))
@@ -336,17 +342,7 @@ pub fn mesh_prepared(
                     let mesh = match item.kind {
                         ShapeKind::Mesh(m) => {
                             let tm = &topo.meshes[m.index()];
-                            let tris = orient_tessellated(tm);
-                            let mut sm = crease_normals(&tm.positions, &tris, o.crease_angle);
-                            if tm.normals.len() == tm.positions.len() {
-                                // The file's own normals, where it gives one per vertex.
-                                for (n, w) in sm.normals.iter_mut().zip(&sm.welded) {
-                                    if let Some(u) = tm.normals[*w as usize].try_normalize() {
-                                        *n = u;
-                                    }
-                                }
-                            }
-                            sm
+                            crease_normals(&tm.positions, &orient_tessellated(tm), o.crease_angle)
                         }
                         _ => {
                             let mut ok = Vec::with_capacity(groups.iter().map(|g| g.faces.len()).sum());

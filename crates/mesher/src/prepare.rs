@@ -54,7 +54,7 @@ impl PartPrep {
         PartPrep { diagonal, items }
     }
 
-    /// The part's faces, each once.
+    /// The part's faces (a face in several shells of the part comes once per shell).
     pub fn faces(&self) -> impl Iterator<Item = FaceId> + '_ {
         self.items.iter().flatten().flat_map(|g| g.faces.iter().map(|(f, _)| *f))
     }

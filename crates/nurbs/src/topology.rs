@@ -1,7 +1,7 @@
 //! B-rep topology: vertices, edges, loops, faces, shells, solids, and ready-made triangle meshes.
 
 use crate::ids::{ColourId, CurveId, EdgeId, EntityId, FaceId, ShellId, SurfaceId, VertexId};
-use crate::math::{Point3, Vec3};
+use crate::math::Point3;
 
 /// All topological items of a model, shared by every part that uses them.
 #[derive(Clone, Debug, Default)]
@@ -153,8 +153,6 @@ pub struct TriangleMesh {
     pub name: String,
     /// Vertex positions.
     pub positions: Vec<Point3>,
-    /// Optional per-vertex normals.
-    pub normals: Vec<Vec3>,
     /// Triangles as indices into `positions`, counter-clockwise seen from outside.
     pub triangles: Vec<[u32; 3]>,
     /// Number of STEP faces the mesh came from.
