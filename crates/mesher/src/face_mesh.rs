@@ -272,6 +272,7 @@ pub(crate) fn mesh_face(
         let mut good: std::collections::HashSet<[usize; 3]> = std::collections::HashSet::new();
         for _ in 0..MAX_PASSES {
             let mut todo: Vec<Point2<f64>> = Vec::new();
+            let mut across_seam: Vec<Point2<f64>> = Vec::new();
             let inner = inside_faces(&cdt);
             for tri in cdt.inner_faces() {
                 if !inner.contains(&tri.fix()) {
@@ -290,13 +291,14 @@ pub(crate) fn mesh_face(
                 // A triangle with two corners of one key collapses and is dropped at the end. Along
                 // the boundary (two neighbours on a pole line) that is right: the fan around the
                 // pole covers the surface. Across the interior (the two sides of a seam, a whole
-                // period apart) it covers surface that no other triangle does, so it is split.
+                // period apart) it covers surface that no other triangle does: if refinement for
+                // the bounds leaves one (a coarse sphere), it is split then.
                 let ks = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()));
                 let same = [0, 1, 2].map(|k| ks[k].is_some() && ks[k] == ks[(k + 1) % 3]);
                 if same.iter().any(|&x| x) {
                     if let Some(k) = (0..3).find(|&k| same[k] && splittable[k]) {
                         let (a, b) = (q[k], q[(k + 1) % 3]);
-                        todo.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
+                        across_seam.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
                     }
                     continue;
                 }
@@ -351,6 +353,9 @@ pub(crate) fn mesh_face(
                 } else {
                     todo.push(Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0));
                 }
+            }
+            if todo.is_empty() {
+                todo = across_seam;
             }
             if todo.is_empty() {
                 break;
