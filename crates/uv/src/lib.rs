@@ -49,8 +49,9 @@
 //!    Voronoi regions of farthest-point seeds) and each part is unwrapped again, down to
 //!    single triangles. Closed charts of higher genus (tori) are handled this way.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
-//!    box (rotating calipers), skyline bottom-left packing in four sort orders with both
-//!    orientations, largest global scale by bisection, [`UvOptions::padding`] texels between
+//!    box (rotating calipers), skyline bottom-left and (up to 1500 charts) MaxRects
+//!    best-short-side-fit packing in four sort orders with both orientations per chart,
+//!    largest global scale by bisection, [`UvOptions::padding`] texels between
 //!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
 //!    depend on the thread count (faer runs sequentially inside a chart).
 //! 6. **Rounding**: no triangle is clockwise in the atlas, in f64 or once the corners are

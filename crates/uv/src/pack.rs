@@ -1,8 +1,10 @@
 //! Packing: every chart scaled to one texel density (UV area ∝ 3D area), rotated to its
 //! minimum-area oriented bounding box (rotating calipers on the convex hull), laid
-//! landscape, sorted by height and packed bottom-left on a skyline (both orientations
-//! tried) into the unit square. The global scale is the largest that fits, found by
-//! bisection. Padding: every chart rectangle is inflated by the gap, so two charts are at
+//! landscape, sorted in four orders and packed into the unit square by a bottom-left
+//! skyline and (up to [`MAXRECTS_MAX_CHARTS`] charts) by MaxRects (best short side fit,
+//! which reuses the holes a skyline leaves under tall charts); both orientations are tried
+//! per chart. For each packer and order the global scale is the largest that fits, found by
+//! bisection; the largest scale wins. Padding: every chart rectangle is inflated by the gap, so two charts are at
 //! least `gap` apart and at least `gap / 2` from the square's border.
 
 use crate::error::UvError;
@@ -166,14 +168,108 @@ fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
     Some(out)
 }
 
+/// Largest chart count for which [`maxrects`] is tried (its cost grows about
+/// quadratically with the number of free rectangles).
+const MAXRECTS_MAX_CHARTS: usize = 400;
+
+/// An axis-aligned free rectangle of the MaxRects packer: lower-left corner and extent.
+#[derive(Clone, Copy)]
+struct Free {
+    x: f64,
+    y: f64,
+    w: f64,
+    h: f64,
+}
+
+/// MaxRects packing (best short side fit, both orientations, ties to the lower then the
+/// left position) of rectangles (already inflated) into the unit square; same result
+/// convention as [`skyline`]. Unlike the skyline it keeps the holes left under placed
+/// rectangles available for later, smaller ones.
+fn maxrects(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
+    let mut free = vec![Free { x: 0.0, y: 0.0, w: 1.0, h: 1.0 }];
+    let mut out = vec![(0.0, 0.0, false); rects.len()];
+    for &i in order {
+        // (short side leftover, long side leftover, y, x, turned)
+        let mut best: Option<(f64, f64, f64, f64, bool)> = None;
+        for f in &free {
+            for turned in [false, true] {
+                let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+                if w > f.w || h > f.h {
+                    continue;
+                }
+                let (dw, dh) = (f.w - w, f.h - h);
+                let key = (dw.min(dh), dw.max(dh), f.y, f.x, turned);
+                let better = best.is_none_or(|b| {
+                    key.0
+                        .total_cmp(&b.0)
+                        .then(key.1.total_cmp(&b.1))
+                        .then(key.2.total_cmp(&b.2))
+                        .then(key.3.total_cmp(&b.3))
+                        .then(key.4.cmp(&b.4))
+                        .is_lt()
+                });
+                if better {
+                    best = Some(key);
+                }
+            }
+        }
+        let (_, _, y, x, turned) = best?;
+        let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+        out[i] = (x, y, turned);
+        let (x1, y1) = (x + w, y + h);
+        // Split every free rectangle the placed one intersects into up to four maximal parts.
+        let hit = |f: &Free| !(x >= f.x + f.w || x1 <= f.x || y >= f.y + f.h || y1 <= f.y);
+        let mut next: Vec<Free> = free.iter().filter(|f| !hit(f)).copied().collect();
+        let first_new = next.len();
+        for f in free.iter().filter(|f| hit(f)) {
+            let (fx1, fy1) = (f.x + f.w, f.y + f.h);
+            if x > f.x {
+                next.push(Free { x: f.x, y: f.y, w: x - f.x, h: f.h });
+            }
+            if x1 < fx1 {
+                next.push(Free { x: x1, y: f.y, w: fx1 - x1, h: f.h });
+            }
+            if y > f.y {
+                next.push(Free { x: f.x, y: f.y, w: f.w, h: y - f.y });
+            }
+            if y1 < fy1 {
+                next.push(Free { x: f.x, y: y1, w: f.w, h: fy1 - y1 });
+            }
+        }
+        // Drop free rectangles contained in another (the first of two equal ones stays).
+        // The untouched ones were already maximal among themselves, so only pairs with a
+        // new part need a test.
+        let contains =
+            |a: &Free, b: &Free| a.x <= b.x && a.y <= b.y && a.x + a.w >= b.x + b.w && a.y + a.h >= b.y + b.h;
+        let mut keep = vec![true; next.len()];
+        for a in first_new..next.len() {
+            for b in 0..next.len() {
+                if a == b || !keep[b] || !keep[a] {
+                    continue;
+                }
+                match (contains(&next[a], &next[b]), contains(&next[b], &next[a])) {
+                    (true, true) => keep[a.max(b)] = false,
+                    (true, false) => keep[b] = false,
+                    (false, true) => keep[a] = false,
+                    (false, false) => {}
+                }
+            }
+        }
+        free = next.into_iter().zip(keep).filter_map(|(f, k)| k.then_some(f)).collect();
+    }
+    Some(out)
+}
+
 /// Per chart: density scale, rotation (cos, sin), lower corner and extent of the rotated box.
 type Frame = (f64, f64, f64, [f64; 2], [f64; 2]);
 /// Lower-left corner and quarter-turn flag of each packed rectangle.
 type Spots = Vec<(f64, f64, bool)>;
+/// A rectangle packer: inflated rectangles and insertion order → spots, `None` if full.
+type Packer = fn(&[(f64, f64)], &[usize]) -> Option<Spots>;
 
 /// Largest global scale (by bisection) at which the skyline packs `order`, with the
 /// placements; `None` when even scale 0 does not fit.
-fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64) -> Option<(f64, Spots)> {
+fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64, packer: Packer) -> Option<(f64, Spots)> {
     let try_scale = |scale: f64| {
         // Landscape: the short side is the height.
         let rects: Vec<(f64, f64)> = frames
@@ -183,7 +279,7 @@ fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64) -> Option
                 (scale * w + gap, scale * h + gap)
             })
             .collect();
-        skyline(&rects, order)
+        packer(&rects, order)
     };
     let mut hi = if total > 0.0 { 1.0 / total.sqrt() } else { 1.0 };
     let mut lo = 0.0;
@@ -239,16 +335,22 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
     let metric: [&dyn Fn(usize) -> f64; 4] =
         [&|i| key(i).0, &|i| key(i).1, &|i| key(i).0 * key(i).1, &|i| key(i).0 + key(i).1];
     let mut winner: Option<(f64, Spots)> = None;
-    for m in metric {
-        let mut order: Vec<usize> = (0..items.len()).collect();
-        order.sort_by(|&a, &b| m(b).total_cmp(&m(a)).then(key(b).1.total_cmp(&key(a).1)).then(a.cmp(&b)));
-        let (lo, placed) = best_scale(&frames, &order, total, gap).ok_or(UvError::AtlasFull {
-            num_charts: items.len(),
-            resolution: 0,
-            padding: 0.0,
-        })?;
-        if winner.as_ref().is_none_or(|w| lo > w.0) {
-            winner = Some((lo, placed));
+    let mut packers: Vec<Packer> = vec![skyline];
+    if items.len() <= MAXRECTS_MAX_CHARTS {
+        packers.push(maxrects);
+    }
+    for packer in packers {
+        for m in metric {
+            let mut order: Vec<usize> = (0..items.len()).collect();
+            order.sort_by(|&a, &b| m(b).total_cmp(&m(a)).then(key(b).1.total_cmp(&key(a).1)).then(a.cmp(&b)));
+            let (lo, placed) = best_scale(&frames, &order, total, gap, packer).ok_or(UvError::AtlasFull {
+                num_charts: items.len(),
+                resolution: 0,
+                padding: 0.0,
+            })?;
+            if winner.as_ref().is_none_or(|w| lo > w.0) {
+                winner = Some((lo, placed));
+            }
         }
     }
     let Some((lo, best)) = winner else { return Ok(Vec::new()) };
@@ -338,6 +440,33 @@ mod tests {
             }
         }
         assert!(used > 0.7, "utilisation {used}");
+        Ok(())
+    }
+
+    /// Mixed tall and flat rectangles leave holes under the skyline that MaxRects fills:
+    /// the packed boxes cover more of the square than the skyline alone achieves (0.865; 0.909 with MaxRects).
+    #[test]
+    fn mixed_rectangles_pack_densely() -> Result<(), UvError> {
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut charts = Vec::new();
+        for _ in 0..60 {
+            let (w, h) = (0.05 + rnd(), 0.05 + 0.3 * rnd());
+            charts.push(vec![[[0.0, 0.0], [w, 0.0], [w, h]], [[0.0, 0.0], [w, h], [0.0, h]]]);
+        }
+        let items: Vec<PackItem> = charts
+            .iter()
+            .map(|c| {
+                let a: f64 = c.iter().map(|q| crate::geom::signed_area2(q[0], q[1], q[2])).sum();
+                PackItem { uv: c, area_3d: a, area_uv: a }
+            })
+            .collect();
+        let placed = pack(&items, 2.0 / 1024.0)?;
+        let used: f64 = items.iter().zip(&placed).map(|(it, p)| it.area_uv * p.scale * p.scale).sum();
+        assert!(used > 0.89, "utilisation {used}");
         Ok(())
     }
 }
