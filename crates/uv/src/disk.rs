@@ -116,15 +116,7 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     let mut endpoints: Vec<u32> = Vec::new();
     let need_join = filled.loops.len() > 1;
     if need_join || (closed_cut && filled.loops.is_empty()) {
-        let edges: Vec<(u32, u32)> = filled
-            .interior
-            .iter()
-            .map(|&(t, k, _, _)| {
-                let tri = filled.triangles[t as usize];
-                (tri[k as usize], tri[(k as usize + 1) % 3])
-            })
-            .collect();
-        let graph = Graph::new(filled.num_vertices(), &edges, &fpos);
+        let graph = Graph::new(filled.num_vertices(), &filled.interior_vertex_pairs(), &fpos);
         let (mut dist, mut pred) = (Vec::new(), Vec::new());
         if need_join {
             let mut loop_of = vec![u32::MAX; filled.num_vertices()];
@@ -214,15 +206,7 @@ fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> 
     for &(_, v) in &cones {
         is_cone[v as usize] = true;
     }
-    let edges: Vec<(u32, u32)> = topo
-        .interior
-        .iter()
-        .map(|&(t, k, _, _)| {
-            let tri = topo.triangles[t as usize];
-            (tri[k as usize], tri[(k as usize + 1) % 3])
-        })
-        .collect();
-    let graph = Graph::new(nv, &edges, positions);
+    let graph = Graph::new(nv, &topo.interior_vertex_pairs(), positions);
     let (mut dist, mut pred) = (Vec::new(), Vec::new());
     let mut sources: Vec<u32> = (0..nv as u32).filter(|&v| on_boundary[v as usize]).collect();
     let mut seams = HashSet::new();

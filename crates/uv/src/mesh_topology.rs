@@ -101,6 +101,17 @@ impl Topology {
         Ok(Self { corner_vertex, vertex_source, triangles, interior, loops, component, num_components })
     }
 
+    /// Each interior edge once, as its two local vertices.
+    pub(crate) fn interior_vertex_pairs(&self) -> Vec<(u32, u32)> {
+        self.interior
+            .iter()
+            .map(|&(t, k, _, _)| {
+                let tri = self.triangles[t as usize];
+                (tri[k as usize], tri[(k as usize + 1) % 3])
+            })
+            .collect()
+    }
+
     /// Number of local vertices.
     pub(crate) fn num_vertices(&self) -> usize {
         self.vertex_source.len()

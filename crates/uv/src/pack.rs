@@ -396,21 +396,31 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
 mod tests {
     use super::*;
 
+    /// A rectangle of `w` × `h` as a two-triangle chart.
+    fn rect(w: f64, h: f64) -> Vec<[V2; 3]> {
+        vec![[[0.0, 0.0], [w, 0.0], [w, h]], [[0.0, 0.0], [w, h], [0.0, h]]]
+    }
+
+    /// Pack items for charts whose (u,v) is already to scale (3D area = (u,v) area).
+    fn rect_items(charts: &[Vec<[V2; 3]>]) -> Vec<PackItem<'_>> {
+        charts
+            .iter()
+            .map(|c| {
+                let a: f64 = c.iter().map(|q| crate::geom::signed_area2(q[0], q[1], q[2])).sum();
+                PackItem { uv: c, area_3d: a, area_uv: a }
+            })
+            .collect()
+    }
+
     /// Packed boxes never overlap, keep the gap and stay inside the square.
     #[test]
     fn packed_boxes_are_disjoint() -> Result<(), UvError> {
         let mut charts = Vec::new();
         for i in 0..40 {
             let (w, h) = (0.2 + 0.05 * (i % 7) as f64, 0.1 + 0.03 * (i % 5) as f64);
-            charts.push(vec![[[0.0, 0.0], [w, 0.0], [w, h]], [[0.0, 0.0], [w, h], [0.0, h]]]);
+            charts.push(rect(w, h));
         }
-        let items: Vec<PackItem> = charts
-            .iter()
-            .map(|c| {
-                let a: f64 = c.iter().map(|q| crate::geom::signed_area2(q[0], q[1], q[2])).sum();
-                PackItem { uv: c, area_3d: a, area_uv: a }
-            })
-            .collect();
+        let items = rect_items(&charts);
         let gap = 4.0 / 1024.0;
         let placed = pack(&items, gap)?;
         let boxes: Vec<([f64; 2], [f64; 2])> = charts
@@ -455,15 +465,9 @@ mod tests {
         let mut charts = Vec::new();
         for _ in 0..60 {
             let (w, h) = (0.05 + rnd(), 0.05 + 0.3 * rnd());
-            charts.push(vec![[[0.0, 0.0], [w, 0.0], [w, h]], [[0.0, 0.0], [w, h], [0.0, h]]]);
+            charts.push(rect(w, h));
         }
-        let items: Vec<PackItem> = charts
-            .iter()
-            .map(|c| {
-                let a: f64 = c.iter().map(|q| crate::geom::signed_area2(q[0], q[1], q[2])).sum();
-                PackItem { uv: c, area_3d: a, area_uv: a }
-            })
-            .collect();
+        let items = rect_items(&charts);
         let placed = pack(&items, 2.0 / 1024.0)?;
         let used: f64 = items.iter().zip(&placed).map(|(it, p)| it.area_uv * p.scale * p.scale).sum();
         assert!(used > 0.89, "utilisation {used}");
