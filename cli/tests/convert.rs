@@ -1,6 +1,8 @@
 //! `cadto3d convert` as a user runs it: formats by extension, the report, exit codes, atomic
 //! output, and byte-identical output whatever the thread count.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -172,15 +174,7 @@ fn part<'a>(r: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
 
 #[test]
 fn a_part_rule_changes_that_part_only() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(fixture) = std::env::var_os("CADTO3D_FIXTURES").map(|d| PathBuf::from(d).join("assembly_colours.step"))
-    else {
-        eprintln!("skipped: CADTO3D_FIXTURES is not set");
-        return Ok(());
-    };
-    if !fixture.is_file() {
-        eprintln!("skipped: {} is missing", fixture.display());
-        return Ok(());
-    }
+    let Some(fixture) = common::fixture("assembly_colours.step") else { return Ok(()) };
     let d = scratch("part-rule")?;
     let file = fixture.to_string_lossy().into_owned();
     let out = d.join("a.glb").to_string_lossy().into_owned();

@@ -1,6 +1,8 @@
 //! `cadto3d info` as a user runs it: text and JSON on the bundled example, and a clean failure
 //! on a malformed file.
 
+mod common;
+
 use std::process::Command;
 
 fn cadto3d() -> Command {
@@ -80,16 +82,7 @@ fn info_survives_a_closed_pipe() -> Result<(), Box<dyn std::error::Error>> {
 
 #[test]
 fn info_parts_lists_names_and_assembly_paths() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(fixture) =
-        std::env::var_os("CADTO3D_FIXTURES").map(|d| std::path::PathBuf::from(d).join("assembly_colours.step"))
-    else {
-        eprintln!("skipped: CADTO3D_FIXTURES is not set");
-        return Ok(());
-    };
-    if !fixture.is_file() {
-        eprintln!("skipped: {} is missing", fixture.display());
-        return Ok(());
-    }
+    let Some(fixture) = common::fixture("assembly_colours.step") else { return Ok(()) };
     let out = cadto3d().args(["info", "--parts", "--json"]).arg(&fixture).output()?;
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
