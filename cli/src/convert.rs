@@ -231,8 +231,16 @@ fn part_reports(model: &nurbs::Model, tess: &Tessellation) -> Vec<PartReport> {
     for mp in tess.meshed() {
         let pm = &mp.mesh;
         let part = &model.parts[pm.part.index()];
-        let faces = model.part_faces(pm.part).len()
-            + part.items.iter().filter(|i| matches!(i.kind, nurbs::ShapeKind::Mesh(_))).count();
+        // A tessellated item counts its STEP faces (a bare surface set counts as one).
+        let tessellated_faces: usize = part
+            .items
+            .iter()
+            .filter_map(|i| match i.kind {
+                nurbs::ShapeKind::Mesh(m) => Some(model.topology.meshes[m.index()].num_faces.max(1) as usize),
+                _ => None,
+            })
+            .sum();
+        let faces = model.part_faces(pm.part).len() + tessellated_faces;
         let failures: Vec<FailureReport> = pm
             .failures()
             .map(|(_, e)| match e {

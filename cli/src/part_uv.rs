@@ -47,6 +47,17 @@ pub(crate) fn written_items<'a>(model: &'a Model, pm: &'a PartMesh) -> impl Iter
 
 /// Unwraps a part mesh. Returns, per written item (in [`written_items`] order), the (u,v) of
 /// each triangle corner in the item's own corner order, and the report.
+/// What a UV group stands for within an item.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum GroupKey {
+    /// A B-rep face.
+    Face(nurbs::FaceId),
+    /// The faces one merge rule joins.
+    Merge(usize),
+    /// A tessellated item's STEP face (its index within the item).
+    TessellatedFace(u32),
+}
+
 pub(crate) fn unwrap_part(
     model: &Model,
     pm: &PartMesh,
@@ -59,11 +70,14 @@ pub(crate) fn unwrap_part(
     let mut groups: Vec<u32> = Vec::new();
     let mut native: Vec<[[f64; 2]; 3]> = Vec::new();
     let mut spans: Vec<(usize, bool)> = Vec::new();
-    // Group keys: (item, its own face) or (item, a merge group).
-    let mut group_of: BTreeMap<(usize, Result<nurbs::FaceId, usize>), u32> = BTreeMap::new();
+    let mut group_of: BTreeMap<(usize, GroupKey), u32> = BTreeMap::new();
     for item in written_items(model, pm) {
         let t = &part.items[item.item].transform;
         let mirrored = is_mirroring(t);
+        let tessellated = match part.items[item.item].kind {
+            nurbs::ShapeKind::Mesh(m) => Some(&model.topology.meshes[m.index()]),
+            _ => None,
+        };
         let base = positions.len() as u32;
         positions.extend(item.mesh.positions.iter().map(|p| t.apply_point(*p).to_array()));
         spans.push((triangles.len(), mirrored));
@@ -75,16 +89,21 @@ pub(crate) fn unwrap_part(
                 tri.swap(1, 2);
                 uv.swap(1, 2);
             }
-            // One group per (item, B-rep face), or per item for the faces a merge rule joins; a
-            // tessellated item's triangles are split at creases instead.
-            match item.mesh.face_of_triangle.get(ti) {
-                Some(&face) => {
-                    let key = match layout.merge_group(model.topology.faces[face.index()].entity.0) {
-                        Some(g) => (item.item, Err(g)),
-                        None => (item.item, Ok(face)),
-                    };
+            // One group per (item, B-rep face), or per item for the faces a merge rule joins;
+            // a tessellated item's triangles are grouped by their STEP face, and those of a
+            // surface set are split at creases.
+            let key = match (item.mesh.face_of_triangle.get(ti), tessellated.and_then(|m| m.face_of_triangle.get(ti))) {
+                (Some(&face), _) => match layout.merge_group(model.topology.faces[face.index()].entity.0) {
+                    Some(g) => Some(GroupKey::Merge(g)),
+                    None => Some(GroupKey::Face(face)),
+                },
+                (None, Some(&f)) if f != nurbs::TriangleMesh::NO_FACE => Some(GroupKey::TessellatedFace(f)),
+                _ => None,
+            };
+            match key {
+                Some(key) => {
                     let next = group_of.len() as u32;
-                    groups.push(*group_of.entry(key).or_insert(next));
+                    groups.push(*group_of.entry((item.item, key)).or_insert(next));
                 }
                 None => groups.push(uv::UNGROUPED),
             }

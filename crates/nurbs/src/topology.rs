@@ -157,10 +157,19 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Number of STEP faces the mesh came from.
     pub num_faces: u32,
+    /// The STEP face each triangle came from, numbered `0..num_faces` in reading order, or
+    /// [`TriangleMesh::NO_FACE`] for a triangle of a surface set (a bare triangle soup).
+    /// Empty when not known.
+    pub face_of_triangle: Vec<u32>,
     /// True for a `TESSELLATED_SOLID` (a closed volume), false for shells and face sets.
     pub is_solid: bool,
     /// Colour.
     pub colour: Option<ColourId>,
+}
+
+impl TriangleMesh {
+    /// [`TriangleMesh::face_of_triangle`] of a triangle that belongs to no STEP face.
+    pub const NO_FACE: u32 = u32::MAX;
 }
 
 impl Topology {

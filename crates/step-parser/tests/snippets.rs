@@ -367,6 +367,7 @@ fn tessellated_shell_is_read_as_triangles() -> Result<(), ParseError> {
     assert_eq!(mesh.positions.len(), 4, "the shared coordinate list is stored once");
     // One triangle (through pnindex 1,3,2 → points 0,2,1) and a strip of two.
     assert_eq!(mesh.triangles, [[0, 2, 1], [0, 1, 3], [3, 1, 2]]);
+    assert_eq!(mesh.face_of_triangle, [0, 1, 1], "each triangle knows its STEP face");
     let st = r.model.part_stats(nurbs::PartId(0));
     assert_eq!((st.faces, st.shells, st.solids), (2, 1, 1));
     Ok(())

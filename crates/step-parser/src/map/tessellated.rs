@@ -152,6 +152,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
                 }
             }
         };
+        let face = if is_face { mesh.num_faces } else { TriangleMesh::NO_FACE };
         for t0 in tris {
             let t = [resolve(t0[0])?, resolve(t0[1])?, resolve(t0[2])?];
             if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
@@ -163,6 +164,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
                     }
                 }
                 mesh.triangles.push(tri);
+                mesh.face_of_triangle.push(face);
             }
         }
         mesh.num_faces += u32::from(is_face);
