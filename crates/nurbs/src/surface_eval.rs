@@ -63,7 +63,8 @@ pub struct MetricScale {
     pub max_sv: f64,
 }
 
-/// Relative size below which `|S_u × S_v|` counts as zero (a parameterisation singularity).
+/// Size relative to max(|S_u|, |S_v|)² below which `|S_u × S_v|` counts as zero (a
+/// parameterisation singularity).
 const SINGULAR_RATIO: f64 = 1e-12;
 /// Fraction of the domain size stepped inward to take the normal's limit at a singular point.
 const POLE_STEP: f64 = 1e-7;
@@ -192,7 +193,10 @@ impl Geometry {
         depth: u32,
     ) -> Result<SurfacePoint, EvalError> {
         let n = p.du.cross(p.dv);
-        let scale = p.du.length() * p.dv.length();
+        // Against the larger derivative squared, not the product: a derivative that vanishes
+        // up to round-off (|S_v| ≈ 1e-18 along a collapsed B-spline row) leaves a cross product
+        // of arbitrary direction but normal-looking relative to the product.
+        let scale = p.du.length().max(p.dv.length()).powi(2);
         if n.length() > SINGULAR_RATIO * scale && scale > 0.0 {
             p.normal = n / n.length();
             return Ok(p);
