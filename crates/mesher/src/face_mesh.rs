@@ -8,6 +8,7 @@
 use crate::distance::distance_to_triangle;
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
+use crate::needles::collapse_short_edges;
 use nurbs::{FaceId, Model, Vec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use std::collections::{HashMap, HashSet, VecDeque};
@@ -79,6 +80,12 @@ fn polygons_say_reversed(polygons: &[Vec<BPoint>]) -> Option<bool> {
     Some(a < 0.0)
 }
 
+/// A sample whose |S_u| or |S_v| is below this fraction of the face's mean is near a singular
+/// point of the parametrisation, and its curvatures do not count for the metric.
+const SINGULAR_FRACTION: f64 = 0.05;
+/// A point where one partial derivative is below this fraction of the other is a singular point
+/// of the parametrisation.
+const SINGULAR_DERIVATIVE: f64 = 1e-6;
 /// Longest-to-shortest ratio allowed between the sample spacings the curvature asks for in u and
 /// in v (a straight direction, like a cylinder's axis, asks for none).
 const MAX_ASPECT: f64 = 1000.0;
@@ -93,27 +100,23 @@ fn metric(
     bounds: &EdgeBounds,
     eval: &dyn Fn(f64, f64) -> Result<nurbs::SurfacePoint, String>,
 ) -> Result<(f64, f64), String> {
-    let (mut lu, mut lv, mut n) = (0.0, 0.0, 0.0);
-    // Mean normal curvatures: a maximum would let one sample at a cone's apex or a sphere's
-    // pole (where κ_u grows without bound) set the shape of every triangle of the face.
-    let (mut ku, mut kv, mut nk) = (0.0f64, 0.0f64, 0.0f64);
-    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
-    let mut sample = |sp: &nurbs::SurfacePoint, count: bool| {
+    // Per sample: |S_u|, |S_v|, the normal curvatures along u and v and the twist (the mixed
+    // term of the second fundamental form), and whether it is a boundary sample.
+    let mut samples: Vec<([f64; 5], bool)> = Vec::new();
+    let mut sample = |sp: &nurbs::SurfacePoint, boundary: bool| {
         let (a, b) = (sp.du.length(), sp.dv.length());
-        if count {
-            lu += a;
-            lv += b;
-            n += 1.0;
-        }
-        if a > 0.0 && b > 0.0 {
-            let (x, y) = (sp.duu.dot(sp.normal).abs() / (a * a), sp.dvv.dot(sp.normal).abs() / (b * b));
-            if x.is_finite() && y.is_finite() {
-                ku += x;
-                kv += y;
-                nk += 1.0;
-            }
-        }
+        let (x, y, t) = if a > 0.0 && b > 0.0 {
+            (
+                sp.duu.dot(sp.normal).abs() / (a * a),
+                sp.dvv.dot(sp.normal).abs() / (b * b),
+                sp.duv.dot(sp.normal).abs() / (a * b),
+            )
+        } else {
+            (f64::NAN, f64::NAN, f64::NAN)
+        };
+        samples.push(([a, b, x, y, t], boundary));
     };
+    let (mut lo, mut hi) = ((f64::INFINITY, f64::INFINITY), (f64::NEG_INFINITY, f64::NEG_INFINITY));
     for l in polygons {
         for p in l {
             sample(&eval(p.uv.0, p.uv.1)?, true);
@@ -132,11 +135,36 @@ fn metric(
             }
         }
     }
+    let on_boundary: Vec<&[f64; 5]> = samples.iter().filter(|s| s.1).map(|s| &s.0).collect();
+    let n = on_boundary.len() as f64;
+    let (lu, lv) =
+        (on_boundary.iter().map(|s| s[0]).sum::<f64>() / n, on_boundary.iter().map(|s| s[1]).sum::<f64>() / n);
     if !(lu > 0.0 && lv > 0.0) {
         return Ok((1.0, 1.0));
     }
-    let (lu, lv) = (lu / n, lv / n);
-    let (ku, kv) = if nk > 0.0 { (ku / nk, kv / nk) } else { (0.0, 0.0) };
+    // Mean normal curvatures: a maximum would let one sample at a cone's apex or a sphere's
+    // pole (where κ_u grows without bound) set the shape of every triangle of the face.
+    let finite: Vec<&[f64; 5]> =
+        samples.iter().map(|s| &s.0).filter(|s| s[2].is_finite() && s[3].is_finite()).collect();
+    let mean = |set: &[&[f64; 5]], k: usize| {
+        if set.is_empty() {
+            0.0
+        } else {
+            set.iter().map(|s| s[k]).sum::<f64>() / set.len() as f64
+        }
+    };
+    // The twist bends the surface along the diagonals: a twisted ruled loft is straight along v
+    // yet needs v sampled about as finely as u, or the anisotropy stretches triangles across
+    // the twist (and refinement then piles needles into it). Its mean over the regular samples:
+    // near a pole, an apex or a collapsed B-spline row (|S_u| or |S_v| a small fraction of its
+    // mean) it grows without bound and would make every face with a pole isotropic.
+    let regular: Vec<&[f64; 5]> = finite
+        .iter()
+        .copied()
+        .filter(|s| s[0] >= SINGULAR_FRACTION * lu && s[1] >= SINGULAR_FRACTION * lv && s[4].is_finite())
+        .collect();
+    let twist = mean(&regular, 4);
+    let (ku, kv) = (mean(&regular, 2).max(twist), mean(&regular, 3).max(twist));
     let spacing = |k: f64| if k > 0.0 { (8.0 * bounds.chord / k).sqrt().min(bounds.angle / k) } else { f64::INFINITY };
     let (mut hu, mut hv) = (spacing(ku), spacing(kv));
     if !hu.is_finite() && !hv.is_finite() {
@@ -150,6 +178,9 @@ fn metric(
 
 /// Most refinement points one face may receive (a guard against runaway refinement).
 const MAX_FACE_POINTS: usize = 60_000;
+/// Edges between refinement points shorter than this fraction of the chord are collapsed
+/// (see [`crate::needles`]): no bound needs them.
+const NEEDLE_EDGE: f64 = 0.01;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -206,6 +237,10 @@ pub(crate) fn mesh_face(
     let unscale = |p: Point2<f64>| (p.x / su, p.y / sv);
     let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
     let mut verts = Verts { key: HashMap::new(), pos: HashMap::new(), spos: HashMap::new(), normal: HashMap::new() };
+    // Boundary points where the parametrisation is singular (a pole, an apex, a collapsed
+    // B-spline row): the normal there depends on the direction of approach, so edges to them
+    // are held to the chord only (else refinement piles points into the pole for the angle).
+    let mut singular: HashSet<usize> = HashSet::new();
     for l in polygons {
         let mut handles = Vec::with_capacity(l.len());
         for bp in l {
@@ -216,7 +251,16 @@ pub(crate) fn mesh_face(
                 }
             }
             verts.pos.insert(h.index(), bp.p);
-            let sp = if domain.plane.is_some() { bp.p } else { eval(bp.uv.0, bp.uv.1)?.point };
+            let sp = if domain.plane.is_some() {
+                bp.p
+            } else {
+                let sp = eval(bp.uv.0, bp.uv.1)?;
+                let (a, b) = (sp.du.length(), sp.dv.length());
+                if a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a {
+                    singular.insert(h.index());
+                }
+                sp.point
+            };
             verts.spos.insert(h.index(), sp);
             handles.push(h);
         }
@@ -328,7 +372,8 @@ pub(crate) fn mesh_face(
                     // An edge shorter than a tenth of the chord is not asked to turn less than the
                     // angle: across a crease inside a B-spline (a C0 knot) the normal jumps, and
                     // splitting there would pile points into the crease down to round-off.
-                    if (p3[k] - p3[j]).length() < 0.1 * bounds.chord {
+                    let at_pole = singular.contains(&vs[k].fix().index()) || singular.contains(&vs[j].fix().index());
+                    if (p3[k] - p3[j]).length() < 0.1 * bounds.chord || at_pole {
                         return sags[k] / bounds.chord;
                     }
                     let mut x = (sags[k] / bounds.chord).max(angle(ns[k], ns[j]) / bounds.angle);
@@ -398,50 +443,64 @@ pub(crate) fn mesh_face(
     // is S_u × S_v. Valid files agree with `same_sense`; where a file does not (an ASCON export),
     // the loops win, because they are what the neighbouring faces share.
     let reverse = polygons_say_reversed(polygons).unwrap_or(!f.same_sense);
-    let mut out = FaceMesh::default();
-    let mut local: HashMap<Key, u32> = HashMap::new();
     let inner = inside_faces(&cdt);
-    for tri in cdt.inner_faces() {
-        if !inner.contains(&tri.fix()) {
-            continue;
-        }
-        let vs = tri.vertices();
-        let q = [vs[0].position(), vs[1].position(), vs[2].position()];
-        let keys = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()).copied());
-        let [Some(k0), Some(k1), Some(k2)] = keys else { return Err("unkeyed triangulation vertex".into()) };
-        // A triangle with two corners on one pole (or one key) is a segment in 3D: dropped.
-        if k0 == k1 || k1 == k2 || k0 == k2 {
-            continue;
-        }
-        let p3 = [0, 1, 2].map(|k| verts.pos[&vs[k].fix().index()]);
-        if domain.plane.is_none() {
-            let s3 = [0, 1, 2].map(|k| verts.spos[&vs[k].fix().index()]);
-            out.max_error = out.max_error.max(deviation(&q, &s3)?);
-        }
-        let mut ids = [0u32; 3];
-        for k in 0..3 {
-            let key = [k0, k1, k2][k];
-            let next = out.keys.len() as u32;
-            let id = *local.entry(key).or_insert(next);
-            if id == next {
-                let n = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
-                out.keys.push(key);
-                out.positions.push(p3[k]);
-                out.normals.push(if reverse { -n } else { n });
-                out.uvs.push(unscale(q[k]));
+    let raw: Vec<[usize; 3]> =
+        cdt.inner_faces().filter(|t| inner.contains(&t.fix())).map(|t| t.vertices().map(|v| v.fix().index())).collect();
+    let mut tris = raw.clone();
+    if domain.plane.is_none() {
+        let movable = |v: usize| match verts.key.get(&v) {
+            Some(Key::FacePoint(..)) => verts.normal.get(&v).copied(),
+            _ => None,
+        };
+        collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable);
+    }
+    // The face's mesh from triangles over triangulation vertices, checked.
+    let build = |tris: &[[usize; 3]], verts: &mut Verts| -> Result<FaceMesh, String> {
+        let mut out = FaceMesh::default();
+        let mut local: HashMap<Key, u32> = HashMap::new();
+        for &ids in tris {
+            let q = ids.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
+            let keys = ids.map(|i| verts.key.get(&i).copied());
+            let [Some(k0), Some(k1), Some(k2)] = keys else { return Err("unkeyed triangulation vertex".into()) };
+            // A triangle with two corners on one pole (or one key) is a segment in 3D: dropped.
+            if k0 == k1 || k1 == k2 || k0 == k2 {
+                continue;
             }
-            ids[k] = id;
+            let p3 = [0, 1, 2].map(|k| verts.pos[&ids[k]]);
+            if domain.plane.is_none() {
+                let s3 = [0, 1, 2].map(|k| verts.spos[&ids[k]]);
+                out.max_error = out.max_error.max(deviation(&q, &s3)?);
+            }
+            let mut out_ids = [0u32; 3];
+            for k in 0..3 {
+                let key = [k0, k1, k2][k];
+                let next = out.keys.len() as u32;
+                let id = *local.entry(key).or_insert(next);
+                if id == next {
+                    let n = normal_at(verts, ids[k], q[k])?;
+                    out.keys.push(key);
+                    out.positions.push(p3[k]);
+                    out.normals.push(if reverse { -n } else { n });
+                    out.uvs.push(unscale(q[k]));
+                }
+                out_ids[k] = id;
+            }
+            if reverse {
+                out_ids.swap(1, 2);
+            }
+            out.triangles.push(out_ids);
         }
-        if reverse {
-            ids.swap(1, 2);
+        if out.triangles.is_empty() {
+            return Err("the face produced no triangle".into());
         }
-        out.triangles.push(ids);
+        self_check(polygons, &local, &out.triangles)?;
+        Ok(out)
+    };
+    // A collapse that upsets the face's welded topology (two seam copies of one key) is undone.
+    match build(&tris, &mut verts) {
+        Err(_) if tris != raw => build(&raw, &mut verts),
+        r => r,
     }
-    if out.triangles.is_empty() {
-        return Err("the face produced no triangle".into());
-    }
-    self_check(polygons, &local, &out.triangles)?;
-    Ok(out)
 }
 
 /// Self-check of a face's triangulation in welded (key) space: a boundary segment is used by as

@@ -31,6 +31,7 @@ mod error;
 mod face_domain;
 mod face_mesh;
 mod model_mesh;
+mod needles;
 mod options;
 mod prepare;
 mod shell_mesh;
