@@ -1,7 +1,8 @@
 //! Boundary First Flattening (Sawhney & Crane 2017) of a disk-topology mesh, with the
-//! minimal-area-distortion boundary condition u = 0 on the boundary:
+//! minimal-area-distortion boundary condition u = 0 on the boundary (or given boundary scale
+//! factors, or prescribed turning angles, see [`Boundary`]):
 //!
-//! 1. interior log scale factors from the Poisson problem `L_II u_I = −K_I`;
+//! 1. interior log scale factors from the Poisson problem `L_II u_I = −K_I − L_IB u_B`;
 //! 2. target boundary curvature from the Cherrier condition `k̃ = k + (L u)_B`;
 //! 3. a closed boundary polygon from the tangent angles `φ_i = Σ_{j≤i} k̃_j` and the lengths
 //!    projected (in the 1/ℓ-weighted norm) onto those that close the curve;
@@ -32,17 +33,27 @@ impl DiskMesh {
     }
 }
 
-/// Target boundary curvature: `None` for the minimal-area-distortion default (u = 0 on the
-/// boundary), or a prescribed turning angle per boundary vertex in loop order (summing to
-/// 2π), e.g. π/2 at four corners for a rectangle; the boundary scale factors then come from
-/// the Neumann problem (a second factorisation, of the full Laplacian grounded at one
-/// vertex).
+/// What is prescribed on the boundary.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Boundary<'a> {
+    /// The minimal-area-distortion default: u = 0 on the boundary (lengths kept).
+    MinArea,
+    /// Log scale factors u per disk vertex (only the boundary entries are read), e.g. those of
+    /// a conformal map whose cones were cut open: the boundary lengths scale by e^u.
+    Scale(&'a [f64]),
+    /// A turning angle per boundary vertex in loop order (summing to 2π), e.g. π/2 at four
+    /// corners for a rectangle; the boundary scale factors then come from the Neumann problem
+    /// (a second factorisation, of the full Laplacian grounded at one vertex).
+    Curvature(&'a [f64]),
+}
+
+/// Flattens the disk with the given boundary condition.
 ///
 /// With `delaunay`, the Laplacian lives on the intrinsic Delaunay triangulation (same
 /// vertices, boundary and metric): slivers and needles of a CAD mesh then no longer amplify
 /// small curvature errors, but a 3D sliver of the input may come out flipped (its error
 /// tolerance is its thickness), so the caller falls back to the input triangulation.
-pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>, delaunay: bool) -> Result<Vec<V2>, UvError> {
+pub(crate) fn flatten(disk: &DiskMesh, boundary: Boundary, delaunay: bool) -> Result<Vec<V2>, UvError> {
     let nv = disk.positions.len();
     let nb = disk.boundary.len();
     if nb < 3 {
@@ -60,8 +71,8 @@ pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>, delauna
 
     let lengths0: Vec<f64> = disk.boundary.iter().map(|&(t, k)| input.lengths[t as usize][k as usize]).collect();
     // Turning angles k̃ at the boundary vertices (loop order) and target boundary lengths.
-    let (ktilde, lengths): (Vec<f64>, Vec<f64>) = match target_curvature {
-        Some(k) if k.len() == nb => {
+    let (ktilde, lengths): (Vec<f64>, Vec<f64>) = match boundary {
+        Boundary::Curvature(k) if k.len() == nb => {
             // Neumann → Dirichlet: (L u)_I = −K_I, (L u)_B = k̃ − k, grounded at one vertex
             // (the right-hand side sums to zero when Σk̃ = 2π, so dropping a row is exact).
             let ground = disk.boundary_vertex(0) as usize;
@@ -85,10 +96,23 @@ pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>, delauna
             }
             (k.to_vec(), lengths)
         }
-        Some(_) => return Err(UvError::Internal("target curvature length".into())),
-        None => {
-            let minus_k: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI }).collect();
-            let u = solver.solve(&[minus_k])?.remove(0);
+        Boundary::Curvature(_) => return Err(UvError::Internal("target curvature length".into())),
+        Boundary::Scale(u) if u.len() != nv => return Err(UvError::Internal("scale factor length".into())),
+        Boundary::MinArea | Boundary::Scale(_) => {
+            // Dirichlet → Neumann: L_II u_I = −K_I − L_IB u_B, then k̃ = k + (L u)_B.
+            let mut u: Vec<f64> = match boundary {
+                Boundary::Scale(s) => (0..nv).map(|v| if fixed[v] { s[v] } else { 0.0 }).collect(),
+                _ => vec![0.0; nv],
+            };
+            let mut lub = vec![0.0; nv];
+            intr.apply(&tris, &u, &mut lub);
+            let rhs: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI - lub[v] }).collect();
+            let ui = solver.solve(&[rhs])?.remove(0);
+            for v in 0..nv {
+                if !fixed[v] {
+                    u[v] = ui[v];
+                }
+            }
             let mut lu = vec![0.0; nv];
             intr.apply(&tris, &u, &mut lu);
             let kt = (0..nb)
@@ -97,7 +121,16 @@ pub(crate) fn flatten(disk: &DiskMesh, target_curvature: Option<&[f64]>, delauna
                     (PI - sums[v]) + lu[v]
                 })
                 .collect();
-            (kt, lengths0)
+            let lengths: Vec<f64> = (0..nb)
+                .map(|i| {
+                    let (a, b) = (disk.boundary_vertex(i) as usize, disk.boundary_vertex((i + 1) % nb) as usize);
+                    (0.5 * (u[a] + u[b])).exp() * lengths0[i]
+                })
+                .collect();
+            if lengths.iter().any(|l| !l.is_finite()) {
+                return Err(UvError::Internal("scale factors overflow".into()));
+            }
+            (kt, lengths)
         }
     };
 
@@ -179,7 +212,7 @@ mod tests {
             triangles: topo.triangles.clone(),
             boundary: topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect(),
         };
-        let uv = flatten(&disk, None, true)?;
+        let uv = flatten(&disk, Boundary::MinArea, true)?;
         for t in &disk.triangles {
             let p = t.map(|v| disk.positions[v as usize]);
             let q = t.map(|v| uv[v as usize]);

@@ -2,13 +2,15 @@
 //! candidates, BFF on each, the native (u,v), selection of the best valid candidate, and
 //! recursive splitting when nothing is valid or the area distortion is too high.
 
-use crate::bff::flatten;
+use crate::bff::{flatten, Boundary};
 use crate::chart_quality::{evaluate, Quality};
+use crate::cones::place_cones;
 use crate::disk::{prepare, Diskify};
 use crate::geom::{dist3, V2, V3};
 use crate::mesh_topology::Topology;
 use crate::native::scaled_native;
 use crate::split::split_into;
+use crate::untangle::untangle;
 use crate::Candidate;
 use rayon::prelude::*;
 
@@ -26,6 +28,12 @@ const MAX_DISTORTION_SPLITS: u32 = 6;
 const MAX_SPLIT_PARTS: usize = 8;
 /// Charts with fewer triangles are never split for area distortion.
 const MIN_SPLIT_TRIANGLES: usize = 16;
+/// Most cones placed on one chart before it is split instead.
+const MAX_PLACED_CONES: usize = 24;
+/// Cones are placed until the predicted area distortion is within this fraction of the
+/// split bound's excess (`1 + 0.5 · (max − 1)`): the flattening lands a little off the
+/// prediction.
+const CONE_TARGET_FRACTION: f64 = 0.5;
 
 /// Shared, read-only context of an unwrap.
 pub(crate) struct Context<'a> {
@@ -50,8 +58,8 @@ fn preference(c: Candidate) -> u8 {
     match c {
         Candidate::Native => 0,
         Candidate::Rectangle => 1,
-        Candidate::Cut | Candidate::FillCut | Candidate::ConeCut => 2,
-        Candidate::Disk | Candidate::ClosedCut => 3,
+        Candidate::Cut | Candidate::FillCut | Candidate::ConeCut | Candidate::Cones => 2,
+        Candidate::Disk | Candidate::ClosedCut | Candidate::HandleCut => 3,
         Candidate::HoleFill => 4,
         Candidate::Triangle => 5,
     }
@@ -131,8 +139,28 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
         }
     } else if b == 0 && genus == 0 {
         plans.push((Candidate::ClosedCut, Diskify::ClosedCut));
+    } else if genus >= 1 {
+        plans.push((Candidate::HandleCut, Diskify::HandleCut));
     }
     let mut results: Vec<(Candidate, Vec<[V2; 3]>, Quality)> = Vec::new();
+    let mut preps = Vec::new();
+    // Per-corner (u,v) of a disk flattening and its quality; a flattening with a few folds
+    // (3D slivers) is untangled first.
+    let judge = |prep: &crate::disk::Prepared, mut uvv: Vec<V2>| -> (Vec<[V2; 3]>, Quality) {
+        let corners_of = |uvv: &[V2]| -> Vec<[V2; 3]> {
+            (0..tris.len()).map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize])).collect()
+        };
+        let uv = corners_of(&uvv);
+        let q = evaluate(topo, &p3, &uv);
+        if !q.valid && untangle(&prep.disk, &mut uvv) {
+            let fixed = corners_of(&uvv);
+            let qf = evaluate(topo, &p3, &fixed);
+            if qf.valid {
+                return (fixed, qf);
+            }
+        }
+        (uv, q)
+    };
     for (cand, how) in plans {
         let Ok(Some(prep)) = prepare(topo, &positions, how) else { continue };
         let mut targets = vec![(cand, None)];
@@ -144,14 +172,12 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             targets.push((Candidate::Rectangle, Some(k)));
         }
         for (cand, k) in targets {
+            let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
             // flips a 3D sliver or fails.
             for delaunay in [true, false] {
-                if let Ok(uvv) = flatten(&prep.disk, k.as_deref(), delaunay) {
-                    let uv: Vec<[V2; 3]> = (0..tris.len())
-                        .map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize]))
-                        .collect();
-                    let q = evaluate(topo, &p3, &uv);
+                if let Ok(uvv) = flatten(&prep.disk, boundary, delaunay) {
+                    let (uv, q) = judge(&prep, uvv);
                     let valid = q.valid;
                     results.push((cand, uv, q));
                     if valid {
@@ -160,6 +186,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
                 }
             }
         }
+        preps.push(prep);
     }
     if let Some(native) = ctx.native {
         let nat: Vec<[V2; 3]> = tris.iter().map(|&t| native[t as usize]).collect();
@@ -169,13 +196,34 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             results.push((Candidate::Native, uv, q));
         }
     }
-    let lowest = results.iter().filter(|r| r.2.valid).min_by(|a, b| a.2.qc.total_cmp(&b.2.qc));
+    // Too distorted everywhere: cones placed on each disk, cut open and flattened again.
+    let within = |r: &(Candidate, Vec<[V2; 3]>, Quality)| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
+    if tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within) {
+        let target = 1.0 + CONE_TARGET_FRACTION * (ctx.max_area_distortion - 1.0);
+        for prep in &preps {
+            let Ok(Some(cd)) = place_cones(prep, target, MAX_PLACED_CONES) else { continue };
+            for delaunay in [true, false] {
+                if let Ok(uvv) = flatten(&cd.prep.disk, Boundary::Scale(&cd.scale), delaunay) {
+                    let (uv, q) = judge(&cd.prep, uvv);
+                    let valid = q.valid;
+                    results.push((Candidate::Cones, uv, q));
+                    if valid {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    // Candidates within the area distortion bound, when there are any, else every valid one.
+    let any_within = results.iter().any(within);
+    let eligible = |r: &(Candidate, Vec<[V2; 3]>, Quality)| if any_within { within(r) } else { r.2.valid };
+    let lowest = results.iter().filter(|r| eligible(r)).min_by(|a, b| a.2.qc.total_cmp(&b.2.qc));
     let (best_qc, best_ad) = lowest.map_or((f64::INFINITY, f64::INFINITY), |r| (r.2.qc, r.2.area_distortion));
     let best = results
         .into_iter()
         .filter(|r| {
             let tie = if r.0 == Candidate::Rectangle { RECTANGLE_QC_TIE } else { QC_TIE };
-            r.2.valid && r.2.qc <= best_qc + tie && r.2.area_distortion <= best_ad + AREA_TIE
+            eligible(r) && r.2.qc <= best_qc + tie && r.2.area_distortion <= best_ad + AREA_TIE
         })
         .min_by(|a, b| preference(a.0).cmp(&preference(b.0)).then(a.2.qc.total_cmp(&b.2.qc)));
     match best {

@@ -53,6 +53,24 @@ fn dist2_3(a: V3, b: V3) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
 }
 
+/// A 3D triangle thinner than this (2·area / longest edge²; 0.87 for an equilateral one) is
+/// a sliver: its corners are collinear up to rounding, so a flattening may turn it either
+/// way. It does not make a candidate invalid; the atlas collapses it onto its longest edge
+/// (exactly zero area, see [`crate::finish`]), and what it could cover twice is
+/// `SLIVER_ASPECT` of its longest edge squared: far below a texel.
+pub(crate) const SLIVER_ASPECT: f64 = 1e-5;
+
+/// True when a triangle is clockwise (or of zero (u,v) area while not degenerate in 3D, or
+/// not finite) in the flattening and is not a 3D sliver.
+pub(crate) fn is_folded(p: &[V3; 3], q: &[V2; 3]) -> bool {
+    let o = orient2(q[0], q[1], q[2]);
+    if q.iter().flatten().any(|x| !x.is_finite()) {
+        return true;
+    }
+    let a = area3(p[0], p[1], p[2]);
+    (o < 0.0 || (o == 0.0 && a > 0.0)) && aspect(2.0 * a, longest2_3(p)) >= SLIVER_ASPECT
+}
+
 /// Quality of a candidate.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Quality {
@@ -71,10 +89,7 @@ pub(crate) struct Quality {
 /// Evaluates `uv` (per corner of `topo.triangles`) against the 3D `positions` (per corner).
 pub(crate) fn evaluate(topo: &Topology, p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quality {
     let (mut q, collapsed, inflated) = measure(p3, uv);
-    let flipped = p3.iter().zip(uv).any(|(p, q)| {
-        let o = orient2(q[0], q[1], q[2]);
-        o < 0.0 || (o == 0.0 && area3(p[0], p[1], p[2]) > 0.0) || q.iter().flatten().any(|x| !x.is_finite())
-    });
+    let flipped = p3.iter().zip(uv).any(|(p, q)| is_folded(p, q));
     q.valid = !flipped
         && collapsed <= MAX_COLLAPSED_FRACTION * q.area_3d
         && inflated <= MAX_INFLATED_FRACTION * q.area_uv

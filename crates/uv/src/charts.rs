@@ -63,8 +63,21 @@ pub(crate) fn segment(input: &UvInput, crease_angle: f64) -> Segmentation {
         while j < keys.len() && keys[j].0 == keys[i].0 && keys[j].1 == keys[i].1 {
             j += 1;
         }
-        if j - i == 2 {
-            let (h0, h1) = (keys[i].2 as usize, keys[i + 1].2 as usize);
+        // An edge used by two triangles, or (a part whose items touch, welded by position)
+        // by exactly two triangles of one group.
+        let pair = if j - i == 2 {
+            Some((keys[i].2 as usize, keys[i + 1].2 as usize))
+        } else if let (Some(g), true) = (input.groups, j - i > 2) {
+            let group = |h: u32| g[h as usize / 3];
+            let run = &keys[i..j];
+            run.iter().find_map(|a| {
+                let same: Vec<u32> = run.iter().filter(|b| group(b.2) == group(a.2)).map(|b| b.2).collect();
+                (same.len() == 2 && group(a.2) != crate::UNGROUPED).then(|| (same[0] as usize, same[1] as usize))
+            })
+        } else {
+            None
+        };
+        if let Some((h0, h1)) = pair {
             let (t0, t1) = (h0 / 3, h1 / 3);
             let opposite = welded[t0][h0 % 3] != welded[t1][h1 % 3];
             let flat = match (normals[t0], normals[t1]) {

@@ -25,6 +25,10 @@ pub(crate) enum Diskify {
     },
     /// Closed genus-0 chart: cut along the shortest path between two far vertices.
     ClosedCut,
+    /// Chart of genus ≥ 1 (a torus, a part with a through hole): every loop but the longest
+    /// is filled, then the handles are cut along the shortest system of loops through the
+    /// boundary (or a root vertex when there is none): a tree–cotree decomposition.
+    HandleCut,
     /// Disk chart with strongly curved interior vertices (cone apexes): cut along shortest
     /// paths from each of them to the boundary (or to an earlier cut), so that the curvature
     /// lands on the boundary — a cone's side then develops onto a circular sector.
@@ -63,6 +67,12 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     let mut pos = positions.to_vec();
     let mut tris = topo.triangles.clone();
     let mut closed_cut = false;
+    let handles = how == Diskify::HandleCut;
+    let keep = match how {
+        Diskify::FillAndCut { keep } => Some(keep),
+        Diskify::HandleCut => Some(1),
+        _ => None,
+    };
     match how {
         Diskify::AsIs => {}
         Diskify::ConeCut => {
@@ -76,7 +86,8 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
             return Ok(finish(cut, cpos, nt, &[]));
         }
         Diskify::ClosedCut => closed_cut = true,
-        Diskify::FillAndCut { keep } => {
+        Diskify::FillAndCut { .. } | Diskify::HandleCut => {
+            let keep = keep.unwrap_or(1);
             let mut order: Vec<(f64, usize)> =
                 topo.loops.iter().enumerate().map(|(i, l)| (loop_length(topo, positions, l), i)).collect();
             order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -115,7 +126,13 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     let mut seams: HashSet<(u32, u32)> = HashSet::new();
     let mut endpoints: Vec<u32> = Vec::new();
     let need_join = filled.loops.len() > 1;
-    if need_join || (closed_cut && filled.loops.is_empty()) {
+    if handles {
+        if filled.genus() < 1 || need_join {
+            return Ok(None);
+        }
+        let Some(h) = handle_seams(&filled, &fpos) else { return Ok(None) };
+        seams = h;
+    } else if need_join || (closed_cut && filled.loops.is_empty()) {
         let graph = Graph::new(filled.num_vertices(), &filled.interior_vertex_pairs(), &fpos);
         let (mut dist, mut pred) = (Vec::new(), Vec::new());
         if need_join {
@@ -180,6 +197,59 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     Ok(finish(cut, fpos, nt, &[]))
 }
 
+/// Seams cutting every handle of a connected chart with at most one boundary loop: the
+/// greedy shortest system of loops (Erickson & Whittlesey 2005). A shortest-path tree grows
+/// from the boundary (or from vertex 0 of a closed chart); a spanning tree of the dual takes
+/// the edges not in it, longest loops first; each edge left over closes one loop with the
+/// tree, and those loops are the seams. `None` when the count of loops is not 2·genus.
+fn handle_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> {
+    let nv = topo.num_vertices();
+    let graph = Graph::new(nv, &topo.interior_vertex_pairs(), positions);
+    let mut roots: Vec<u32> = topo.loops.iter().flatten().map(|&h| topo.start(h)).collect();
+    if roots.is_empty() {
+        roots.push(0);
+    }
+    roots.sort_unstable();
+    roots.dedup();
+    let (mut dist, mut pred) = (Vec::new(), Vec::new());
+    graph.dijkstra(&roots, &|_| false, &mut dist, &mut pred);
+    let in_tree = |a: u32, b: u32| pred[a as usize] == b || pred[b as usize] == a;
+    // Dual edges (interior edges off the tree), longest loop first.
+    let mut dual: Vec<(f64, usize)> = Vec::new();
+    for (i, &(t, k, _, _)) in topo.interior.iter().enumerate() {
+        let tri = topo.triangles[t as usize];
+        let (a, b) = (tri[k as usize], tri[(k as usize + 1) % 3]);
+        if !in_tree(a, b) {
+            let len = dist[a as usize] + dist[b as usize] + dist3(positions[a as usize], positions[b as usize]);
+            if !len.is_finite() {
+                return None;
+            }
+            dual.push((len, i));
+        }
+    }
+    dual.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    let mut faces = crate::union_find::UnionFind::new(topo.triangles.len());
+    let mut seams = HashSet::new();
+    let mut loops = 0i64;
+    for &(_, i) in &dual {
+        let (ta, k, tb, _) = topo.interior[i];
+        if faces.find(ta) != faces.find(tb) {
+            faces.union(ta, tb);
+            continue;
+        }
+        loops += 1;
+        let tri = topo.triangles[ta as usize];
+        let (a, b) = (tri[k as usize], tri[(k as usize + 1) % 3]);
+        seams.insert((a.min(b), a.max(b)));
+        for v in [a, b] {
+            for (x, y) in path_edges(&pred, v) {
+                seams.insert((x.min(y), x.max(y)));
+            }
+        }
+    }
+    (loops == 2 * topo.genus()).then_some(seams)
+}
+
 /// Seams joining the cone points of a disk chart to its boundary: repeated multi-source
 /// shortest paths from the boundary and the seams so far to the nearest remaining cone.
 /// `None` when the chart has no cone point.
@@ -202,13 +272,24 @@ fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> 
     }
     cones.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     cones.truncate(MAX_CONES);
+    let cones: Vec<u32> = cones.iter().map(|&(_, v)| v).collect();
+    seams_to_boundary(topo, positions, &cones)
+}
+
+/// Seams joining the given interior vertices of a disk to its boundary: repeated
+/// multi-source shortest paths from the boundary and the seams so far to the nearest
+/// remaining vertex. `None` when one cannot be reached.
+pub(crate) fn seams_to_boundary(topo: &Topology, positions: &[V3], cones: &[u32]) -> Option<HashSet<(u32, u32)>> {
+    let nv = topo.num_vertices();
     let mut is_cone = vec![false; nv];
-    for &(_, v) in &cones {
+    for &v in cones {
         is_cone[v as usize] = true;
     }
     let graph = Graph::new(nv, &topo.interior_vertex_pairs(), positions);
     let (mut dist, mut pred) = (Vec::new(), Vec::new());
-    let mut sources: Vec<u32> = (0..nv as u32).filter(|&v| on_boundary[v as usize]).collect();
+    let mut sources: Vec<u32> = topo.loops.iter().flatten().map(|&h| topo.start(h)).collect();
+    sources.sort_unstable();
+    sources.dedup();
     let mut seams = HashSet::new();
     for _ in 0..cones.len() {
         let t = graph.dijkstra(&sources, &|v| is_cone[v as usize], &mut dist, &mut pred)?;
@@ -224,7 +305,7 @@ fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> 
     Some(seams)
 }
 
-fn finish(topo: Topology, positions: Vec<V3>, nt: usize, endpoints: &[u32]) -> Option<Prepared> {
+pub(crate) fn finish(topo: Topology, positions: Vec<V3>, nt: usize, endpoints: &[u32]) -> Option<Prepared> {
     if !topo.is_disk() {
         return None;
     }

@@ -85,6 +85,7 @@ mod bff;
 mod candidates;
 mod chart_quality;
 mod charts;
+mod cones;
 mod disk;
 mod error;
 mod finish;
@@ -99,6 +100,7 @@ mod paths;
 mod segments;
 mod split;
 mod union_find;
+mod untangle;
 
 use rayon::prelude::*;
 
@@ -125,9 +127,16 @@ pub enum Candidate {
     Rectangle,
     /// Closed chart cut between two far-apart vertices, then BFF.
     ClosedCut,
+    /// Chart of genus ≥ 1 (a torus) with its loops but the longest filled, cut along the
+    /// shortest system of loops through its handles, then BFF.
+    HandleCut,
     /// Disk chart cut from its cone points (interior vertices with an angle defect above
     /// 1 rad, e.g. a cone's apex) to the boundary, then BFF.
     ConeCut,
+    /// One of the above whose area distortion was too high, with cones placed greedily at
+    /// the largest conformal scale factors and cut open to the boundary, then BFF with
+    /// those scale factors on the cut (a sphere, a torus band, a deep cap).
+    Cones,
     /// The input's native (u,v), scaled per axis to the 3D metric.
     Native,
     /// A single triangle laid out isometrically (the last fallback).

@@ -142,8 +142,11 @@ fn closed_sphere() -> Result<(), UvError> {
     let m = sphere_band(48, 24, 0.0, PI);
     let (atlas, r) = check_gates("sphere", &m, &opts())?;
     println!("{}", describe("sphere", &atlas, &r));
-    assert!(atlas.charts.len() >= 2);
-    assert!(r.qc_mean <= 1.1, "qc {}", r.qc_mean);
+    // One chart: cut open, with cones placed for area distortion.
+    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.charts[0].candidate, Candidate::Cones);
+    assert!(r.area_distortion <= 1.2, "area {}", r.area_distortion);
+    assert!(r.qc_mean <= 1.05, "qc {}", r.qc_mean);
     Ok(())
 }
 
@@ -271,7 +274,10 @@ fn cad_like_assembly_packs_tightly() -> Result<(), UvError> {
     let m = cad_like(3);
     let (atlas, r) = check_gates("cad-like", &m, &opts())?;
     println!("{}", describe("cad-like", &atlas, &r));
-    assert!(r.qc_mean <= 1.02, "qc {}", r.qc_mean);
+    // The coarse spheres (576 triangles) are one chart each with cones, whose rings carry most
+    // of the conformal error.
+    assert!(r.qc_mean <= 1.03, "qc {}", r.qc_mean);
+    assert_eq!(atlas.charts.len(), 39);
     // With 2 texels of padding, as the utilisation target is stated.
     let two = UvOptions { padding: 2.0, ..opts() };
     let atlas2 = uv::unwrap(&m.input(), &two)?;
