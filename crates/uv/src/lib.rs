@@ -30,8 +30,13 @@
 //!    two (a tube with cross holes). When exactly one cut joins two loops, the cut disk is
 //!    also flattened as a rectangle (π/2 prescribed at the four copies of the cut's end
 //!    points), which gives straight borders even when the cut zigzags on an irregular
-//!    mesh. A closed genus-0 chart is cut between two far-apart vertices. The input's
-//!    native (u,v), scaled per axis to the 3D metric, is a candidate whenever it is given.
+//!    mesh. A closed genus-0 chart is cut between two far-apart vertices; a chart of genus
+//!    ≥ 1 has its other loops filled and its handles cut along the greedy shortest system of
+//!    loops (tree–cotree). The input's native (u,v), scaled per axis to the 3D metric, is a
+//!    candidate whenever it is given. When no candidate meets
+//!    [`UvOptions::max_area_distortion`], cones are placed on each candidate's disk where the
+//!    conformal scale factor is largest, cut open to the boundary, and the disk is flattened
+//!    with those scale factors on the cut ([`Candidate::Cones`]).
 //! 3. **Flattening**: BFF with the minimal-area-distortion boundary condition (u = 0),
 //!    intrinsic mollified cotan Laplacian on the intrinsic Delaunay triangulation (edge
 //!    flips; the input triangulation's Laplacian when that flips a 3D sliver) factorised once per candidate with faer's sparse
@@ -42,7 +47,9 @@
 //!    thinned 1000× relative to its 3D shape counts as collapsed when such triangles carry
 //!    more than 10⁻⁴ of the area; a triangle whose (u,v) area share exceeds its 3D share
 //!    1000× is inflated, and such triangles may carry at most 1 % of the (u,v) area), a mean area distortion of at most 10 and a boundary
-//!    that does not cross itself, the lowest area-weighted QC wins; ties (QC within 0.002,
+//!    that does not cross itself (a fold of a 3D sliver, aspect < 10⁻⁵, does not count; a
+//!    few folds are first untangled by moving their vertices to their neighbours' mean), the
+//!    lowest area-weighted QC among those within the distortion bound wins; ties (QC within 0.002,
 //!    0.01 for the rectangle, area distortion within 0.01) go to native, then rectangle,
 //!    then cuts. When nothing is valid, or the winner's area distortion exceeds
 //!    [`UvOptions::max_area_distortion`], the chart is split into 2–8 parts (geodesic
@@ -71,8 +78,8 @@
 //! closed part, degenerate/non-manifold input): the hard gates (no flips, no overlapping
 //! texels at 1024² and 512², gutter ≥ 4 texels at 1024², inside the square,
 //! bit-identical output) and quality bounds. Missing: holomorphic extension (tried; no QC
-//! gain on the test meshes, so not kept), cone placement for closed/pole charts (they are
-//! split instead), tree–cotree cuts through handles (split instead), cut paths steered by a
+//! gain on the test meshes, so not kept), a torus flattened whole (its handle cut with cones
+//! overlaps itself, so it is split in two and each band gets cones), cut paths steered by a
 //! flow field (plain shortest edge paths; the rectangle candidate straightens the borders),
 //! rectangles for cone frusta (annular sectors instead), and merging of tangent-continuous
 //! groups ([`UvOptions::merge_tangent`] is accepted and ignored). Utilisation of one long
