@@ -56,7 +56,9 @@
 //!    Voronoi regions of farthest-point seeds) and each part is unwrapped again, down to
 //!    single triangles. Closed charts of higher genus (tori) are handled this way.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
-//!    box (rotating calipers), skyline bottom-left and (up to 1500 charts) MaxRects
+//!    box (rotating calipers; a chart whose box is over 10 times longer than wide, a thread's
+//!    band, is first cut across its length into pieces about 4 times longer than wide, each
+//!    keeping its (u,v)), skyline bottom-left and (up to 1500 charts) MaxRects
 //!    best-short-side-fit packing in four sort orders with both orientations per chart,
 //!    largest global scale by bisection, [`UvOptions::padding`] texels between
 //!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
@@ -82,8 +84,8 @@
 //! overlaps itself, so it is split in two and each band gets cones), cut paths steered by a
 //! flow field (plain shortest edge paths; the rectangle candidate straightens the borders),
 //! rectangles for cone frusta (annular sectors instead), and merging of tangent-continuous
-//! groups ([`UvOptions::merge_tangent`] is accepted and ignored). Utilisation of one long
-//! chart is limited by its aspect ratio (charts are never split to pack better).
+//! groups ([`UvOptions::merge_tangent`] is accepted and ignored). Charts are packed as boxes, so
+//! rings and charts cut open at cones leave their holes and notches empty.
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 #![deny(rustdoc::broken_intra_doc_links)]
@@ -94,6 +96,7 @@ mod chart_quality;
 mod charts;
 mod cones;
 mod disk;
+mod elongated;
 mod error;
 mod finish;
 mod geom;
@@ -202,6 +205,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         .flatten()
         .collect();
     let p3 = |t: u32| seg.welded[t as usize].map(|v| input.positions[v as usize]);
+    let flat = elongated::cut_elongated(flat, &p3);
     let items: Vec<pack::PackItem> = flat
         .iter()
         .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })

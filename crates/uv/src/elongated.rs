@@ -1,0 +1,94 @@
+//! Cutting very long charts into pieces before packing. A thread's helical face flattens to a
+//! band a hundred times longer than wide; packed whole, its box sets the atlas scale and the
+//! square stays empty (1.6 % used on a countersunk screw). A chart whose minimum-area box is
+//! more than [`MAX_ASPECT`] times longer than wide is cut across its length into pieces about
+//! [`PIECE_ASPECT`] long per unit of width, by the triangles' centroids. Each piece keeps its
+//! (u,v), so it stays flip-free and injective; only the packing sees separate charts.
+
+use crate::candidates::FlatChart;
+use crate::chart_quality::Quality;
+use crate::geom::{area3, signed_area2, V2, V3};
+use crate::pack::obb_rotation;
+
+/// Charts longer than this (box length over width) are cut.
+const MAX_ASPECT: f64 = 10.0;
+/// Target box aspect of a piece.
+const PIECE_ASPECT: f64 = 4.0;
+/// Most pieces per chart.
+const MAX_PIECES: usize = 64;
+
+/// Cuts the long charts of `charts`; `p3(t)` gives a triangle's 3D corners.
+pub(crate) fn cut_elongated(charts: Vec<FlatChart>, p3: &dyn Fn(u32) -> [V3; 3]) -> Vec<FlatChart> {
+    let mut out = Vec::with_capacity(charts.len());
+    for c in charts {
+        let pts: Vec<V2> = c.uv.iter().flatten().copied().collect();
+        let (_, cos, sin) = obb_rotation(&pts);
+        let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for &p in &pts {
+            let r = along(p);
+            for d in 0..2 {
+                lo[d] = lo[d].min(r[d]);
+                hi[d] = hi[d].max(r[d]);
+            }
+        }
+        let (w, h) = (hi[0] - lo[0], hi[1] - lo[1]);
+        let (axis, long, short) = if w >= h { (0, w, h) } else { (1, h, w) };
+        if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= MAX_ASPECT * short {
+            out.push(c);
+            continue;
+        }
+        let k = ((long / (PIECE_ASPECT * short)).ceil() as usize).clamp(2, MAX_PIECES);
+        let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
+        for (&t, q) in c.triangles.iter().zip(&c.uv) {
+            let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
+            let i = (((centre[axis] - lo[axis]) / long * k as f64) as usize).min(k - 1);
+            pieces[i].0.push(t);
+            pieces[i].1.push(*q);
+        }
+        for (triangles, uv) in pieces.into_iter().filter(|p| !p.0.is_empty()) {
+            let area_3d: f64 = triangles.iter().map(|&t| p3(t)).map(|p| area3(p[0], p[1], p[2])).sum();
+            let area_uv: f64 = uv.iter().map(|q| signed_area2(q[0], q[1], q[2])).sum();
+            let quality = Quality { area_3d, area_uv, ..c.quality };
+            out.push(FlatChart { triangles, uv, candidate: c.candidate, quality, split_level: c.split_level });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 40 × 1 strip of 80 triangles becomes pieces of aspect [`PIECE_ASPECT`], which
+    /// together hold every triangle once with its (u,v) unchanged.
+    #[test]
+    fn a_long_strip_is_cut_into_short_pieces() {
+        let mut uv = Vec::new();
+        let mut triangles = Vec::new();
+        for i in 0..40 {
+            let x = i as f64;
+            uv.push([[x, 0.0], [x + 1.0, 0.0], [x + 1.0, 1.0]]);
+            uv.push([[x, 0.0], [x + 1.0, 1.0], [x, 1.0]]);
+            triangles.push(2 * i);
+            triangles.push(2 * i + 1);
+        }
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 40.0, area_uv: 40.0 };
+        let chart =
+            FlatChart { triangles, uv: uv.clone(), candidate: crate::Candidate::Disk, quality: q, split_level: 0 };
+        let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
+        let out = cut_elongated(vec![chart], &p3);
+        let k = (40.0 / PIECE_ASPECT).ceil() as usize;
+        assert_eq!(out.len(), k);
+        let piece = 40.0 / k as f64;
+        let mut seen: Vec<u32> = out.iter().flat_map(|c| c.triangles.clone()).collect();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..80).collect::<Vec<u32>>());
+        for c in &out {
+            assert!((c.quality.area_3d - piece).abs() < 1e-9 && (c.quality.area_uv - piece).abs() < 1e-9);
+            for (&t, q) in c.triangles.iter().zip(&c.uv) {
+                assert_eq!(*q, uv[t as usize]);
+            }
+        }
+    }
+}
