@@ -16,9 +16,6 @@ use crate::geom::{area3, V3};
 use crate::laplacian::{InteriorSolver, Intrinsic};
 use crate::mesh_topology::Topology;
 
-/// Most cones placed per solve.
-const CONES_PER_ROUND: usize = 2;
-
 /// A disk with its cones cut open, and the log scale factor of each of its vertices.
 pub(crate) struct ConeDisk {
     /// The cut disk (chart corners mapped as in the input disk).
@@ -60,13 +57,6 @@ pub(crate) fn place_cones(prep: &Prepared, target: f64, max_cones: usize) -> Res
     for &(t, k) in &disk.boundary {
         fixed[tris[t as usize][k as usize] as usize] = true;
     }
-    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); nv];
-    for t in tris {
-        for k in 0..3 {
-            neighbours[t[k] as usize].push(t[(k + 1) % 3]);
-            neighbours[t[(k + 1) % 3] as usize].push(t[k]);
-        }
-    }
     let mut cones: Vec<u32> = Vec::new();
     let u = loop {
         let solver = InteriorSolver::new(&intr, tris, &fixed)?;
@@ -75,19 +65,13 @@ pub(crate) fn place_cones(prep: &Prepared, target: f64, max_cones: usize) -> Res
         if cones.len() >= max_cones || predicted_area_distortion(&disk.positions, tris, &u) <= target {
             break u;
         }
-        // The free vertices where |u| peaks (no free neighbour higher), largest first: up to
-        // [`CONES_PER_ROUND`] of those within half the largest become cones at once, which
-        // saves factorisations on a sphere or a torus band.
-        let peak = |v: usize| neighbours[v].iter().all(|&w| fixed[w as usize] || u[w as usize].abs() <= u[v].abs());
-        let mut peaks: Vec<usize> = (0..nv).filter(|&v| !fixed[v] && u[v] != 0.0 && peak(v)).collect();
-        peaks.sort_by(|&a, &b| u[b].abs().total_cmp(&u[a].abs()).then(a.cmp(&b)));
-        let Some(&top) = peaks.first() else { break u };
-        let room = max_cones - cones.len();
-        for &v in peaks.iter().take(CONES_PER_ROUND.min(room)) {
-            if u[v].abs() >= 0.5 * u[top].abs() {
+        let worst = (0..nv).filter(|&v| !fixed[v]).max_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs()).then(b.cmp(&a)));
+        match worst {
+            Some(v) if u[v] != 0.0 => {
                 fixed[v] = true;
                 cones.push(v as u32);
             }
+            _ => break u,
         }
     };
     if cones.is_empty() {
