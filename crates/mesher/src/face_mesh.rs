@@ -452,7 +452,12 @@ pub(crate) fn mesh_face(
             Some(Key::FacePoint(..)) => verts.normal.get(&v).copied(),
             _ => None,
         };
-        collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable);
+        let within_bounds = |t: [usize; 3]| {
+            let q = t.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
+            let s3 = t.map(|i| verts.spos[&i]);
+            deviation(&q, &s3).is_ok_and(|d| d <= bounds.chord)
+        };
+        collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable, &within_bounds);
     }
     // The face's mesh from triangles over triangulation vertices, checked.
     let build = |tris: &[[usize; 3]], verts: &mut Verts| -> Result<FaceMesh, String> {

@@ -19,6 +19,7 @@ pub(crate) fn collapse_short_edges(
     min_edge: f64,
     position: &dyn Fn(usize) -> Vec3,
     movable: &dyn Fn(usize) -> Option<Vec3>,
+    within_bounds: &dyn Fn([usize; 3]) -> bool,
 ) -> usize {
     let mut of_vertex: std::collections::HashMap<usize, Vec<usize>> = std::collections::HashMap::new();
     for (t, tri) in tris.iter().enumerate() {
@@ -73,7 +74,13 @@ pub(crate) fn collapse_short_edges(
                 let p = tris[s].map(|x| if x == v { pw } else { position(x) });
                 (p[1] - p[0]).cross(p[2] - p[0]).dot(normal) <= 0.0
             });
-            if turns {
+            // Nor leave the chord: two points a hair apart in 3D may lie far apart in (u,v)
+            // (across a singular region), and the surface between them is not the triangle's.
+            let leaves = around_v
+                .iter()
+                .filter(|&&s| !tris[s].contains(&w))
+                .any(|&s| !within_bounds(tris[s].map(|x| if x == v { w } else { x })));
+            if turns || leaves {
                 continue;
             }
             for &s in &around_v {
@@ -135,7 +142,7 @@ mod tests {
             tris.iter().map(|t| 0.5 * (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]).dot(up)).sum()
         };
         let before = area(&tris);
-        assert_eq!(collapse_short_edges(&mut tris, 1e-3, &position, &movable), 1);
+        assert_eq!(collapse_short_edges(&mut tris, 1e-3, &position, &movable, &|_| true), 1);
         assert_eq!(tris.len(), 8);
         assert!((area(&tris) - before).abs() < 1e-5);
         for t in &tris {
