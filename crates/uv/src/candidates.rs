@@ -45,6 +45,7 @@ pub(crate) struct Context<'a> {
 }
 
 /// A flattened chart in its own frame (any rotation/translation, metric scale).
+#[derive(Clone)]
 pub(crate) struct FlatChart {
     pub triangles: Vec<u32>,
     pub uv: Vec<[V2; 3]>,

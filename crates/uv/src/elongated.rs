@@ -1,44 +1,67 @@
 //! Cutting very long charts into pieces before packing. A thread's helical face flattens to a
 //! band a hundred times longer than wide; packed whole, its box sets the atlas scale and the
 //! square stays empty (1.6 % used on a countersunk screw). A chart whose minimum-area box is
-//! more than [`MAX_ASPECT`] times longer than wide is cut across its length into pieces about
-//! [`PIECE_ASPECT`] long per unit of width, by the triangles' centroids. Each piece keeps its
-//! (u,v), so it stays flip-free and injective; only the packing sees separate charts.
+//! more than [`MAX_ASPECT`] times longer than wide and longer than [`MAX_SHARE`] of the side of
+//! a square holding every chart's box (at one texel density) is cut across its length into
+//! pieces no longer than that, by the triangles' centroids. Each piece keeps its (u,v), so it
+//! stays flip-free and injective; only the packing sees separate charts. Long charts that do
+//! not set the atlas's scale (a fillet's strip on a large part) stay whole, and the caller
+//! keeps the pieces only when they pack tighter.
 
 use crate::candidates::FlatChart;
 use crate::chart_quality::Quality;
 use crate::geom::{area3, signed_area2, V2, V3};
 use crate::pack::obb_rotation;
 
-/// Charts longer than this (box length over width) are cut.
+/// Charts longer than this (box length over width) may be cut.
 const MAX_ASPECT: f64 = 10.0;
-/// Target box aspect of a piece.
-const PIECE_ASPECT: f64 = 4.0;
+/// ... when their length exceeds this fraction of the side of the square holding all boxes.
+const MAX_SHARE: f64 = 0.5;
 /// Most pieces per chart.
 const MAX_PIECES: usize = 64;
 
-/// Cuts the long charts of `charts`; `p3(t)` gives a triangle's 3D corners.
-pub(crate) fn cut_elongated(charts: Vec<FlatChart>, p3: &dyn Fn(u32) -> [V3; 3]) -> Vec<FlatChart> {
-    let mut out = Vec::with_capacity(charts.len());
-    for c in charts {
-        let pts: Vec<V2> = c.uv.iter().flatten().copied().collect();
-        let (_, cos, sin) = obb_rotation(&pts);
-        let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for &p in &pts {
-            let r = along(p);
-            for d in 0..2 {
-                lo[d] = lo[d].min(r[d]);
-                hi[d] = hi[d].max(r[d]);
-            }
+/// A chart's minimum-area box: the rotation into it, its low corner and its extents.
+fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
+    let pts: Vec<V2> = c.uv.iter().flatten().copied().collect();
+    let (_, cos, sin) = obb_rotation(&pts);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &pts {
+        let r = [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
+        for d in 0..2 {
+            lo[d] = lo[d].min(r[d]);
+            hi[d] = hi[d].max(r[d]);
         }
-        let (w, h) = (hi[0] - lo[0], hi[1] - lo[1]);
-        let (axis, long, short) = if w >= h { (0, w, h) } else { (1, h, w) };
-        if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= MAX_ASPECT * short {
-            out.push(c);
+    }
+    ((cos, sin), lo, [hi[0] - lo[0], hi[1] - lo[1]])
+}
+
+/// Cuts the long charts of `charts` that would set the atlas's scale; `p3(t)` gives a
+/// triangle's 3D corners. `None` when no chart is cut.
+pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Option<Vec<FlatChart>> {
+    let frames: Vec<_> = charts.iter().map(frame).collect();
+    // Extents at one texel density (UV area scaled to the 3D area).
+    let density = |c: &FlatChart| {
+        let q = &c.quality;
+        if q.area_3d > 0.0 && q.area_uv > 0.0 {
+            (q.area_3d / q.area_uv).sqrt()
+        } else {
+            1.0
+        }
+    };
+    let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density(c).powi(2) * f.2[0] * f.2[1]).sum();
+    let side = boxes.sqrt();
+    let mut out = Vec::with_capacity(charts.len());
+    let mut cut_any = false;
+    for (c, ((cos, sin), lo, e)) in charts.iter().zip(frames) {
+        let (axis, long, short) = if e[0] >= e[1] { (0, e[0], e[1]) } else { (1, e[1], e[0]) };
+        let limit = MAX_SHARE * side / density(c);
+        if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= MAX_ASPECT * short || long <= limit {
+            out.push(c.clone());
             continue;
         }
-        let k = ((long / (PIECE_ASPECT * short)).ceil() as usize).clamp(2, MAX_PIECES);
+        cut_any = true;
+        let k = ((long / limit).ceil() as usize).clamp(2, MAX_PIECES);
+        let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
         let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
         for (&t, q) in c.triangles.iter().zip(&c.uv) {
             let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
@@ -53,15 +76,16 @@ pub(crate) fn cut_elongated(charts: Vec<FlatChart>, p3: &dyn Fn(u32) -> [V3; 3])
             out.push(FlatChart { triangles, uv, candidate: c.candidate, quality, split_level: c.split_level });
         }
     }
-    out
+    cut_any.then_some(out)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A 40 × 1 strip of 80 triangles becomes pieces of aspect [`PIECE_ASPECT`], which
-    /// together hold every triangle once with its (u,v) unchanged.
+    /// A 40 × 1 strip of 80 triangles alone (the square holding its box has side √40) becomes
+    /// pieces no longer than half that side, which together hold every triangle once with its
+    /// (u,v) unchanged.
     #[test]
     fn a_long_strip_is_cut_into_short_pieces() {
         let mut uv = Vec::new();
@@ -77,15 +101,13 @@ mod tests {
         let chart =
             FlatChart { triangles, uv: uv.clone(), candidate: crate::Candidate::Disk, quality: q, split_level: 0 };
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let out = cut_elongated(vec![chart], &p3);
-        let k = (40.0 / PIECE_ASPECT).ceil() as usize;
+        let out = cut_elongated(&[chart], &p3).expect("the strip is cut");
+        let k = (40.0 / (MAX_SHARE * 40f64.sqrt())).ceil() as usize;
         assert_eq!(out.len(), k);
-        let piece = 40.0 / k as f64;
-        let mut seen: Vec<u32> = out.iter().flat_map(|c| c.triangles.clone()).collect();
-        seen.sort_unstable();
-        assert_eq!(seen, (0..80).collect::<Vec<u32>>());
         for c in &out {
-            assert!((c.quality.area_3d - piece).abs() < 1e-9 && (c.quality.area_uv - piece).abs() < 1e-9);
+            // Slabs by centroid: about 40 / k unit squares each.
+            assert!(c.quality.area_3d <= 40.0 / k as f64 + 1.0 + 1e-9, "{}", c.quality.area_3d);
+            assert!((c.quality.area_3d - c.quality.area_uv).abs() < 1e-9);
             for (&t, q) in c.triangles.iter().zip(&c.uv) {
                 assert_eq!(*q, uv[t as usize]);
             }

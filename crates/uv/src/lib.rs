@@ -56,9 +56,10 @@
 //!    Voronoi regions of farthest-point seeds) and each part is unwrapped again, down to
 //!    single triangles. Closed charts of higher genus (tori) are handled this way.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
-//!    box (rotating calipers; a chart whose box is over 10 times longer than wide, a thread's
-//!    band, is first cut across its length into pieces about 4 times longer than wide, each
-//!    keeping its (u,v)), skyline bottom-left and (up to 1500 charts) MaxRects
+//!    box (rotating calipers; a chart whose box is over 10 times longer than wide and longer
+//!    than half the side of a square holding all boxes, a thread's band, is also packed cut
+//!    across its length into shorter pieces, each keeping its (u,v), and the tighter packing
+//!    wins), skyline bottom-left and (up to 1500 charts) MaxRects
 //!    best-short-side-fit packing in four sort orders with both orientations per chart,
 //!    largest global scale by bisection, [`UvOptions::padding`] texels between
 //!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
@@ -205,18 +206,32 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         .flatten()
         .collect();
     let p3 = |t: u32| seg.welded[t as usize].map(|v| input.positions[v as usize]);
-    let flat = elongated::cut_elongated(flat, &p3);
-    let items: Vec<pack::PackItem> = flat
-        .iter()
-        .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
-        .collect();
     let gap = options.padding / options.resolution as f64;
-    let placements = pack::pack(&items, gap).map_err(|e| match e {
-        UvError::AtlasFull { num_charts, .. } => {
-            UvError::AtlasFull { num_charts, resolution: options.resolution, padding: options.padding }
+    // Packs charts; also gives the fraction of the square they cover.
+    let pack_all = |charts: &[candidates::FlatChart]| -> Result<(Vec<pack::Placement>, f64), UvError> {
+        let items: Vec<pack::PackItem> = charts
+            .iter()
+            .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
+            .collect();
+        let placements = pack::pack(&items, gap).map_err(|e| match e {
+            UvError::AtlasFull { num_charts, .. } => {
+                UvError::AtlasFull { num_charts, resolution: options.resolution, padding: options.padding }
+            }
+            other => other,
+        })?;
+        let used = charts.iter().zip(&placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum();
+        Ok((placements, used))
+    };
+    let (mut placements, used) = pack_all(&flat)?;
+    // Long charts cut into pieces, kept when that packs tighter.
+    let mut flat = flat;
+    if let Some(cut) = elongated::cut_elongated(&flat, &p3) {
+        let (cut_placements, cut_used) = pack_all(&cut)?;
+        if cut_used > used {
+            flat = cut;
+            placements = cut_placements;
         }
-        other => other,
-    })?;
+    }
     let nt = input.triangles.len();
     let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];
     let mut chart_of_triangle = vec![u32::MAX; nt];
