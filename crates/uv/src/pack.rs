@@ -15,8 +15,11 @@ const BISECTION_STEPS: usize = 30;
 /// The gap is inflated by this relative amount, plus [`GAP_SAFETY_ABS`], so that rounding
 /// (f64 placement, then every corner rounded to f32 and the apex of a one-triangle chart
 /// pushed by a few f32 ulps, see `finish`) never brings two charts closer than the
-/// requested gap, nor a chart closer than half of it to the square's border.
-const GAP_SAFETY: f64 = 1e-4;
+/// requested gap, nor a chart closer than half of it to the square's border. 10⁻⁴ was short
+/// once charts were cut into pieces: one atlas of `occt_trj4_pm2` (328 charts) measured a
+/// 3.998-texel gutter for 4 (a shortfall of 4·10⁻⁴ of the gap whose source is not pinned
+/// down); 10⁻³ costs a thousandth of the gutter.
+const GAP_SAFETY: f64 = 1e-3;
 /// Absolute part of the gap inflation: 16 f32 ulps at 1.
 const GAP_SAFETY_ABS: f64 = 1.0 / (1u64 << 20) as f64;
 
