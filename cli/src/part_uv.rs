@@ -1,6 +1,7 @@
 //! The UV atlas of one part mesh: every visible item's triangles, placed as they are written,
 //! unwrapped together into one [0,1]² atlas (`crates/uv`), one chart group per B-rep face and
-//! item, with the face's own (u,v) as the fallback candidate.
+//! item (per STEP face for a tessellated item, none for a surface set's triangles, which are
+//! split at creases), with the face's own (u,v) as the fallback candidate.
 
 use mesher::PartMesh;
 use nurbs::Model;
@@ -45,8 +46,6 @@ pub(crate) fn written_items<'a>(model: &'a Model, pm: &'a PartMesh) -> impl Iter
     pm.items.iter().filter(move |i| !part.items[i.item].invisible && !i.mesh.triangles.is_empty())
 }
 
-/// Unwraps a part mesh. Returns, per written item (in [`written_items`] order), the (u,v) of
-/// each triangle corner in the item's own corner order, and the report.
 /// What a UV group stands for within an item.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum GroupKey {
@@ -58,6 +57,8 @@ enum GroupKey {
     TessellatedFace(u32),
 }
 
+/// Unwraps a part mesh. Returns, per written item (in [`written_items`] order), the (u,v) of
+/// each triangle corner in the item's own corner order, and the report.
 pub(crate) fn unwrap_part(
     model: &Model,
     pm: &PartMesh,

@@ -452,10 +452,13 @@ pub(crate) fn mesh_face(
             Some(Key::FacePoint(..)) => verts.normal.get(&v).copied(),
             _ => None,
         };
+        // A changed triangle must stay counter-clockwise in (u,v) (the faces' native (u,v) feed
+        // the UV stage) and within the chord.
         let within_bounds = |t: [usize; 3]| {
             let q = t.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
+            let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
             let s3 = t.map(|i| verts.spos[&i]);
-            deviation(&q, &s3).is_ok_and(|d| d <= bounds.chord)
+            ccw && deviation(&q, &s3).is_ok_and(|d| d <= bounds.chord)
         };
         collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable, &within_bounds);
     }

@@ -3,9 +3,9 @@
 //! two refinement points a hair apart in 3D, and the triangles between them are needles that
 //! no bound asks for and that no UV flattening can lay out safely. Such an edge is collapsed:
 //! its refinement point moves onto the other end, provided the mesh stays a manifold (the link
-//! condition) and no triangle around turns over against the surface normal. A collapse moves a
-//! point by less than the edge, so the deviation grows by less than that (the caller measures
-//! the deviation on the result).
+//! condition), no triangle around turns over against the surface normal, and the caller's
+//! `within_bounds` accepts every triangle it changes (in the mesher: counter-clockwise in
+//! (u,v) and within the chord). The caller measures the deviation on the result.
 
 use nurbs::Vec3;
 

@@ -33,6 +33,21 @@ impl DiskMesh {
     }
 }
 
+/// Boundary edge lengths scaled by the log scale factors `u` at their ends: e^{(u_a+u_b)/2}·ℓ.
+fn scaled_lengths(disk: &DiskMesh, u: &[f64], lengths0: &[f64]) -> Result<Vec<f64>, UvError> {
+    let nb = disk.boundary.len();
+    let lengths: Vec<f64> = (0..nb)
+        .map(|i| {
+            let (a, b) = (disk.boundary_vertex(i) as usize, disk.boundary_vertex((i + 1) % nb) as usize);
+            (0.5 * (u[a] + u[b])).exp() * lengths0[i]
+        })
+        .collect();
+    if lengths.iter().any(|l| !l.is_finite()) {
+        return Err(UvError::Internal("scale factors overflow".into()));
+    }
+    Ok(lengths)
+}
+
 /// What is prescribed on the boundary.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Boundary<'a> {
@@ -85,16 +100,7 @@ pub(crate) fn flatten(disk: &DiskMesh, boundary: Boundary, delaunay: bool) -> Re
                 rhs[v] = kt - (PI - sums[v]);
             }
             let u = neumann.solve(&[rhs])?.remove(0);
-            let lengths = (0..nb)
-                .map(|i| {
-                    let (a, b) = (disk.boundary_vertex(i) as usize, disk.boundary_vertex((i + 1) % nb) as usize);
-                    (0.5 * (u[a] + u[b])).exp() * lengths0[i]
-                })
-                .collect::<Vec<f64>>();
-            if lengths.iter().any(|l| !l.is_finite()) {
-                return Err(UvError::Internal("scale factors overflow".into()));
-            }
-            (k.to_vec(), lengths)
+            (k.to_vec(), scaled_lengths(disk, &u, &lengths0)?)
         }
         Boundary::Curvature(_) => return Err(UvError::Internal("target curvature length".into())),
         Boundary::Scale(u) if u.len() != nv => return Err(UvError::Internal("scale factor length".into())),
@@ -121,16 +127,7 @@ pub(crate) fn flatten(disk: &DiskMesh, boundary: Boundary, delaunay: bool) -> Re
                     (PI - sums[v]) + lu[v]
                 })
                 .collect();
-            let lengths: Vec<f64> = (0..nb)
-                .map(|i| {
-                    let (a, b) = (disk.boundary_vertex(i) as usize, disk.boundary_vertex((i + 1) % nb) as usize);
-                    (0.5 * (u[a] + u[b])).exp() * lengths0[i]
-                })
-                .collect();
-            if lengths.iter().any(|l| !l.is_finite()) {
-                return Err(UvError::Internal("scale factors overflow".into()));
-            }
-            (kt, lengths)
+            (kt, scaled_lengths(disk, &u, &lengths0)?)
         }
     };
 

@@ -153,7 +153,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
         };
         let uv = corners_of(&uvv);
         let q = evaluate(topo, &p3, &uv);
-        if !q.valid && untangle(&prep.disk, &mut uvv) {
+        if !q.valid && untangle(&prep.disk, tris.len(), &mut uvv) {
             let fixed = corners_of(&uvv);
             let qf = evaluate(topo, &p3, &fixed);
             if qf.valid {

@@ -55,20 +55,27 @@ fn dist2_3(a: V3, b: V3) -> f64 {
 
 /// A 3D triangle thinner than this (2·area / longest edge²; 0.87 for an equilateral one) is
 /// a sliver: its corners are collinear up to rounding, so a flattening may turn it either
-/// way. It does not make a candidate invalid; the atlas collapses it onto its longest edge
-/// (exactly zero area, see [`crate::finish`]), and what it could cover twice is
-/// `SLIVER_ASPECT` of its longest edge squared: far below a texel.
+/// way.
 pub(crate) const SLIVER_ASPECT: f64 = 1e-5;
+/// A folded sliver whose (u,v) area is below this fraction of its chart's does not make a
+/// candidate invalid: the atlas collapses it onto its longest edge (exactly zero area, see
+/// [`crate::finish`]), and what its neighbours cover twice is its folded area, under a
+/// hundredth of a texel for a chart of 10⁴ texels.
+pub(crate) const NEGLIGIBLE_FOLD: f64 = 1e-6;
 
 /// True when a triangle is clockwise (or of zero (u,v) area while not degenerate in 3D, or
-/// not finite) in the flattening and is not a 3D sliver.
-pub(crate) fn is_folded(p: &[V3; 3], q: &[V2; 3]) -> bool {
+/// not finite) in the flattening, unless it is a 3D sliver whose folded (u,v) area is below
+/// [`NEGLIGIBLE_FOLD`] of `chart_area_uv`.
+pub(crate) fn is_folded(p: &[V3; 3], q: &[V2; 3], chart_area_uv: f64) -> bool {
     let o = orient2(q[0], q[1], q[2]);
     if q.iter().flatten().any(|x| !x.is_finite()) {
         return true;
     }
     let a = area3(p[0], p[1], p[2]);
-    (o < 0.0 || (o == 0.0 && a > 0.0)) && aspect(2.0 * a, longest2_3(p)) >= SLIVER_ASPECT
+    let folded = o < 0.0 || (o == 0.0 && a > 0.0);
+    let negligible = aspect(2.0 * a, longest2_3(p)) < SLIVER_ASPECT
+        && signed_area2(q[0], q[1], q[2]).abs() <= NEGLIGIBLE_FOLD * chart_area_uv.abs();
+    folded && !negligible
 }
 
 /// Quality of a candidate.
@@ -89,7 +96,8 @@ pub(crate) struct Quality {
 /// Evaluates `uv` (per corner of `topo.triangles`) against the 3D `positions` (per corner).
 pub(crate) fn evaluate(topo: &Topology, p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quality {
     let (mut q, collapsed, inflated) = measure(p3, uv);
-    let flipped = p3.iter().zip(uv).any(|(p, q)| is_folded(p, q));
+    let area_uv = q.area_uv;
+    let flipped = p3.iter().zip(uv).any(|(p, t)| is_folded(p, t, area_uv));
     q.valid = !flipped
         && collapsed <= MAX_COLLAPSED_FRACTION * q.area_3d
         && inflated <= MAX_INFLATED_FRACTION * q.area_uv

@@ -64,20 +64,23 @@ pub(crate) fn segment(input: &UvInput, crease_angle: f64) -> Segmentation {
             j += 1;
         }
         // An edge used by two triangles, or (a part whose items touch, welded by position)
-        // by exactly two triangles of one group.
-        let pair = if j - i == 2 {
-            Some((keys[i].2 as usize, keys[i + 1].2 as usize))
+        // by exactly two triangles of one group, for each such group.
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        if j - i == 2 {
+            pairs.push((keys[i].2 as usize, keys[i + 1].2 as usize));
         } else if let (Some(g), true) = (input.groups, j - i > 2) {
             let group = |h: u32| g[h as usize / 3];
             let run = &keys[i..j];
-            run.iter().find_map(|a| {
+            for (n, a) in run.iter().enumerate() {
                 let same: Vec<u32> = run.iter().filter(|b| group(b.2) == group(a.2)).map(|b| b.2).collect();
-                (same.len() == 2 && group(a.2) != crate::UNGROUPED).then(|| (same[0] as usize, same[1] as usize))
-            })
-        } else {
-            None
-        };
-        if let Some((h0, h1)) = pair {
+                // Each pair once: from its first half-edge in the run.
+                let first = run.iter().position(|b| group(b.2) == group(a.2)) == Some(n);
+                if first && same.len() == 2 && group(a.2) != crate::UNGROUPED {
+                    pairs.push((same[0] as usize, same[1] as usize));
+                }
+            }
+        }
+        for (h0, h1) in pairs {
             let (t0, t1) = (h0 / 3, h1 / 3);
             let opposite = welded[t0][h0 % 3] != welded[t1][h1 % 3];
             let flat = match (normals[t0], normals[t1]) {

@@ -68,11 +68,6 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     let mut tris = topo.triangles.clone();
     let mut closed_cut = false;
     let handles = how == Diskify::HandleCut;
-    let keep = match how {
-        Diskify::FillAndCut { keep } => Some(keep),
-        Diskify::HandleCut => Some(1),
-        _ => None,
-    };
     match how {
         Diskify::AsIs => {}
         Diskify::ConeCut => {
@@ -87,7 +82,7 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
         }
         Diskify::ClosedCut => closed_cut = true,
         Diskify::FillAndCut { .. } | Diskify::HandleCut => {
-            let keep = keep.unwrap_or(1);
+            let keep = if let Diskify::FillAndCut { keep } = how { keep } else { 1 };
             let mut order: Vec<(f64, usize)> =
                 topo.loops.iter().enumerate().map(|(i, l)| (loop_length(topo, positions, l), i)).collect();
             order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));

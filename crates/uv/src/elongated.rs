@@ -3,7 +3,7 @@
 //! square stays empty (1.6 % used on a countersunk screw). A chart whose minimum-area box is
 //! more than [`MAX_ASPECT`] times longer than wide and longer than [`MAX_SHARE`] of the side of
 //! a square holding every chart's box (at one texel density) is cut across its length into
-//! pieces no longer than that, by the triangles' centroids. Each piece keeps its (u,v), so it
+//! pieces no longer than that (at most [`MAX_PIECES`]), by the triangles' centroids. Each piece keeps its (u,v), so it
 //! stays flip-free and injective; only the packing sees separate charts. Long charts that do
 //! not set the atlas's scale (a fillet's strip on a large part) stay whole, and the caller
 //! keeps the pieces only when they pack tighter.

@@ -47,14 +47,14 @@
 //!    thinned 1000× relative to its 3D shape counts as collapsed when such triangles carry
 //!    more than 10⁻⁴ of the area; a triangle whose (u,v) area share exceeds its 3D share
 //!    1000× is inflated, and such triangles may carry at most 1 % of the (u,v) area), a mean area distortion of at most 10 and a boundary
-//!    that does not cross itself (a fold of a 3D sliver, aspect < 10⁻⁵, does not count; a
+//!    that does not cross itself (a fold of a sliver, aspect < 10⁻⁵ in 3D and in (u,v), does not count; a
 //!    few folds are first untangled by moving their vertices to their neighbours' mean), the
 //!    lowest area-weighted QC among those within the distortion bound wins; ties (QC within 0.002,
 //!    0.01 for the rectangle, area distortion within 0.01) go to native, then rectangle,
 //!    then cuts. When nothing is valid, or the winner's area distortion exceeds
 //!    [`UvOptions::max_area_distortion`], the chart is split into 2–8 parts (geodesic
 //!    Voronoi regions of farthest-point seeds) and each part is unwrapped again, down to
-//!    single triangles. Closed charts of higher genus (tori) are handled this way.
+//!    single triangles.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
 //!    box (rotating calipers; a chart whose box is over 10 times longer than wide and longer
 //!    than half the side of a square holding all boxes, a thread's band, is also packed cut
@@ -226,8 +226,8 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     // Long charts cut into pieces, kept when that packs tighter.
     let mut flat = flat;
     if let Some(cut) = elongated::cut_elongated(&flat, &p3) {
-        let (cut_placements, cut_used) = pack_all(&cut)?;
-        if cut_used > used {
+        // More pieces mean more gutters: a cut that does not fit leaves the whole charts.
+        if let Some((cut_placements, _)) = pack_all(&cut).ok().filter(|c| c.1 > used) {
             flat = cut;
             placements = cut_placements;
         }

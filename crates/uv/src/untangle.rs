@@ -16,17 +16,24 @@ const SWEEPS: usize = 64;
 /// Untangling is tried only when the folded triangles are at most this fraction of all.
 const MAX_FOLDED_FRACTION: f64 = 0.05;
 
-fn folded(disk: &DiskMesh, uv: &[V2], t: usize) -> bool {
+fn folded(disk: &DiskMesh, uv: &[V2], t: usize, chart_area_uv: f64) -> bool {
     let tri = disk.triangles[t];
-    is_folded(&tri.map(|v| disk.positions[v as usize]), &tri.map(|v| uv[v as usize]))
+    is_folded(&tri.map(|v| disk.positions[v as usize]), &tri.map(|v| uv[v as usize]), chart_area_uv)
 }
 
-/// Moves interior vertices of `uv` (per disk vertex) so that no triangle is folded. Returns
-/// false (with `uv` changed or not) when that fails or the folds are not few.
-pub(crate) fn untangle(disk: &DiskMesh, uv: &mut [V2]) -> bool {
-    let nt = disk.triangles.len();
+/// Moves interior vertices of `uv` (per disk vertex) so that none of the first
+/// `chart_triangles` triangles (the chart's own; hole fillers follow them and are dropped) is
+/// folded. Returns false (with `uv` changed or not) when that fails or the folds are not few.
+pub(crate) fn untangle(disk: &DiskMesh, chart_triangles: usize, uv: &mut [V2]) -> bool {
+    let nt = chart_triangles.min(disk.triangles.len());
     let nv = uv.len();
-    let bad: Vec<usize> = (0..nt).filter(|&t| folded(disk, uv, t)).collect();
+    let area: f64 = (0..nt)
+        .map(|t| {
+            let q = disk.triangles[t].map(|v| uv[v as usize]);
+            crate::geom::signed_area2(q[0], q[1], q[2])
+        })
+        .sum();
+    let bad: Vec<usize> = (0..nt).filter(|&t| folded(disk, uv, t, area)).collect();
     if bad.is_empty() {
         return true;
     }
@@ -81,10 +88,10 @@ pub(crate) fn untangle(disk: &DiskMesh, uv: &mut [V2]) -> bool {
             .iter()
             .flat_map(|&v| tris_of[v as usize].iter().map(|&t| t as usize))
             .chain(bad.iter().copied())
-            .filter(|&t| folded(disk, uv, t))
+            .filter(|&t| t < nt && folded(disk, uv, t, area))
             .collect();
         if still.is_empty() {
-            return (0..nt).all(|t| !folded(disk, uv, t));
+            return (0..nt).all(|t| !folded(disk, uv, t, area));
         }
         // Grow the region by one ring of neighbours.
         let ring: Vec<u32> = region.iter().flat_map(|&v| neighbours[v as usize].iter().copied()).collect();
@@ -124,10 +131,10 @@ mod tests {
         let disk = DiskMesh { positions: positions.clone(), triangles, boundary };
         let mut uv: Vec<V2> = positions.iter().map(|p| [p[0], p[1]]).collect();
         uv[id(5, 5) as usize] = [6.6, 5.3];
-        let folded_before = (0..disk.triangles.len()).filter(|&t| folded(&disk, &uv, t)).count();
+        let folded_before = (0..disk.triangles.len()).filter(|&t| folded(&disk, &uv, t, 100.0)).count();
         assert!(folded_before >= 2, "{folded_before}");
-        assert!(untangle(&disk, &mut uv));
-        assert!((0..disk.triangles.len()).all(|t| !folded(&disk, &uv, t)));
+        assert!(untangle(&disk, disk.triangles.len(), &mut uv));
+        assert!((0..disk.triangles.len()).all(|t| !folded(&disk, &uv, t, 100.0)));
         assert_eq!(uv[id(0, 3) as usize], [0.0, 3.0]);
         Ok(())
     }
