@@ -11,7 +11,7 @@
 use crate::candidates::FlatChart;
 use crate::chart_quality::Quality;
 use crate::geom::{area3, signed_area2, V2, V3};
-use crate::pack::obb_rotation;
+use crate::pack::obb;
 
 /// Charts longer than this (box length over width) may be cut.
 const MAX_ASPECT: f64 = 10.0;
@@ -23,16 +23,8 @@ const MAX_PIECES: usize = 64;
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
     let pts: Vec<V2> = c.uv.iter().flatten().copied().collect();
-    let (_, cos, sin) = obb_rotation(&pts);
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for p in &pts {
-        let r = [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
-        for d in 0..2 {
-            lo[d] = lo[d].min(r[d]);
-            hi[d] = hi[d].max(r[d]);
-        }
-    }
-    ((cos, sin), lo, [hi[0] - lo[0], hi[1] - lo[1]])
+    let (cos, sin, lo, extents) = obb(&pts);
+    ((cos, sin), lo, extents)
 }
 
 /// Cuts the long charts of `charts` that would set the atlas's scale; `p3(t)` gives a

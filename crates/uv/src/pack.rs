@@ -104,6 +104,24 @@ pub(crate) fn obb_rotation(points: &[V2]) -> (f64, f64, f64) {
     best
 }
 
+/// The minimum-area box of `points`: the rotation (cos, sin) into it, and the box's low corner
+/// and extents in the rotated frame (all zero for no points).
+pub(crate) fn obb(points: &[V2]) -> (f64, f64, V2, V2) {
+    let (_, c, sn) = obb_rotation(points);
+    if points.is_empty() {
+        return (c, sn, [0.0; 2], [0.0; 2]);
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for q in points {
+        let r = [c * q[0] - sn * q[1], sn * q[0] + c * q[1]];
+        for d in 0..2 {
+            lo[d] = lo[d].min(r[d]);
+            hi[d] = hi[d].max(r[d]);
+        }
+    }
+    (c, sn, lo, [hi[0] - lo[0], hi[1] - lo[1]])
+}
+
 #[derive(Clone, Copy)]
 struct Seg {
     x: f64,
@@ -313,20 +331,8 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
     for it in items {
         let s = if it.area_3d > 0.0 && it.area_uv > 0.0 { (it.area_3d / it.area_uv).sqrt() } else { 1.0 };
         let pts: Vec<V2> = it.uv.iter().flatten().map(|p| [s * p[0], s * p[1]]).collect();
-        let (_, c, sn) = obb_rotation(&pts);
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for q in &pts {
-            let r = [c * q[0] - sn * q[1], sn * q[0] + c * q[1]];
-            for d in 0..2 {
-                lo[d] = lo[d].min(r[d]);
-                hi[d] = hi[d].max(r[d]);
-            }
-        }
-        if pts.is_empty() {
-            lo = [0.0; 2];
-            hi = [0.0; 2];
-        }
-        frames.push((s, c, sn, lo, [hi[0] - lo[0], hi[1] - lo[1]]));
+        let (c, sn, lo, extents) = obb(&pts);
+        frames.push((s, c, sn, lo, extents));
     }
     let total: f64 = frames.iter().map(|f| f.4[0] * f.4[1]).sum();
     let key = |i: usize| {
