@@ -111,6 +111,12 @@ pub(crate) fn obb(points: &[V2]) -> (f64, f64, V2, V2) {
     if points.is_empty() {
         return (c, sn, [0.0; 2], [0.0; 2]);
     }
+    let (lo, hi) = rotated_bounds(points, c, sn);
+    (c, sn, lo, [hi[0] - lo[0], hi[1] - lo[1]])
+}
+
+/// Low and high corners of the axis-aligned box of `points` rotated by (cos, sin).
+fn rotated_bounds(points: &[V2], c: f64, sn: f64) -> (V2, V2) {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for q in points {
         let r = [c * q[0] - sn * q[1], sn * q[0] + c * q[1]];
@@ -119,7 +125,7 @@ pub(crate) fn obb(points: &[V2]) -> (f64, f64, V2, V2) {
             hi[d] = hi[d].max(r[d]);
         }
     }
-    (c, sn, lo, [hi[0] - lo[0], hi[1] - lo[1]])
+    (lo, hi)
 }
 
 #[derive(Clone, Copy)]
@@ -381,15 +387,7 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
             let (cc, ss) = (qc * c - qs * sn, qs * c + qc * sn);
             // Bounding box of the chart after the full rotation, from the rotated box.
             let corners = [[lo[0], lo[1]], [lo[0] + e[0], lo[1]], [lo[0], lo[1] + e[1]], [lo[0] + e[0], lo[1] + e[1]]];
-            let (mut mn, mut mx) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-            for q in corners {
-                let r = [qc * q[0] - qs * q[1], qs * q[0] + qc * q[1]];
-                for d in 0..2 {
-                    mn[d] = mn[d].min(r[d]);
-                    mx[d] = mx[d].max(r[d]);
-                }
-            }
-            let _ = mx;
+            let (mn, _) = rotated_bounds(&corners, qc, qs);
             let k = scale * s;
             Placement {
                 scale: k,
