@@ -145,6 +145,23 @@ fn discretize_all(model: &Model, edges: &[(EdgeId, EdgeBounds)]) -> Vec<Result<E
     edges.par_iter().map(|(e, b)| discretize_edge(model, *e, b)).collect()
 }
 
+/// Puts each discretised edge's polyline in its slot and collects the failures.
+fn store_polylines(
+    results: Vec<Result<EdgePolyline, MeshError>>,
+    polylines: &mut [Option<EdgePolyline>],
+    failures: &mut Vec<MeshError>,
+) {
+    for r in results {
+        match r {
+            Ok(p) => {
+                let i = p.edge.index();
+                polylines[i] = Some(p);
+            }
+            Err(e) => failures.push(e),
+        }
+    }
+}
+
 /// A tessellated item's triangles, wound counter-clockwise seen from outside: a closed item
 /// (`TESSELLATED_SOLID`) that encloses negative volume is turned over whole. (The reader has
 /// already turned each triangle to agree with the file's normals where it gives them.)
@@ -236,15 +253,7 @@ pub fn mesh_prepared(
     let edges: Vec<(EdgeId, EdgeBounds)> = edge_bounds.iter().map(|(e, b)| (*e, *b)).collect();
     let mut polylines: Vec<Option<EdgePolyline>> = vec![None; topo.edges.len()];
     let mut out = ModelMesh::default();
-    for r in discretize_all(model, &edges) {
-        match r {
-            Ok(p) => {
-                let i = p.edge.index();
-                polylines[i] = Some(p);
-            }
-            Err(e) => out.edge_failures.push(e),
-        }
-    }
+    store_polylines(discretize_all(model, &edges), &mut polylines, &mut out.edge_failures);
     out.timings.edges_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
@@ -289,16 +298,8 @@ pub fn mesh_prepared(
             }
         }
         let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
-        for r in discretize_all(model, &changed) {
-            match r {
-                Ok(p) => {
-                    let i = p.edge.index();
-                    polylines[i] = Some(p);
-                }
-                // The coarser polyline stays; the failure is reported.
-                Err(e) => out.edge_failures.push(e),
-            }
-        }
+        // A failed edge keeps its coarser polyline; the failure is reported.
+        store_polylines(discretize_all(model, &changed), &mut polylines, &mut out.edge_failures);
         let redo: Vec<usize> = (0..faces.len())
             .filter(|&i| face_edges(model, faces[i].0).any(|e| changed.binary_search_by_key(&e, |c| c.0).is_ok()))
             .collect();
