@@ -376,13 +376,14 @@ fn add_rep_items(
                 match cx.surface_entity(se) {
                     Ok(s) => {
                         let name = se.args().get(0).and_then(|p| p.string()).unwrap_or_default();
+                        let bounds = cx.curve_bounds(se, s);
                         let faces = &mut cx.model.topology.faces;
                         faces.push(nurbs::Face {
                             entity: se.id(),
                             name,
                             surface: Some(s),
                             same_sense: true,
-                            bounds: Vec::new(),
+                            bounds,
                             colour: None,
                         });
                         let f = nurbs::FaceId::from_index(faces.len() - 1);

@@ -3,9 +3,13 @@
 use super::{deref, Ctx, MapResult, Memo};
 use crate::arena::{Entity, Param};
 use nurbs::{
-    Bound, Edge, EdgeId, Face, FaceId, Loop, OrientedEdge, Shell, ShellFace, ShellId, Solid, SolidId, SolidKind,
-    Vertex, VertexId,
+    Bound, CurveId, Edge, EdgeId, Face, FaceId, Loop, OrientedEdge, Shell, ShellFace, ShellId, Solid, SolidId,
+    SolidKind, Surface, SurfaceId, Vertex, VertexId, Curve, Point3,
 };
+
+/// The largest gap between a boundary curve's ends, as a fraction of its extent, for the curve
+/// to count as closed.
+const CLOSED_GAP: f64 = 1e-4;
 
 impl<'r, 'a> Ctx<'r, 'a> {
     fn vertex(&mut self, p: Option<Param<'r, 'a>>) -> MapResult<VertexId> {
@@ -77,6 +81,91 @@ impl<'r, 'a> Ctx<'r, 'a> {
         } else {
             Err(format!("unsupported loop type {}", e.type_name()))
         }
+    }
+
+    /// The bounds of a lone face on surface `s` read from entity `e`: for a
+    /// `CURVE_BOUNDED_SURFACE`, each boundary curve becomes a loop of one closed edge (the
+    /// joints of its composite segments are breakpoints of the edge sampler, so corners are
+    /// kept). Empty for any other surface, whose natural boundary then bounds the face. With
+    /// an implicit outer boundary the natural boundary stands and the boundaries (holes) are
+    /// left out, with a warning.
+    pub fn curve_bounds(&mut self, e: Entity<'r, 'a>, s: SurfaceId) -> Vec<Bound> {
+        let Some(Surface::CurveBounded { boundaries, implicit_outer, .. }) = self.model.geometry.surfaces.get(s.index())
+        else {
+            return Vec::new();
+        };
+        let (boundaries, implicit_outer) = (boundaries.clone(), *implicit_outer);
+        if implicit_outer {
+            self.warn(e, "implicit outer boundary: the natural boundary bounds the face and its holes are left out");
+            return Vec::new();
+        }
+        let mut bounds = Vec::with_capacity(boundaries.len());
+        for c in boundaries {
+            match self.closed_curve_loop(c) {
+                Ok(lp) => bounds.push(Bound {
+                    entity: self.model.geometry.curve_entities[c.index()],
+                    lp,
+                    orientation: true,
+                    is_outer: false,
+                }),
+                Err(m) => self.warn(e, format!("boundary skipped: {m}")),
+            }
+        }
+        bounds
+    }
+
+    /// A loop along closed curve `c`: one edge per segment of a composite curve, with a vertex
+    /// at each joint (a joint may be a pole or a corner, which the mesher treats as a vertex
+    /// of the B-rep), or one closed edge along any other curve.
+    fn closed_curve_loop(&mut self, c: CurveId) -> MapResult<Loop> {
+        let geo = &self.model.geometry;
+        let entity = geo.curve_entities[c.index()];
+        let ends = |c: CurveId| -> MapResult<(Point3, Point3, f64)> {
+            let e = geo.curve_entities[c.index()];
+            let dom = geo.curve_domain(c).map_err(|x| format!("{e}: {x}"))?;
+            if !(dom.start.is_finite() && dom.end.is_finite()) {
+                return Err(format!("{e} is unbounded"));
+            }
+            let at = |t: f64| geo.curve_point(c, t).map(|p| p.point).map_err(|x| format!("{e}: {x}"));
+            let (p0, p1) = (at(dom.start)?, at(dom.end)?);
+            let mut extent = (p1 - p0).length();
+            for k in 1..8 {
+                extent = extent.max((at(dom.start + (dom.end - dom.start) * k as f64 / 8.0)? - p0).length());
+            }
+            Ok((p0, p1, extent))
+        };
+        let (p0, p1, extent) = ends(c)?;
+        let gap = (p1 - p0).length();
+        if !(gap <= CLOSED_GAP * extent) {
+            return Err(format!("{entity} is not closed (its ends are {gap:.3e} apart)"));
+        }
+        // (curve, runs in the curve's direction, point where the loop enters it)
+        let mut pieces: Vec<(CurveId, bool, Point3)> = Vec::new();
+        match &geo.curves[c.index()] {
+            Curve::Composite(segs) if segs.len() > 1 => {
+                for s in segs.clone() {
+                    let (a, b, _) = ends(s.curve)?;
+                    pieces.push((s.curve, s.same_sense, if s.same_sense { a } else { b }));
+                }
+            }
+            _ => pieces.push((c, true, p0)),
+        }
+        let topo = &mut self.model.topology;
+        let first = topo.vertices.len() as u32;
+        for &(curve, _, p) in &pieces {
+            let entity = self.model.geometry.curve_entities[curve.index()];
+            topo.vertices.push(Vertex { entity, point: p });
+        }
+        let n = pieces.len() as u32;
+        let mut edges = Vec::with_capacity(pieces.len());
+        for (i, &(curve, same_sense, _)) in pieces.iter().enumerate() {
+            let (from, to) = (VertexId(first + i as u32), VertexId(first + (i as u32 + 1) % n));
+            let (start, end) = if same_sense { (from, to) } else { (to, from) };
+            let entity = self.model.geometry.curve_entities[curve.index()];
+            topo.edges.push(Edge { entity, start, end, curve: Some(curve), same_sense: true });
+            edges.push(OrientedEdge { edge: EdgeId(topo.edges.len() as u32 - 1), orientation: same_sense });
+        }
+        Ok(Loop::Edges(edges))
     }
 
     /// A face (`ADVANCED_FACE`, `FACE_SURFACE`, faceted `FACE`); `ORIENTED_FACE` is unwrapped by

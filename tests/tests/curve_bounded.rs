@@ -1,0 +1,108 @@
+//! A `CURVE_BOUNDED_SURFACE` standing alone in a `GEOMETRIC_SET` is bounded by its boundary
+//! curves, not by its basis surface's natural boundary: a plane (unbounded) trimmed to a 10 × 10
+//! square by two polylines, with a circular hole of radius 3, meshes to the square's area
+//! minus the hole's, within the chord. The square's corners are kept because each composite
+//! segment becomes an edge of its own. With an implicit outer boundary the reader warns.
+
+use mesher::{mesh_model, MeshOptions};
+use nurbs::{Loop, ShapeKind};
+
+const HEADER: &str = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
+FILE_NAME('cbs.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
+
+/// A part whose shape is a geometric set holding one curve-bounded plane; `implicit` is the
+/// surface's `implicit_outer` flag.
+fn file(implicit: bool) -> Vec<u8> {
+    let flag = if implicit { ".T." } else { ".F." };
+    let data = format!(
+        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902)) REPRESENTATION_CONTEXT('',''));
+#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
+#902=(NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.));
+#1=CARTESIAN_POINT('',(0.,0.,0.));
+#2=DIRECTION('',(0.,0.,1.));
+#3=DIRECTION('',(1.,0.,0.));
+#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);
+#5=PLANE('',#4);
+#10=CARTESIAN_POINT('',(0.,0.,0.));
+#11=CARTESIAN_POINT('',(10.,0.,0.));
+#12=CARTESIAN_POINT('',(10.,10.,0.));
+#13=CARTESIAN_POINT('',(0.,10.,0.));
+#14=POLYLINE('',(#10,#11,#12));
+#15=POLYLINE('',(#10,#13,#12));
+#16=COMPOSITE_CURVE_SEGMENT(.CONTINUOUS.,.T.,#14);
+#17=COMPOSITE_CURVE_SEGMENT(.CONTINUOUS.,.F.,#15);
+#18=BOUNDARY_CURVE('',(#16,#17),.F.);
+#20=CARTESIAN_POINT('',(5.,5.,0.));
+#21=AXIS2_PLACEMENT_3D('',#20,#2,#3);
+#22=CIRCLE('',#21,3.);
+#23=COMPOSITE_CURVE_SEGMENT(.CONTINUOUS.,.F.,#22);
+#24=BOUNDARY_CURVE('',(#23),.F.);
+#25=CURVE_BOUNDED_SURFACE('sheet',#5,(#18,#24),{flag});
+#26=GEOMETRIC_SET('',(#25));
+#100=PRODUCT('sheet','sheet','',(#101));
+#101=PRODUCT_CONTEXT('',#102,'mechanical');
+#102=APPLICATION_CONTEXT('design');
+#103=PRODUCT_DEFINITION_FORMATION('','',#100);
+#104=PRODUCT_DEFINITION('design','',#103,#105);
+#105=PRODUCT_DEFINITION_CONTEXT('part definition',#102,'design');
+#106=PRODUCT_DEFINITION_SHAPE('','',#104);
+#107=SHAPE_DEFINITION_REPRESENTATION(#106,#108);
+#108=SHAPE_REPRESENTATION('sheet',(#26),#900);
+"
+    );
+    format!("{HEADER}{data}ENDSEC;\nEND-ISO-10303-21;\n").into_bytes()
+}
+
+#[test]
+fn boundary_curves_trim_the_surface() -> Result<(), Box<dyn std::error::Error>> {
+    let read = step_parser::read(&file(false))?;
+    let m = &read.model;
+    assert!(read.report.warnings.is_empty(), "{:?}", read.report.warnings);
+    let items = &m.parts[0].items;
+    assert_eq!(items.len(), 1);
+    let ShapeKind::Face(f) = items[0].kind else { panic!("not a face: {:?}", items[0].kind) };
+    let bounds = &m.topology.faces[f.index()].bounds;
+    let edges: Vec<usize> = bounds
+        .iter()
+        .map(|b| match &b.lp {
+            Loop::Edges(e) => e.len(),
+            other => panic!("not an edge loop: {other:?}"),
+        })
+        .collect();
+    assert_eq!(edges, [2, 1], "one edge per composite segment");
+
+    let chord = 0.01;
+    let opts = MeshOptions { chord: mesher::Chord::Absolute(chord), ..MeshOptions::default() };
+    let mesh = mesh_model(m, &opts)?;
+    let part = &mesh.parts[0];
+    assert_eq!(part.failures().count(), 0, "{:?}", part.failures().collect::<Vec<_>>());
+    let sm = &part.items[0].mesh;
+    let area: f64 = sm
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum();
+    let exact = 100.0 - std::f64::consts::PI * 9.0;
+    // An inscribed polygon of the hole within the chord leaves at most its perimeter × chord.
+    let slack = 2.0 * std::f64::consts::PI * 3.0 * chord;
+    assert!(area >= exact && area <= exact + slack, "area {area}, exact {exact}");
+    let (lo, hi) = sm.positions.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+        ([lo[0].min(p.x), lo[1].min(p.y)], [hi[0].max(p.x), hi[1].max(p.y)])
+    });
+    assert_eq!((lo, hi), ([0.0, 0.0], [10.0, 10.0]), "the square's corners are vertices");
+    Ok(())
+}
+
+#[test]
+fn an_implicit_outer_boundary_is_warned() -> Result<(), Box<dyn std::error::Error>> {
+    let read = step_parser::read(&file(true))?;
+    assert!(
+        read.report.warnings.iter().any(|w| w.message.contains("implicit outer boundary")),
+        "{:?}",
+        read.report.warnings
+    );
+    Ok(())
+}
