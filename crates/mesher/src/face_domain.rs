@@ -452,7 +452,20 @@ pub(crate) fn face_domain(
         }
         polygons.push(rect);
     } else if winding.is_empty() {
-        polygons.extend(loops.into_iter().map(|l| l.pts));
+        let holes: Vec<Vec<BPoint>> = loops.into_iter().map(|l| l.pts).collect();
+        let largest = holes.iter().map(|l| signed_area(l)).max_by(|a, b| a.abs().total_cmp(&b.abs())).unwrap_or(0.0);
+        // Traversed with the face on its right, the largest loop is a hole: on a closed surface
+        // (a torus or a sphere minus a disk) the face is the rest of the surface.
+        let face_outside = if f.same_sense { largest < 0.0 } else { largest > 0.0 };
+        if face_outside && is_closed_surface(dom, periods, poles) {
+            let window = window_clear_of(dom, periods, &holes);
+            let mut rect = natural_boundary(&mut synth, &window, periods, poles)?;
+            if !f.same_sense {
+                rect.reverse();
+            }
+            polygons.push(rect);
+        }
+        polygons.extend(holes);
     } else {
         let axis = if loops[winding[0]].winds[0] != 0 { 0 } else { 1 };
         if winding.iter().any(|&i| loops[i].winds[1 - axis] != 0 || loops[i].winds[axis].abs() != 1) {
@@ -620,6 +633,66 @@ fn cap(
     out.push(top_start);
     out.extend(cut.iter().rev().map(|p| shifted(*p, axis, -adv)));
     Ok(out)
+}
+
+/// Twice the signed area of a (u,v) polygon: positive when counter-clockwise.
+fn signed_area(l: &[BPoint]) -> f64 {
+    let n = l.len();
+    (0..n).map(|i| l[i].uv.0 * l[(i + 1) % n].uv.1 - l[(i + 1) % n].uv.0 * l[i].uv.1).sum()
+}
+
+/// True when the surface closes on itself in both directions (a torus, a sphere, a B-spline
+/// closed both ways): each direction is periodic, or bounded with a pole at both ends.
+fn is_closed_surface(dom: &SurfaceDomain, periods: [Option<f64>; 2], poles: &[Pole]) -> bool {
+    (0..2).all(|axis| {
+        let (lo, hi) = if axis == 0 { dom.u } else { dom.v };
+        let pole_at = |at: f64| poles.iter().any(|p| p.axis == axis && (p.at - at).abs() <= 1e-12);
+        periods[axis].is_some() || (lo.is_finite() && hi.is_finite() && pole_at(lo) && pole_at(hi))
+    })
+}
+
+/// The natural domain with each periodic direction's window starting in the middle of the
+/// widest gap between the holes' ranges, so that no hole crosses the window's edge (the seam
+/// the mesh gets there is not an edge of the file).
+fn window_clear_of(dom: &SurfaceDomain, periods: [Option<f64>; 2], holes: &[Vec<BPoint>]) -> SurfaceDomain {
+    let mut out = dom.clone();
+    for axis in 0..2 {
+        let Some(per) = periods[axis] else { continue };
+        let base = if axis == 0 { dom.u.0 } else { dom.v.0 };
+        // Each hole's range, its start reduced into [0, per) from the domain's start.
+        let mut spans: Vec<(f64, f64)> = holes
+            .iter()
+            .map(|l| {
+                let (lo, hi) = l.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(coord(p.uv, axis)), hi.max(coord(p.uv, axis)))
+                });
+                let a = (lo - base).rem_euclid(per);
+                (a, a + (hi - lo))
+            })
+            .collect();
+        if spans.iter().any(|&(a, b)| !(b - a < per)) {
+            continue;
+        }
+        spans.sort_by(|x, y| x.0.total_cmp(&y.0));
+        // The widest gap, going round: from the furthest end so far to the next start.
+        let (mut best, mut at) = (0.0f64, None);
+        let mut reach = spans.iter().map(|s| s.1).fold(f64::NEG_INFINITY, f64::max) - per;
+        for &(a, b) in &spans {
+            if a - reach > best {
+                best = a - reach;
+                at = Some(0.5 * (a + reach));
+            }
+            reach = reach.max(b);
+        }
+        let Some(mid) = at else { continue };
+        let start = base + mid;
+        if axis == 0 {
+            out.u = (start, start + per);
+        } else {
+            out.v = (start, start + per);
+        }
+    }
+    out
 }
 
 /// The rectangle of a face bounded by its natural boundary.

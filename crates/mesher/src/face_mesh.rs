@@ -300,16 +300,35 @@ pub(crate) fn mesh_face(
     };
     // The deviation reported: the surface at the side midpoints and the centroid (in (u,v))
     // against the triangle itself, so that a non-uniform parametrisation, whose midpoint is not
-    // the arc's, does not count as distance.
-    let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<f64, String> {
-        let mut worst: f64 = 0.0;
+    // the arc's, does not count as distance. A side between two boundary points is measured from
+    // its 3D midpoint to the surface instead: the surface at its (u,v) midpoint is off the
+    // boundary curve, beside the triangle where the curve bends more than the surface does (a
+    // small circle on a sphere, seen from outside it), and is not a point of the face.
+    let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3]| -> Result<f64, String> {
         let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
-        let mids = [0, 1, 2].map(|k| Point2::new(0.5 * (q[k].x + q[(k + 1) % 3].x), 0.5 * (q[k].y + q[(k + 1) % 3].y)));
-        for s in std::iter::once(c).chain(mids) {
-            let (u, v) = unscale(s);
-            worst = worst.max(distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]));
+        let (u, v) = unscale(c);
+        let mut worst = distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]);
+        for k in 0..3 {
+            let j = (k + 1) % 3;
+            let m = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
+            let (u, v) = unscale(m);
+            let d = if boundary[k] {
+                let mid = (p3[k] + p3[j]) * 0.5;
+                match geo.invert_surface(s, mid, Some(wrap.apply((u, v))), &nurbs::InversionOptions::default()) {
+                    Ok(inv) => inv.distance,
+                    Err(_) => distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]),
+                }
+            } else {
+                distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2])
+            };
+            worst = worst.max(d);
         }
         Ok(worst)
+    };
+    // Which sides of a triangle join two boundary points.
+    let boundary_sides = |verts: &Verts, t: [usize; 3]| {
+        let on = t.map(|i| !matches!(verts.key.get(&i), Some(Key::FacePoint(..)) | None));
+        [on[0] && on[1], on[1] && on[2], on[2] && on[0]]
     };
     if domain.plane.is_none() {
         let mut added = 0usize;
@@ -458,7 +477,7 @@ pub(crate) fn mesh_face(
             let q = t.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
             let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
             let s3 = t.map(|i| verts.spos[&i]);
-            ccw && deviation(&q, &s3).is_ok_and(|d| d <= bounds.chord)
+            ccw && deviation(&q, &s3, boundary_sides(&verts, t)).is_ok_and(|d| d <= bounds.chord)
         };
         collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable, &within_bounds);
     }
@@ -477,7 +496,7 @@ pub(crate) fn mesh_face(
             let p3 = [0, 1, 2].map(|k| verts.pos[&ids[k]]);
             if domain.plane.is_none() {
                 let s3 = [0, 1, 2].map(|k| verts.spos[&ids[k]]);
-                out.max_error = out.max_error.max(deviation(&q, &s3)?);
+                out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(verts, ids))?);
             }
             let mut out_ids = [0u32; 3];
             for k in 0..3 {

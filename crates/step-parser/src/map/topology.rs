@@ -3,8 +3,8 @@
 use super::{deref, Ctx, MapResult, Memo};
 use crate::arena::{Entity, Param};
 use nurbs::{
-    Bound, CurveId, Edge, EdgeId, Face, FaceId, Loop, OrientedEdge, Shell, ShellFace, ShellId, Solid, SolidId,
-    SolidKind, Surface, SurfaceId, Vertex, VertexId, Curve, Point3,
+    Bound, Curve, CurveId, Edge, EdgeId, Face, FaceId, Loop, OrientedEdge, Point3, Shell, ShellFace, ShellId, Solid,
+    SolidId, SolidKind, Surface, SurfaceId, Vertex, VertexId,
 };
 
 /// The largest gap between a boundary curve's ends, as a fraction of its extent, for the curve
@@ -90,7 +90,8 @@ impl<'r, 'a> Ctx<'r, 'a> {
     /// an implicit outer boundary the natural boundary stands and the boundaries (holes) are
     /// left out, with a warning.
     pub fn curve_bounds(&mut self, e: Entity<'r, 'a>, s: SurfaceId) -> Vec<Bound> {
-        let Some(Surface::CurveBounded { boundaries, implicit_outer, .. }) = self.model.geometry.surfaces.get(s.index())
+        let Some(Surface::CurveBounded { boundaries, implicit_outer, .. }) =
+            self.model.geometry.surfaces.get(s.index())
         else {
             return Vec::new();
         };

@@ -1,0 +1,83 @@
+//! On a closed surface a loop that winds around nothing bounds a disk on one side and the rest
+//! of the surface on the other; the loop's direction says which (the face lies on its left
+//! about the face normal). A sphere of radius 5 cut by the plane x = 3 is either the cap
+//! (area 2π·5·2) or the rest of the sphere (4π·25 − 2π·5·2), depending on the loop's
+//! direction; both mesh to their own area within the chord. Before, the rest was meshed as
+//! the cap (and OpenCascade's `bug28414` torus minus a disk as the disk).
+
+use mesher::{mesh_model, Chord, MeshOptions};
+use std::f64::consts::PI;
+
+const HEADER: &str = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
+FILE_NAME('holes.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
+
+/// One sphere face bounded by the circle where the plane x = 3 cuts it, run in the circle's
+/// direction (counter-clockwise about +x) when `forward`.
+fn sphere_cut(forward: bool) -> Vec<u8> {
+    let flag = if forward { ".T." } else { ".F." };
+    let data = format!(
+        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902)) REPRESENTATION_CONTEXT('',''));
+#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
+#902=(NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.));
+#1=CARTESIAN_POINT('',(0.,0.,0.));
+#2=DIRECTION('',(0.,0.,1.));
+#3=DIRECTION('',(1.,0.,0.));
+#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);
+#5=SPHERICAL_SURFACE('',#4,5.);
+#10=CARTESIAN_POINT('',(3.,0.,0.));
+#11=AXIS2_PLACEMENT_3D('',#10,#3,#2);
+#12=CIRCLE('',#11,4.);
+#13=CARTESIAN_POINT('',(3.,0.,4.));
+#14=VERTEX_POINT('',#13);
+#15=EDGE_CURVE('',#14,#14,#12,.T.);
+#16=ORIENTED_EDGE('',*,*,#15,{flag});
+#17=EDGE_LOOP('',(#16));
+#18=FACE_BOUND('',#17,.T.);
+#19=ADVANCED_FACE('',(#18),#5,.T.);
+#20=OPEN_SHELL('',(#19));
+#21=SHELL_BASED_SURFACE_MODEL('',(#20));
+#100=PRODUCT('cut','cut','',(#101));
+#101=PRODUCT_CONTEXT('',#102,'mechanical');
+#102=APPLICATION_CONTEXT('design');
+#103=PRODUCT_DEFINITION_FORMATION('','',#100);
+#104=PRODUCT_DEFINITION('design','',#103,#105);
+#105=PRODUCT_DEFINITION_CONTEXT('part definition',#102,'design');
+#106=PRODUCT_DEFINITION_SHAPE('','',#104);
+#107=SHAPE_DEFINITION_REPRESENTATION(#106,#108);
+#108=SHAPE_REPRESENTATION('cut',(#21),#900);
+"
+    );
+    format!("{HEADER}{data}ENDSEC;\nEND-ISO-10303-21;\n").into_bytes()
+}
+
+fn meshed_area(bytes: &[u8], chord: f64) -> Result<f64, Box<dyn std::error::Error>> {
+    let read = step_parser::read(bytes)?;
+    let opts = MeshOptions { chord: Chord::Absolute(chord), ..MeshOptions::default() };
+    let mesh = mesh_model(&read.model, &opts)?;
+    let part = &mesh.parts[0];
+    assert_eq!(part.failures().count(), 0, "{:?}", part.failures().collect::<Vec<_>>());
+    assert!(part.max_error() <= chord, "error {} over {chord}", part.max_error());
+    let sm = &part.items[0].mesh;
+    Ok(sm
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum())
+}
+
+#[test]
+fn a_loop_on_a_sphere_bounds_the_cap_or_the_rest() -> Result<(), Box<dyn std::error::Error>> {
+    let chord = 0.005;
+    let cap = 2.0 * PI * 5.0 * 2.0;
+    let rest = 4.0 * PI * 25.0 - cap;
+    // An inscribed mesh within the chord loses at most its area × 2·chord/R.
+    let slack = |a: f64| a * 2.0 * chord / 5.0 + 1e-9;
+    let a = meshed_area(&sphere_cut(true), chord)?;
+    assert!(a <= cap && a >= cap - slack(cap), "cap: area {a}, exact {cap}");
+    let a = meshed_area(&sphere_cut(false), chord)?;
+    assert!(a <= rest && a >= rest - slack(rest), "rest: area {a}, exact {rest}");
+    Ok(())
+}
