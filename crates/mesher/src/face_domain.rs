@@ -670,7 +670,7 @@ fn window_clear_of(dom: &SurfaceDomain, periods: [Option<f64>; 2], holes: &[Vec<
                 (a, a + (hi - lo))
             })
             .collect();
-        if spans.iter().any(|&(a, b)| !(b - a < per)) {
+        if spans.iter().any(|&(a, b)| (b - a).is_nan() || b - a >= per) {
             continue;
         }
         spans.sort_by(|x, y| x.0.total_cmp(&y.0));

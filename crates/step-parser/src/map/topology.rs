@@ -137,7 +137,7 @@ impl<'r, 'a> Ctx<'r, 'a> {
         };
         let (p0, p1, extent) = ends(c)?;
         let gap = (p1 - p0).length();
-        if !(gap <= CLOSED_GAP * extent) {
+        if gap.is_nan() || gap > CLOSED_GAP * extent {
             return Err(format!("{entity} is not closed (its ends are {gap:.3e} apart)"));
         }
         // (curve, runs in the curve's direction, point where the loop enters it)
