@@ -24,8 +24,6 @@ const RECTANGLE_QC_TIE: f64 = 1e-2;
 const AREA_TIE: f64 = 1e-2;
 /// Splits triggered by area distortion stop at this depth (splits for validity do not).
 const MAX_DISTORTION_SPLITS: u32 = 6;
-/// Most parts a chart is split into at once.
-const MAX_SPLIT_PARTS: usize = 8;
 /// Charts with fewer triangles are never split for area distortion.
 const MIN_SPLIT_TRIANGLES: usize = 16;
 /// Most cones placed on one chart before it is split instead.
@@ -241,11 +239,11 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
                     split_level: level,
                 }];
             }
-            // Enough parts that each should meet the bound (the excess distortion of a
-            // part shrinks roughly with its size).
-            let excess = (q.area_distortion - 1.0) / (ctx.max_area_distortion - 1.0);
-            let k = if excess.is_finite() { (excess.ceil() as usize).clamp(2, MAX_SPLIT_PARTS) } else { 2 };
-            split_or_single(ctx, tris, Some((topo, &positions)), level, k)
+            // In two, and each half again only while it needs it. Splitting into as many parts
+            // as the excess distortion asked (up to 8 at once) assumed the excess shrinks with
+            // a part's size; on a torus it does not (the inner and outer sides differ in scale
+            // at every size), and a torus minus a disk came out as 10 charts instead of 2.
+            split_or_single(ctx, tris, Some((topo, &positions)), level, 2)
         }
         None => split_or_single(ctx, tris, Some((topo, &positions)), level, 2),
     }

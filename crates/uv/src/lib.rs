@@ -52,9 +52,9 @@
 //!    lowest area-weighted QC among those within the distortion bound wins; ties (QC within 0.002,
 //!    0.01 for the rectangle, area distortion within 0.01) go to native, then rectangle,
 //!    then cuts. When nothing is valid, or the winner's area distortion exceeds
-//!    [`UvOptions::max_area_distortion`], the chart is split into 2–8 parts (geodesic
-//!    Voronoi regions of farthest-point seeds) and each part is unwrapped again, down to
-//!    single triangles.
+//!    [`UvOptions::max_area_distortion`], the chart is split in two (geodesic Voronoi
+//!    regions of two far-apart seeds) and each half is unwrapped again, down to single
+//!    triangles.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
 //!    box (rotating calipers; a chart whose box is over 10 times longer than wide and longer
 //!    than half the side of a square holding all boxes, a thread's band, is also packed cut
