@@ -81,3 +81,44 @@ fn a_loop_on_a_sphere_bounds_the_cap_or_the_rest() -> Result<(), Box<dyn std::er
     assert!(a <= rest && a >= rest - slack(rest), "rest: area {a}, exact {rest}");
     Ok(())
 }
+
+/// OpenCascade's `bug28414`: one torus face (R 19, r 5) minus a disk, alone in its shell. It
+/// meshes to the torus's area less the disk's (it used to be the disk), and its UVs take two
+/// charts (splitting for distortion into as many parts as the excess asked gave ten).
+#[test]
+fn a_torus_minus_a_disk_is_the_rest_of_the_torus_in_two_charts() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(dir) = cadto3d_tests::corpus_dir() else {
+        eprintln!("skipped: CADTO3D_CORPUS is not set");
+        return Ok(());
+    };
+    let path = dir.join("occt_bug28414_bug_toroidal_surface.stp");
+    if !path.is_file() {
+        eprintln!("skipped: {} is missing", path.display());
+        return Ok(());
+    }
+    let out = cadto3d::convert(&std::fs::read(&path)?, &cadto3d::Options::default())?;
+    let part = &out.report.parts[0];
+    assert_eq!((part.faces, part.faces_meshed), (1, 1));
+    assert!(part.max_chord_error <= part.chord, "error {} over {}", part.max_chord_error, part.chord);
+    // The whole torus is 4π²·R·r ≈ 3750.5 mm²; the disk the loop bounds is under 160 mm²
+    // (the face's exact area, from OpenCascade, is 3593.3).
+    let area: f64 = out
+        .scene
+        .meshes
+        .iter()
+        .flat_map(|m| &m.primitives)
+        .flat_map(|p| {
+            p.triangles.iter().map(|t| {
+                let [a, b, c] = t.map(|i| {
+                    let [x, y, z] = p.positions[i as usize];
+                    nurbs::Vec3::new(x, y, z)
+                });
+                (b - a).cross(c - a).length() / 2.0
+            })
+        })
+        .sum();
+    assert!((area - 3593.3).abs() < 0.01 * 3593.3, "area {area}");
+    let uv = part.uv.as_ref().ok_or("no UV report")?;
+    assert!(uv.charts <= 2, "{} charts", uv.charts);
+    Ok(())
+}

@@ -2,7 +2,8 @@
 //! curves, not by its basis surface's natural boundary: a plane (unbounded) trimmed to a 10 × 10
 //! square by two polylines, with a circular hole of radius 3, meshes to the square's area
 //! minus the hole's, within the chord. The square's corners are kept because each composite
-//! segment becomes an edge of its own. With an implicit outer boundary the reader warns.
+//! segment becomes an edge of its own. With an implicit outer boundary the reader warns; a
+//! boundary whose segments do not join fails the face with the reason.
 
 use mesher::{mesh_model, MeshOptions};
 use nurbs::{Loop, ShapeKind};
@@ -11,9 +12,11 @@ const HEADER: &str = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
 FILE_NAME('cbs.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
 
 /// A part whose shape is a geometric set holding one curve-bounded plane; `implicit` is the
-/// surface's `implicit_outer` flag.
-fn file(implicit: bool) -> Vec<u8> {
+/// surface's `implicit_outer` flag; with `gap` the second polyline starts half a unit from where
+/// the first one ends.
+fn file(implicit: bool, gap: bool) -> Vec<u8> {
     let flag = if implicit { ".T." } else { ".F." };
+    let last = if gap { "#19" } else { "#12" };
     let data = format!(
         "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902)) REPRESENTATION_CONTEXT('',''));
 #901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
@@ -28,7 +31,8 @@ fn file(implicit: bool) -> Vec<u8> {
 #12=CARTESIAN_POINT('',(10.,10.,0.));
 #13=CARTESIAN_POINT('',(0.,10.,0.));
 #14=POLYLINE('',(#10,#11,#12));
-#15=POLYLINE('',(#10,#13,#12));
+#15=POLYLINE('',(#10,#13,{last}));
+#19=CARTESIAN_POINT('',(10.,9.5,0.));
 #16=COMPOSITE_CURVE_SEGMENT(.CONTINUOUS.,.T.,#14);
 #17=COMPOSITE_CURVE_SEGMENT(.CONTINUOUS.,.F.,#15);
 #18=BOUNDARY_CURVE('',(#16,#17),.F.);
@@ -55,7 +59,7 @@ fn file(implicit: bool) -> Vec<u8> {
 
 #[test]
 fn boundary_curves_trim_the_surface() -> Result<(), Box<dyn std::error::Error>> {
-    let read = step_parser::read(&file(false))?;
+    let read = step_parser::read(&file(false, false))?;
     let m = &read.model;
     assert!(read.report.warnings.is_empty(), "{:?}", read.report.warnings);
     let items = &m.parts[0].items;
@@ -89,20 +93,28 @@ fn boundary_curves_trim_the_surface() -> Result<(), Box<dyn std::error::Error>> 
     // An inscribed polygon of the hole within the chord leaves at most its perimeter × chord.
     let slack = 2.0 * std::f64::consts::PI * 3.0 * chord;
     assert!(area >= exact && area <= exact + slack, "area {area}, exact {exact}");
-    let (lo, hi) = sm.positions.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
-        ([lo[0].min(p.x), lo[1].min(p.y)], [hi[0].max(p.x), hi[1].max(p.y)])
-    });
-    assert_eq!((lo, hi), ([0.0, 0.0], [10.0, 10.0]), "the square's corners are vertices");
+    for corner in [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]] {
+        assert!(sm.positions.iter().any(|p| [p.x, p.y] == corner), "corner {corner:?} is not a vertex");
+    }
     Ok(())
 }
 
 #[test]
 fn an_implicit_outer_boundary_is_warned() -> Result<(), Box<dyn std::error::Error>> {
-    let read = step_parser::read(&file(true))?;
+    let read = step_parser::read(&file(true, false))?;
     assert!(
         read.report.warnings.iter().any(|w| w.message.contains("implicit outer boundary")),
         "{:?}",
         read.report.warnings
     );
+    Ok(())
+}
+
+#[test]
+fn segments_that_do_not_join_fail_the_face() -> Result<(), Box<dyn std::error::Error>> {
+    let read = step_parser::read(&file(false, true))?;
+    assert!(read.model.parts[0].items.is_empty(), "{:?}", read.model.parts[0].items);
+    let w = read.report.warnings.iter().find(|w| w.message.contains("from where the one before it ends"));
+    assert!(w.is_some_and(|w| w.message.starts_with("surface skipped")), "{:?}", read.report.warnings);
     Ok(())
 }

@@ -8,6 +8,7 @@
 use crate::distance::distance_to_triangle;
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
+use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
 use nurbs::{FaceId, Model, Vec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -69,11 +70,7 @@ fn inside_faces(cdt: &Cdt) -> HashSet<InnerFace> {
 /// Whether the face normal is −S_u×S_v according to its outer polygon (the largest in (u,v)):
 /// polygons keep the face on their left for S_u×S_v. `None` for a degenerate polygon.
 fn polygons_say_reversed(polygons: &[Vec<BPoint>]) -> Option<bool> {
-    let area = |l: &[BPoint]| {
-        let n = l.len();
-        (0..n).map(|i| (l[i].uv.0 * l[(i + 1) % n].uv.1 - l[(i + 1) % n].uv.0 * l[i].uv.1) * 0.5).sum::<f64>()
-    };
-    let a = polygons.iter().map(|l| area(l)).max_by(|x, y| x.abs().total_cmp(&y.abs()))?;
+    let a = polygons.iter().map(|l| signed_area(l)).max_by(|x, y| x.abs().total_cmp(&y.abs()))?;
     if a == 0.0 || !a.is_finite() {
         return None;
     }
@@ -300,10 +297,13 @@ pub(crate) fn mesh_face(
     };
     // The deviation reported: the surface at the side midpoints and the centroid (in (u,v))
     // against the triangle itself, so that a non-uniform parametrisation, whose midpoint is not
-    // the arc's, does not count as distance. A side between two boundary points is measured from
+    // the arc's, does not count as distance. A side on the boundary (a constraint edge) is measured from
     // its 3D midpoint to the surface instead: the surface at its (u,v) midpoint is off the
     // boundary curve, beside the triangle where the curve bends more than the surface does (a
     // small circle on a sphere, seen from outside it), and is not a point of the face.
+    // Newton from the (u,v) midpoint is taken when it lands within the chord (it can only
+    // overstate the distance); else the global search runs.
+    let near = nurbs::InversionOptions::default().with_accept(bounds.chord);
     let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3]| -> Result<f64, String> {
         let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
         let (u, v) = unscale(c);
@@ -314,7 +314,7 @@ pub(crate) fn mesh_face(
             let (u, v) = unscale(m);
             let d = if boundary[k] {
                 let mid = (p3[k] + p3[j]) * 0.5;
-                match geo.invert_surface(s, mid, Some(wrap.apply((u, v))), &nurbs::InversionOptions::default()) {
+                match geo.invert_surface(s, mid, Some(wrap.apply((u, v))), &near) {
                     Ok(inv) => inv.distance,
                     Err(_) => distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]),
                 }
@@ -324,11 +324,6 @@ pub(crate) fn mesh_face(
             worst = worst.max(d);
         }
         Ok(worst)
-    };
-    // Which sides of a triangle join two boundary points.
-    let boundary_sides = |verts: &Verts, t: [usize; 3]| {
-        let on = t.map(|i| !matches!(verts.key.get(&i), Some(Key::FacePoint(..)) | None));
-        [on[0] && on[1], on[1] && on[2], on[2] && on[0]]
     };
     if domain.plane.is_none() {
         let mut added = 0usize;
@@ -462,6 +457,14 @@ pub(crate) fn mesh_face(
     // is S_u × S_v. Valid files agree with `same_sense`; where a file does not (an ASCON export),
     // the loops win, because they are what the neighbouring faces share.
     let reverse = polygons_say_reversed(polygons).unwrap_or(!f.same_sense);
+    // Which sides of a triangle are constraint edges: the face's boundary, a cut or a pole line.
+    let boundary_sides = |t: [usize; 3]| {
+        [0, 1, 2].map(|k| {
+            let a = spade::handles::FixedVertexHandle::from_index(t[k]);
+            let b = spade::handles::FixedVertexHandle::from_index(t[(k + 1) % 3]);
+            cdt.get_edge_from_neighbors(a, b).is_some_and(|e| cdt.is_constraint_edge(e.as_undirected().fix()))
+        })
+    };
     let inner = inside_faces(&cdt);
     let raw: Vec<[usize; 3]> =
         cdt.inner_faces().filter(|t| inner.contains(&t.fix())).map(|t| t.vertices().map(|v| v.fix().index())).collect();
@@ -477,7 +480,7 @@ pub(crate) fn mesh_face(
             let q = t.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
             let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
             let s3 = t.map(|i| verts.spos[&i]);
-            ccw && deviation(&q, &s3, boundary_sides(&verts, t)).is_ok_and(|d| d <= bounds.chord)
+            ccw && deviation(&q, &s3, boundary_sides(t)).is_ok_and(|d| d <= bounds.chord)
         };
         collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable, &within_bounds);
     }
@@ -496,7 +499,7 @@ pub(crate) fn mesh_face(
             let p3 = [0, 1, 2].map(|k| verts.pos[&ids[k]]);
             if domain.plane.is_none() {
                 let s3 = [0, 1, 2].map(|k| verts.spos[&ids[k]]);
-                out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(verts, ids))?);
+                out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(ids))?);
             }
             let mut out_ids = [0u32; 3];
             for k in 0..3 {

@@ -31,6 +31,7 @@ mod error;
 mod face_domain;
 mod face_mesh;
 mod model_mesh;
+mod natural_boundary;
 mod needles;
 mod options;
 mod prepare;

@@ -22,7 +22,8 @@ const QC_TIE: f64 = 2e-3;
 const RECTANGLE_QC_TIE: f64 = 1e-2;
 /// Area distortion tolerance of a tie.
 const AREA_TIE: f64 = 1e-2;
-/// Splits triggered by area distortion stop at this depth (splits for validity do not).
+/// Splits triggered by area distortion stop at this depth (splits for validity do not): at
+/// most 2⁶ = 64 parts of one chart for distortion.
 const MAX_DISTORTION_SPLITS: u32 = 6;
 /// Charts with fewer triangles are never split for area distortion.
 const MIN_SPLIT_TRIANGLES: usize = 16;
@@ -104,7 +105,7 @@ pub(crate) fn unwrap_chart(ctx: &Context, tris: &[u32], level: u32) -> Vec<FlatC
     let topo = match Topology::build(&local, &|_, _| false) {
         Ok(t) => t,
         Err(_) => {
-            out.extend(split_or_single(ctx, &good, None, level, 2));
+            out.extend(split_in_two(ctx, &good, None, level));
             return out;
         }
     };
@@ -225,45 +226,30 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             eligible(r) && r.2.qc <= best_qc + tie && r.2.area_distortion <= best_ad + AREA_TIE
         })
         .min_by(|a, b| preference(a.0).cmp(&preference(b.0)).then(a.2.qc.total_cmp(&b.2.qc)));
-    match best {
-        Some((cand, uv, q)) => {
-            let too_distorted = q.area_distortion > ctx.max_area_distortion
-                && tris.len() >= MIN_SPLIT_TRIANGLES
-                && level < MAX_DISTORTION_SPLITS;
-            if !too_distorted {
-                return vec![FlatChart {
-                    triangles: tris.to_vec(),
-                    uv,
-                    candidate: cand,
-                    quality: q,
-                    split_level: level,
-                }];
-            }
-            // In two, and each half again only while it needs it. Splitting into as many parts
-            // as the excess distortion asked (up to 8 at once) assumed the excess shrinks with
-            // a part's size; on a torus it does not (the inner and outer sides differ in scale
-            // at every size), and a torus minus a disk came out as 10 charts instead of 2.
-            split_or_single(ctx, tris, Some((topo, &positions)), level, 2)
+    if let Some((cand, uv, q)) = best {
+        let too_distorted = q.area_distortion > ctx.max_area_distortion
+            && tris.len() >= MIN_SPLIT_TRIANGLES
+            && level < MAX_DISTORTION_SPLITS;
+        if !too_distorted {
+            return vec![FlatChart { triangles: tris.to_vec(), uv, candidate: cand, quality: q, split_level: level }];
         }
-        None => split_or_single(ctx, tris, Some((topo, &positions)), level, 2),
     }
+    // Nothing valid, or too distorted: in two, and each half again only while it needs it.
+    // Splitting into as many parts as the excess distortion asked (up to 8 at once) assumed the
+    // excess shrinks with a part's size; on a torus it does not (the inner and outer sides
+    // differ in scale at every size), and a torus minus a disk came out as 10 charts, not 2.
+    split_in_two(ctx, tris, Some((topo, &positions)), level)
 }
 
-/// Splits the chart into `k` parts (geodesic Voronoi regions of far-apart seeds) and
-/// unwraps each part (in parallel, results in part order); a single triangle is laid out
-/// directly. Without a topology the triangle list is halved.
-fn split_or_single(
-    ctx: &Context,
-    tris: &[u32],
-    topo: Option<(&Topology, &[V3])>,
-    level: u32,
-    k: usize,
-) -> Vec<FlatChart> {
+/// Splits the chart in two (geodesic Voronoi regions of two far-apart seeds) and unwraps each
+/// half (in parallel, results in half order); a single triangle is laid out directly. Without a
+/// topology the triangle list is halved.
+fn split_in_two(ctx: &Context, tris: &[u32], topo: Option<(&Topology, &[V3])>, level: u32) -> Vec<FlatChart> {
     if tris.len() == 1 {
         return vec![single(ctx, tris[0], level)];
     }
     let label: Vec<u32> = match topo {
-        Some((t, pos)) => split_into(t, pos, k),
+        Some((t, pos)) => split_into(t, pos, 2),
         None => (0..tris.len()).map(|i| u32::from(i >= tris.len() / 2)).collect(),
     };
     let n = label.iter().map(|&l| l as usize + 1).max().unwrap_or(1);

@@ -373,10 +373,9 @@ fn add_rep_items(
                 if !is_surface_entity(&se) {
                     continue;
                 }
-                match cx.surface_entity(se) {
-                    Ok(s) => {
+                match cx.surface_entity(se).and_then(|s| Ok((s, cx.curve_bounds(se, s)?))) {
+                    Ok((s, bounds)) => {
                         let name = se.args().get(0).and_then(|p| p.string()).unwrap_or_default();
-                        let bounds = cx.curve_bounds(se, s);
                         let faces = &mut cx.model.topology.faces;
                         faces.push(nurbs::Face {
                             entity: se.id(),

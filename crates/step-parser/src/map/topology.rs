@@ -84,43 +84,42 @@ impl<'r, 'a> Ctx<'r, 'a> {
     }
 
     /// The bounds of a lone face on surface `s` read from entity `e`: for a
-    /// `CURVE_BOUNDED_SURFACE`, each boundary curve becomes a loop of one closed edge (the
-    /// joints of its composite segments are breakpoints of the edge sampler, so corners are
-    /// kept). Empty for any other surface, whose natural boundary then bounds the face. With
-    /// an implicit outer boundary the natural boundary stands and the boundaries (holes) are
-    /// left out, with a warning.
-    pub fn curve_bounds(&mut self, e: Entity<'r, 'a>, s: SurfaceId) -> Vec<Bound> {
+    /// `CURVE_BOUNDED_SURFACE`, each boundary curve becomes a loop with one edge per composite
+    /// segment and a vertex at each joint (a joint may be a corner or a pole, which the mesher
+    /// treats as a vertex of the B-rep). Empty for any other surface, whose natural boundary
+    /// then bounds the face. With an implicit outer boundary the natural boundary stands and the
+    /// boundaries (holes) are left out, with a warning. A boundary that cannot be read fails
+    /// the whole face (a hole kept without its outer boundary would be meshed as the face).
+    pub fn curve_bounds(&mut self, e: Entity<'r, 'a>, s: SurfaceId) -> MapResult<Vec<Bound>> {
         let Some(Surface::CurveBounded { boundaries, implicit_outer, .. }) =
             self.model.geometry.surfaces.get(s.index())
         else {
-            return Vec::new();
+            return Ok(Vec::new());
         };
         let (boundaries, implicit_outer) = (boundaries.clone(), *implicit_outer);
         if implicit_outer {
             self.warn(e, "implicit outer boundary: the natural boundary bounds the face and its holes are left out");
-            return Vec::new();
+            return Ok(Vec::new());
         }
         let mut bounds = Vec::with_capacity(boundaries.len());
         for c in boundaries {
-            match self.closed_curve_loop(c) {
-                Ok(lp) => bounds.push(Bound {
-                    entity: self.model.geometry.curve_entities[c.index()],
-                    lp,
-                    orientation: true,
-                    is_outer: false,
-                }),
-                Err(m) => self.warn(e, format!("boundary skipped: {m}")),
-            }
+            let lp = self.closed_curve_loop(c).map_err(|m| format!("boundary {m}"))?;
+            bounds.push(Bound {
+                entity: self.model.geometry.curve_entities[c.index()],
+                lp,
+                orientation: true,
+                is_outer: false,
+            });
         }
-        bounds
+        Ok(bounds)
     }
 
-    /// A loop along closed curve `c`: one edge per segment of a composite curve, with a vertex
-    /// at each joint (a joint may be a pole or a corner, which the mesher treats as a vertex
-    /// of the B-rep), or one closed edge along any other curve.
+    /// A loop along closed curve `c`: one edge per segment of a composite curve (segments of no
+    /// length left out), with a vertex at each joint, or one closed edge along any other curve.
     fn closed_curve_loop(&mut self, c: CurveId) -> MapResult<Loop> {
         let geo = &self.model.geometry;
         let entity = geo.curve_entities[c.index()];
+        // A curve's start, end and extent (the largest distance from its start over 8 samples).
         let ends = |c: CurveId| -> MapResult<(Point3, Point3, f64)> {
             let e = geo.curve_entities[c.index()];
             let dom = geo.curve_domain(c).map_err(|x| format!("{e}: {x}"))?;
@@ -136,30 +135,47 @@ impl<'r, 'a> Ctx<'r, 'a> {
             Ok((p0, p1, extent))
         };
         let (p0, p1, extent) = ends(c)?;
-        let gap = (p1 - p0).length();
-        if gap.is_nan() || gap > CLOSED_GAP * extent {
+        let tol = CLOSED_GAP * extent;
+        let apart = |a: Point3, b: Point3| {
+            let gap = (a - b).length();
+            (gap.is_nan() || gap > tol).then_some(gap)
+        };
+        if let Some(gap) = apart(p0, p1) {
             return Err(format!("{entity} is not closed (its ends are {gap:.3e} apart)"));
         }
-        // (curve, runs in the curve's direction, point where the loop enters it)
-        let mut pieces: Vec<(CurveId, bool, Point3)> = Vec::new();
+        // (curve, runs in the curve's direction, where the loop enters it, where it leaves it)
+        let mut pieces: Vec<(CurveId, bool, Point3, Point3)> = Vec::new();
         match &geo.curves[c.index()] {
-            Curve::Composite(segs) if segs.len() > 1 => {
+            Curve::Composite(segs) if !segs.is_empty() => {
                 for s in segs.clone() {
-                    let (a, b, _) = ends(s.curve)?;
-                    pieces.push((s.curve, s.same_sense, if s.same_sense { a } else { b }));
+                    let (a, b, length) = ends(s.curve)?;
+                    let (enter, leave) = if s.same_sense { (a, b) } else { (b, a) };
+                    if length > tol || segs.len() == 1 {
+                        pieces.push((s.curve, s.same_sense, enter, leave));
+                    }
                 }
             }
-            _ => pieces.push((c, true, p0)),
+            _ => pieces.push((c, true, p0, p1)),
+        }
+        if pieces.is_empty() {
+            return Err(format!("{entity} has no segment of any length"));
+        }
+        for (i, piece) in pieces.iter().enumerate() {
+            let next = &pieces[(i + 1) % pieces.len()];
+            if let Some(gap) = apart(piece.3, next.2) {
+                let e = geo.curve_entities[next.0.index()];
+                return Err(format!("{entity}: segment {e} starts {gap:.3e} from where the one before it ends"));
+            }
         }
         let topo = &mut self.model.topology;
         let first = topo.vertices.len() as u32;
-        for &(curve, _, p) in &pieces {
+        for &(curve, _, p, _) in &pieces {
             let entity = self.model.geometry.curve_entities[curve.index()];
             topo.vertices.push(Vertex { entity, point: p });
         }
         let n = pieces.len() as u32;
         let mut edges = Vec::with_capacity(pieces.len());
-        for (i, &(curve, same_sense, _)) in pieces.iter().enumerate() {
+        for (i, &(curve, same_sense, _, _)) in pieces.iter().enumerate() {
             let (from, to) = (VertexId(first + i as u32), VertexId(first + (i as u32 + 1) % n));
             let (start, end) = if same_sense { (from, to) } else { (to, from) };
             let entity = self.model.geometry.curve_entities[curve.index()];
