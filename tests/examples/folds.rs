@@ -1,0 +1,67 @@
+//! Triangles whose flat normal points against the exact surface normals at their corners (a
+//! fold of the mesh against its surface), counted per face when their longest side is over a
+//! thousandth of the chord: a diagnostic for the mesher.
+//!
+//! `cargo run --release -p cadto3d-tests --example folds -- FILE... [--chord MM]`; with
+//! `FOLD_FACE=N` set, the folded triangles of face `#N` are printed (corners, flat normal,
+//! corner normals, (u,v)).
+
+use mesher::{mesh_model, Chord, MeshOptions};
+use std::collections::BTreeMap;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut chord = 0.5;
+    if let Some(i) = args.iter().position(|a| a == "--chord") {
+        chord = args.get(i + 1).ok_or("--chord needs a value")?.parse()?;
+        args.drain(i..i + 2);
+    }
+    for path in &args {
+        let read = step_parser::read(&std::fs::read(path)?)?;
+        let m = &read.model;
+        let mm = 1e-3 / m.units.length.si_factor;
+        let opts = MeshOptions { chord: Chord::Absolute(chord * mm), ..MeshOptions::default() };
+        let mesh = mesh_model(m, &opts)?;
+        let mut per_face: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
+        let (mut folds, mut total) = (0usize, 0usize);
+        for part in &mesh.parts {
+            for item in &part.items {
+                let sm = &item.mesh;
+                for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle) {
+                    let [a, b, c] = t.map(|i| sm.positions[i as usize]);
+                    let n = (b - a).cross(c - a);
+                    let vn = t.iter().fold(nurbs::Vec3::ZERO, |s, &i| s + sm.normals[i as usize]);
+                    let e = per_face.entry(f.index()).or_default();
+                    e.1 += 1;
+                    total += 1;
+                    let longest =
+                        [(b - a).length(), (c - b).length(), (a - c).length()].into_iter().fold(0.0, f64::max);
+                    if n.dot(vn) < 0.0 && longest > 1e-3 * chord * mm {
+                        e.0 += 1;
+                        folds += 1;
+                        let face = &m.topology.faces[f.index()];
+                        if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
+                            let uv = sm.corner_uvs.get(sm.triangles.iter().position(|x| x == t).unwrap_or(0));
+                            println!(
+                                "    fold {:?} n {:?} vn {:?} uv {:?}",
+                                [a, b, c],
+                                n.try_normalize(),
+                                t.map(|i| sm.normals[i as usize]),
+                                uv
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        println!("{path}: {folds} of {total} triangles folded");
+        let mut worst: Vec<_> = per_face.into_iter().filter(|(_, (f, _))| *f > 0).collect();
+        worst.sort_by_key(|w| std::cmp::Reverse(w.1 .0));
+        for (f, (k, n)) in worst.into_iter().take(12) {
+            let face = &m.topology.faces[f];
+            let kind = face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name());
+            println!("  face {} ({kind}): {k} of {n}", face.entity);
+        }
+    }
+    Ok(())
+}
