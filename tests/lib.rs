@@ -139,3 +139,33 @@ pub fn mesh_atlas(mesh: &export::Mesh) -> Option<(Vec<[f64; 3]>, Vec<[u32; 3]>, 
     }
     Some((positions, tris, corner_uvs))
 }
+
+/// A STEP file of one part, `part`, in millimetres and radians: `data` holds its geometry (ids
+/// below #900) and `items` the shape representation's items (`"#26"`).
+pub fn one_part_step(data: &str, items: &str) -> Vec<u8> {
+    format!(
+        "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
+FILE_NAME('part.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n\
+#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902)) REPRESENTATION_CONTEXT('',''));\n\
+#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));\n\
+#902=(NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.));\n\
+{data}\
+#910=PRODUCT('part','part','',(#911));\n#911=PRODUCT_CONTEXT('',#912,'mechanical');\n\
+#912=APPLICATION_CONTEXT('design');\n#913=PRODUCT_DEFINITION_FORMATION('','',#910);\n\
+#914=PRODUCT_DEFINITION('design','',#913,#915);\n#915=PRODUCT_DEFINITION_CONTEXT('part definition',#912,'design');\n\
+#916=PRODUCT_DEFINITION_SHAPE('','',#914);\n#917=SHAPE_DEFINITION_REPRESENTATION(#916,#918);\n\
+#918=SHAPE_REPRESENTATION('part',({items}),#900);\nENDSEC;\nEND-ISO-10303-21;\n"
+    )
+    .into_bytes()
+}
+
+/// The summed area of triangles over `positions`.
+pub fn mesh_area(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> f64 {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            (b - a).cross(c - a).length() / 2.0
+        })
+        .sum()
+}

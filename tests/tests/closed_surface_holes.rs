@@ -5,21 +5,16 @@
 //! direction; both mesh to their own area within the chord. Before, the rest was meshed as
 //! the cap (and OpenCascade's `bug28414` torus minus a disk as the disk).
 
+use cadto3d_tests::{mesh_area, one_part_step};
 use mesher::{mesh_model, Chord, MeshOptions};
 use std::f64::consts::PI;
-
-const HEADER: &str = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
-FILE_NAME('holes.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
 
 /// One sphere face bounded by the circle where the plane x = 3 cuts it, run in the circle's
 /// direction (counter-clockwise about +x) when `forward`.
 fn sphere_cut(forward: bool) -> Vec<u8> {
     let flag = if forward { ".T." } else { ".F." };
     let data = format!(
-        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902)) REPRESENTATION_CONTEXT('',''));
-#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
-#902=(NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.));
-#1=CARTESIAN_POINT('',(0.,0.,0.));
+        "#1=CARTESIAN_POINT('',(0.,0.,0.));
 #2=DIRECTION('',(0.,0.,1.));
 #3=DIRECTION('',(1.,0.,0.));
 #4=AXIS2_PLACEMENT_3D('',#1,#2,#3);
@@ -36,18 +31,9 @@ fn sphere_cut(forward: bool) -> Vec<u8> {
 #19=ADVANCED_FACE('',(#18),#5,.T.);
 #20=OPEN_SHELL('',(#19));
 #21=SHELL_BASED_SURFACE_MODEL('',(#20));
-#100=PRODUCT('cut','cut','',(#101));
-#101=PRODUCT_CONTEXT('',#102,'mechanical');
-#102=APPLICATION_CONTEXT('design');
-#103=PRODUCT_DEFINITION_FORMATION('','',#100);
-#104=PRODUCT_DEFINITION('design','',#103,#105);
-#105=PRODUCT_DEFINITION_CONTEXT('part definition',#102,'design');
-#106=PRODUCT_DEFINITION_SHAPE('','',#104);
-#107=SHAPE_DEFINITION_REPRESENTATION(#106,#108);
-#108=SHAPE_REPRESENTATION('cut',(#21),#900);
 "
     );
-    format!("{HEADER}{data}ENDSEC;\nEND-ISO-10303-21;\n").into_bytes()
+    one_part_step(&data, "#21")
 }
 
 fn meshed_area(bytes: &[u8], chord: f64) -> Result<f64, Box<dyn std::error::Error>> {
@@ -58,14 +44,7 @@ fn meshed_area(bytes: &[u8], chord: f64) -> Result<f64, Box<dyn std::error::Erro
     assert_eq!(part.failures().count(), 0, "{:?}", part.failures().collect::<Vec<_>>());
     assert!(part.max_error() <= chord, "error {} over {chord}", part.max_error());
     let sm = &part.items[0].mesh;
-    Ok(sm
-        .triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
-            (b - a).cross(c - a).length() / 2.0
-        })
-        .sum())
+    Ok(mesh_area(&sm.positions, &sm.triangles))
 }
 
 #[test]
@@ -107,14 +86,9 @@ fn a_torus_minus_a_disk_is_the_rest_of_the_torus_in_two_charts() -> Result<(), B
         .meshes
         .iter()
         .flat_map(|m| &m.primitives)
-        .flat_map(|p| {
-            p.triangles.iter().map(|t| {
-                let [a, b, c] = t.map(|i| {
-                    let [x, y, z] = p.positions[i as usize];
-                    nurbs::Vec3::new(x, y, z)
-                });
-                (b - a).cross(c - a).length() / 2.0
-            })
+        .map(|p| {
+            let positions: Vec<nurbs::Vec3> = p.positions.iter().map(|&[x, y, z]| nurbs::Vec3::new(x, y, z)).collect();
+            mesh_area(&positions, &p.triangles)
         })
         .sum();
     assert!((area - 3593.3).abs() < 0.01 * 3593.3, "area {area}");

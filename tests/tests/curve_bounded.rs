@@ -5,11 +5,9 @@
 //! segment becomes an edge of its own. With an implicit outer boundary the reader warns; a
 //! boundary whose segments do not join fails the face with the reason.
 
+use cadto3d_tests::{mesh_area, one_part_step};
 use mesher::{mesh_model, MeshOptions};
 use nurbs::{Loop, ShapeKind};
-
-const HEADER: &str = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
-FILE_NAME('cbs.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
 
 /// A part whose shape is a geometric set holding one curve-bounded plane; `implicit` is the
 /// surface's `implicit_outer` flag; with `gap` the second polyline starts half a unit from where
@@ -18,10 +16,7 @@ fn file(implicit: bool, gap: bool) -> Vec<u8> {
     let flag = if implicit { ".T." } else { ".F." };
     let last = if gap { "#19" } else { "#12" };
     let data = format!(
-        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901,#902)) REPRESENTATION_CONTEXT('',''));
-#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
-#902=(NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.));
-#1=CARTESIAN_POINT('',(0.,0.,0.));
+        "#1=CARTESIAN_POINT('',(0.,0.,0.));
 #2=DIRECTION('',(0.,0.,1.));
 #3=DIRECTION('',(1.,0.,0.));
 #4=AXIS2_PLACEMENT_3D('',#1,#2,#3);
@@ -43,18 +38,9 @@ fn file(implicit: bool, gap: bool) -> Vec<u8> {
 #24=BOUNDARY_CURVE('',(#23),.F.);
 #25=CURVE_BOUNDED_SURFACE('sheet',#5,(#18,#24),{flag});
 #26=GEOMETRIC_SET('',(#25));
-#100=PRODUCT('sheet','sheet','',(#101));
-#101=PRODUCT_CONTEXT('',#102,'mechanical');
-#102=APPLICATION_CONTEXT('design');
-#103=PRODUCT_DEFINITION_FORMATION('','',#100);
-#104=PRODUCT_DEFINITION('design','',#103,#105);
-#105=PRODUCT_DEFINITION_CONTEXT('part definition',#102,'design');
-#106=PRODUCT_DEFINITION_SHAPE('','',#104);
-#107=SHAPE_DEFINITION_REPRESENTATION(#106,#108);
-#108=SHAPE_REPRESENTATION('sheet',(#26),#900);
 "
     );
-    format!("{HEADER}{data}ENDSEC;\nEND-ISO-10303-21;\n").into_bytes()
+    one_part_step(&data, "#26")
 }
 
 #[test]
@@ -81,14 +67,7 @@ fn boundary_curves_trim_the_surface() -> Result<(), Box<dyn std::error::Error>> 
     let part = &mesh.parts[0];
     assert_eq!(part.failures().count(), 0, "{:?}", part.failures().collect::<Vec<_>>());
     let sm = &part.items[0].mesh;
-    let area: f64 = sm
-        .triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
-            (b - a).cross(c - a).length() / 2.0
-        })
-        .sum();
+    let area = mesh_area(&sm.positions, &sm.triangles);
     let exact = 100.0 - std::f64::consts::PI * 9.0;
     // An inscribed polygon of the hole within the chord leaves at most its perimeter × chord.
     let slack = 2.0 * std::f64::consts::PI * 3.0 * chord;
