@@ -15,7 +15,7 @@
 
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
 use crate::natural_boundary::{
-    is_closed_surface, natural_boundary, shift_holes_into_window, signed_area, window_clear_of,
+    is_closed_surface, outer_rectangle, shift_holes_into_window, signed_area, window_clear_of,
 };
 use nurbs::{
     EdgeId, FaceId, Geometry, InversionOptions, Loop, Model, Surface, SurfaceDomain, SurfaceId, Vec3, VertexId,
@@ -449,13 +449,7 @@ pub(crate) fn face_domain(
     let winding: Vec<usize> = (0..loops.len()).filter(|&i| loops[i].winds != [0, 0]).collect();
     let mut polygons: Vec<Vec<BPoint>> = Vec::new();
     if loops.is_empty() {
-        // The rectangle runs counter-clockwise; a face whose normal is −S_u × S_v keeps itself on
-        // the right of its boundary, so the rectangle is reversed for it.
-        let mut rect = natural_boundary(&mut synth, dom, periods, poles)?;
-        if !f.same_sense {
-            rect.reverse();
-        }
-        polygons.push(rect);
+        polygons.push(outer_rectangle(&mut synth, dom, periods, poles, f.same_sense)?);
     } else if winding.is_empty() {
         let holes: Vec<Vec<BPoint>> = loops.into_iter().map(|l| l.pts).collect();
         let largest = holes.iter().map(|l| signed_area(l)).max_by(|a, b| a.abs().total_cmp(&b.abs())).unwrap_or(0.0);
@@ -464,11 +458,7 @@ pub(crate) fn face_domain(
         let face_outside = if f.same_sense { largest < 0.0 } else { largest > 0.0 };
         if face_outside && is_closed_surface(dom, periods, poles) {
             let window = window_clear_of(dom, periods, &holes);
-            let mut rect = natural_boundary(&mut synth, &window, periods, poles)?;
-            if !f.same_sense {
-                rect.reverse();
-            }
-            polygons.push(rect);
+            polygons.push(outer_rectangle(&mut synth, &window, periods, poles, f.same_sense)?);
         }
         polygons.extend(holes);
     } else {

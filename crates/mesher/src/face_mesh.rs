@@ -305,21 +305,19 @@ pub(crate) fn mesh_face(
     // overstate the distance); else the global search runs.
     let near = nurbs::InversionOptions::default().with_accept(bounds.chord);
     let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3]| -> Result<f64, String> {
+        // The surface at (u,v) against the triangle.
+        let off = |(u, v): (f64, f64)| -> Result<f64, String> {
+            Ok(distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]))
+        };
         let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
-        let (u, v) = unscale(c);
-        let mut worst = distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]);
+        let mut worst = off(unscale(c))?;
         for k in 0..3 {
             let j = (k + 1) % 3;
-            let m = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
-            let (u, v) = unscale(m);
-            let d = if boundary[k] {
-                let mid = (p3[k] + p3[j]) * 0.5;
-                match geo.invert_surface(s, mid, Some(wrap.apply((u, v))), &near) {
-                    Ok(inv) => inv.distance,
-                    Err(_) => distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]),
-                }
-            } else {
-                distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2])
+            let m = unscale(Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y)));
+            let mid = (p3[k] + p3[j]) * 0.5;
+            let d = match boundary[k].then(|| geo.invert_surface(s, mid, Some(wrap.apply(m)), &near)) {
+                Some(Ok(inv)) => inv.distance,
+                _ => off(m)?,
             };
             worst = worst.max(d);
         }

@@ -68,8 +68,25 @@ pub(crate) fn window_clear_of(dom: &SurfaceDomain, periods: [Option<f64>; 2], ho
     out
 }
 
+/// The domain rectangle as a face's outer polygon. It runs counter-clockwise; a face whose
+/// normal is −S_u × S_v (`same_sense` false) keeps itself on the right of its boundary, so the
+/// rectangle is reversed for it.
+pub(crate) fn outer_rectangle(
+    synth: &mut Synth,
+    dom: &SurfaceDomain,
+    periods: [Option<f64>; 2],
+    poles: &[Pole],
+    same_sense: bool,
+) -> Result<Vec<BPoint>, String> {
+    let mut rect = natural_boundary(synth, dom, periods, poles)?;
+    if !same_sense {
+        rect.reverse();
+    }
+    Ok(rect)
+}
+
 /// The rectangle of a face bounded by its natural boundary.
-pub(crate) fn natural_boundary(
+fn natural_boundary(
     synth: &mut Synth,
     dom: &SurfaceDomain,
     periods: [Option<f64>; 2],
