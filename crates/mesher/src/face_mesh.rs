@@ -11,8 +11,10 @@ use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
 use nurbs::{FaceId, Model, Vec3};
+use rustc_hash::{FxHashMap, FxHashSet};
+use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
-use std::collections::{HashMap, HashSet, VecDeque};
+use std::collections::VecDeque;
 
 /// The mesh of one face, oriented by the face's own sense (not yet by a shell's use of it).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -37,28 +39,28 @@ type InnerFace = spade::handles::FixedFaceHandle<spade::handles::InnerTag>;
 
 /// The triangles inside the face's loops, found topologically: a flood fill from the convex
 /// hull that toggles inside/outside on crossing a constraint (boundary) edge. No floating-point
-/// point-in-polygon test, so slivers along the boundary are classified exactly.
-fn inside_faces(cdt: &Cdt) -> HashSet<InnerFace> {
-    let mut seen: HashSet<InnerFace> = HashSet::new();
-    let mut inside: HashSet<InnerFace> = HashSet::new();
+/// point-in-polygon test, so slivers along the boundary are classified exactly. Indexed by face
+/// index.
+fn inside_faces(cdt: &Cdt) -> Vec<bool> {
+    let n = cdt.num_all_faces();
+    let mut seen = vec![false; n];
+    let mut inside = vec![false; n];
     let mut queue: VecDeque<(InnerFace, bool)> = VecDeque::new();
     for e in cdt.convex_hull() {
         // `convex_hull` edges have the outer face on their left; the inner face is across.
         if let Some(f) = e.rev().face().as_inner() {
             let fixed = f.fix();
-            if seen.insert(fixed) {
+            if !std::mem::replace(&mut seen[fixed.index()], true) {
                 queue.push_back((fixed, cdt.is_constraint_edge(e.as_undirected().fix())));
             }
         }
     }
     while let Some((f, is_in)) = queue.pop_front() {
-        if is_in {
-            inside.insert(f);
-        }
+        inside[f.index()] = is_in;
         for e in cdt.face(f).adjacent_edges() {
-            if let Some(n) = e.rev().face().as_inner() {
-                let fixed = n.fix();
-                if seen.insert(fixed) {
+            if let Some(nb) = e.rev().face().as_inner() {
+                let fixed = nb.fix();
+                if !std::mem::replace(&mut seen[fixed.index()], true) {
                     queue.push_back((fixed, is_in ^ cdt.is_constraint_edge(e.as_undirected().fix())));
                 }
             }
@@ -181,15 +183,42 @@ const NEEDLE_EDGE: f64 = 0.01;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
-/// The vertices of a triangulation: weld key, 3D position, the surface point at its (u,v), and
+/// One vertex of a triangulation: weld key, 3D position, the surface point at its (u,v), and
 /// cached unit normal. A boundary point lies on its edge curve, which may sit off the surface by
 /// the file's tolerance; the flatness of a triangle is measured against the surface points at its
 /// corners' (u,v), so that such a gap cannot drive the refinement forever.
-struct Verts {
-    key: HashMap<usize, Key>,
-    pos: HashMap<usize, Vec3>,
-    spos: HashMap<usize, Vec3>,
-    normal: HashMap<usize, Vec3>,
+#[derive(Clone, Copy)]
+struct Vert {
+    key: Key,
+    pos: Vec3,
+    spos: Vec3,
+    normal: Option<Vec3>,
+    /// A boundary point where the parametrisation is singular (a pole, an apex, a collapsed
+    /// B-spline row): the normal there depends on the direction of approach, so edges to it are
+    /// held to the chord only (else refinement piles points into the pole for the angle).
+    singular: bool,
+}
+
+/// The triangulation's vertices by spade's vertex index, which runs densely from 0 because
+/// vertices are only ever added (a vector, not a map: this is read for every triangle corner on
+/// every refinement pass).
+#[derive(Default)]
+struct Verts(Vec<Option<Vert>>);
+
+impl Verts {
+    fn get(&self, i: usize) -> Option<&Vert> {
+        self.0.get(i).and_then(Option::as_ref)
+    }
+    /// The vertex at `i`, which the code inserted with every point it gave the triangulation.
+    fn at(&self, i: usize) -> &Vert {
+        self.get(i).expect("every triangulation vertex is recorded when inserted")
+    }
+    fn set(&mut self, i: usize, v: Vert) {
+        if self.0.len() <= i {
+            self.0.resize(i + 1, None);
+        }
+        self.0[i] = Some(v);
+    }
 }
 
 fn angle(a: Vec3, b: Vec3) -> f64 {
@@ -233,32 +262,22 @@ pub(crate) fn mesh_face(
     let scaled = |(u, v): (f64, f64)| Point2::new(flush(u * su), flush(v * sv));
     let unscale = |p: Point2<f64>| (p.x / su, p.y / sv);
     let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
-    let mut verts = Verts { key: HashMap::new(), pos: HashMap::new(), spos: HashMap::new(), normal: HashMap::new() };
-    // Boundary points where the parametrisation is singular (a pole, an apex, a collapsed
-    // B-spline row): the normal there depends on the direction of approach, so edges to them
-    // are held to the chord only (else refinement piles points into the pole for the angle).
-    let mut singular: HashSet<usize> = HashSet::new();
+    let mut verts = Verts::default();
     for l in polygons {
         let mut handles = Vec::with_capacity(l.len());
         for bp in l {
             let h = cdt.insert(scaled(bp.uv)).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
-            if let Some(old) = verts.key.insert(h.index(), bp.key) {
-                if old != bp.key {
-                    return Err("two boundary points coincide in the parameter plane".into());
-                }
+            if verts.get(h.index()).is_some_and(|old| old.key != bp.key) {
+                return Err("two boundary points coincide in the parameter plane".into());
             }
-            verts.pos.insert(h.index(), bp.p);
-            let sp = if domain.plane.is_some() {
-                bp.p
+            let (spos, singular) = if domain.plane.is_some() {
+                (bp.p, false)
             } else {
                 let sp = eval(bp.uv.0, bp.uv.1)?;
                 let (a, b) = (sp.du.length(), sp.dv.length());
-                if a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a {
-                    singular.insert(h.index());
-                }
-                sp.point
+                (sp.point, a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
             };
-            verts.spos.insert(h.index(), sp);
+            verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, normal: None, singular });
             handles.push(h);
         }
         for i in 0..handles.len() {
@@ -273,12 +292,14 @@ pub(crate) fn mesh_face(
         }
     }
     let normal_at = |verts: &mut Verts, i: usize, q: Point2<f64>| -> Result<Vec3, String> {
-        if let Some(n) = verts.normal.get(&i) {
-            return Ok(*n);
+        if let Some(n) = verts.get(i).and_then(|v| v.normal) {
+            return Ok(n);
         }
         let (u, v) = unscale(q);
         let n = eval(u, v)?.normal;
-        verts.normal.insert(i, n);
+        if let Some(Some(v)) = verts.0.get_mut(i) {
+            v.normal = Some(n);
+        }
         Ok(n)
     };
     // How far a triangle is from the surface: each edge's midpoint and the centroid against the
@@ -325,13 +346,15 @@ pub(crate) fn mesh_face(
     };
     if domain.plane.is_none() {
         let mut added = 0usize;
-        let mut good: std::collections::HashSet<[usize; 3]> = std::collections::HashSet::new();
+        let mut good: FxHashSet<[usize; 3]> = FxHashSet::default();
         for _ in 0..MAX_PASSES {
-            let mut todo: Vec<Point2<f64>> = Vec::new();
-            let mut across_seam: Vec<Point2<f64>> = Vec::new();
+            // Points to insert, each with a corner of the triangle it came from: spade's search
+            // for where a point lies starts there instead of at the last point inserted.
+            let mut todo: Vec<(Point2<f64>, FixedVertexHandle)> = Vec::new();
+            let mut across_seam: Vec<(Point2<f64>, FixedVertexHandle)> = Vec::new();
             let inner = inside_faces(&cdt);
             for tri in cdt.inner_faces() {
-                if !inner.contains(&tri.fix()) {
+                if !inner[tri.fix().index()] {
                     continue;
                 }
                 let vs = tri.vertices();
@@ -349,12 +372,12 @@ pub(crate) fn mesh_face(
                 // pole covers the surface. Across the interior (the two sides of a seam, a whole
                 // period apart) it covers surface that no other triangle does: if refinement for
                 // the bounds leaves one (a coarse sphere), it is split then.
-                let ks = [0, 1, 2].map(|k| verts.key.get(&vs[k].fix().index()));
+                let ks = [0, 1, 2].map(|k| verts.get(vs[k].fix().index()).map(|v| v.key));
                 let same = [0, 1, 2].map(|k| ks[k].is_some() && ks[k] == ks[(k + 1) % 3]);
                 if same.iter().any(|&x| x) {
                     if let Some(k) = (0..3).find(|&k| same[k] && splittable[k]) {
                         let (a, b) = (q[k], q[(k + 1) % 3]);
-                        across_seam.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
+                        across_seam.push((Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)), vs[k].fix()));
                     }
                     continue;
                 }
@@ -364,8 +387,8 @@ pub(crate) fn mesh_face(
                 if good.contains(&id) {
                     continue;
                 }
-                let p3 = [0, 1, 2].map(|k| verts.pos[&vs[k].fix().index()]);
-                let s3 = [0, 1, 2].map(|k| verts.spos[&vs[k].fix().index()]);
+                let p3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).pos);
+                let s3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).spos);
                 let (sags, centre) = sags(&q, &s3)?;
                 let mut ns = [Vec3::ZERO; 3];
                 for k in 0..3 {
@@ -384,7 +407,7 @@ pub(crate) fn mesh_face(
                     // An edge shorter than a tenth of the chord is not asked to turn less than the
                     // angle: across a crease inside a B-spline (a C0 knot) the normal jumps, and
                     // splitting there would pile points into the crease down to round-off.
-                    let at_pole = singular.contains(&vs[k].fix().index()) || singular.contains(&vs[j].fix().index());
+                    let at_pole = verts.at(vs[k].fix().index()).singular || verts.at(vs[j].fix().index()).singular;
                     if (p3[k] - p3[j]).length() < 0.1 * bounds.chord || at_pole {
                         return sags[k] / bounds.chord;
                     }
@@ -406,9 +429,12 @@ pub(crate) fn mesh_face(
                 let (a, b) = (q[k], q[(k + 1) % 3]);
                 let splittable = splittable[k];
                 if splittable && excess[k] >= centre_excess {
-                    todo.push(Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)));
+                    todo.push((Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)), vs[k].fix()));
                 } else {
-                    todo.push(Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0));
+                    todo.push((
+                        Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0),
+                        vs[0].fix(),
+                    ));
                 }
             }
             if todo.is_empty() {
@@ -417,25 +443,25 @@ pub(crate) fn mesh_face(
             if todo.is_empty() {
                 break;
             }
-            for c in todo {
+            for (c, hint) in todo {
                 if added >= MAX_FACE_POINTS {
                     return Err(format!("refinement needs more than {MAX_FACE_POINTS} points"));
                 }
                 // A point on a constraint edge would split the boundary (a T-junction with the
                 // neighbouring face): such a point is not inserted.
-                if let spade::PositionInTriangulation::OnEdge(e) = cdt.locate(c) {
+                if let spade::PositionInTriangulation::OnEdge(e) = cdt.locate_with_hint(c, hint) {
                     if cdt.is_constraint_edge(e.as_undirected()) {
                         continue;
                     }
                 }
                 let (u, v) = unscale(c);
                 let sp = eval(u, v)?;
-                let h = cdt.insert(c).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
-                if !verts.key.contains_key(&h.index()) {
-                    verts.pos.insert(h.index(), sp.point);
-                    verts.spos.insert(h.index(), sp.point);
-                    verts.normal.insert(h.index(), sp.normal);
-                    verts.key.insert(h.index(), Key::FacePoint(face, h.index() as u32));
+                let h =
+                    cdt.insert_with_hint(c, hint).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
+                if verts.get(h.index()).is_none() {
+                    let key = Key::FacePoint(face, h.index() as u32);
+                    let v = Vert { key, pos: sp.point, spos: sp.point, normal: Some(sp.normal), singular: false };
+                    verts.set(h.index(), v);
                     added += 1;
                 }
             }
@@ -458,45 +484,45 @@ pub(crate) fn mesh_face(
     // Which sides of a triangle are constraint edges: the face's boundary, a cut or a pole line.
     let boundary_sides = |t: [usize; 3]| {
         [0, 1, 2].map(|k| {
-            let a = spade::handles::FixedVertexHandle::from_index(t[k]);
-            let b = spade::handles::FixedVertexHandle::from_index(t[(k + 1) % 3]);
+            let a = FixedVertexHandle::from_index(t[k]);
+            let b = FixedVertexHandle::from_index(t[(k + 1) % 3]);
             cdt.get_edge_from_neighbors(a, b).is_some_and(|e| cdt.is_constraint_edge(e.as_undirected().fix()))
         })
     };
     let inner = inside_faces(&cdt);
     let raw: Vec<[usize; 3]> =
-        cdt.inner_faces().filter(|t| inner.contains(&t.fix())).map(|t| t.vertices().map(|v| v.fix().index())).collect();
+        cdt.inner_faces().filter(|t| inner[t.fix().index()]).map(|t| t.vertices().map(|v| v.fix().index())).collect();
     let mut tris = raw.clone();
     if domain.plane.is_none() {
-        let movable = |v: usize| match verts.key.get(&v) {
-            Some(Key::FacePoint(..)) => verts.normal.get(&v).copied(),
+        let movable = |v: usize| match verts.get(v) {
+            Some(Vert { key: Key::FacePoint(..), normal, .. }) => *normal,
             _ => None,
         };
         // A changed triangle must stay counter-clockwise in (u,v) (the faces' native (u,v) feed
         // the UV stage) and within the chord.
         let within_bounds = |t: [usize; 3]| {
-            let q = t.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
+            let q = t.map(|i| cdt.vertex(FixedVertexHandle::from_index(i)).position());
             let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
-            let s3 = t.map(|i| verts.spos[&i]);
+            let s3 = t.map(|i| verts.at(i).spos);
             ccw && deviation(&q, &s3, boundary_sides(t)).is_ok_and(|d| d <= bounds.chord)
         };
-        collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.pos[&v], &movable, &within_bounds);
+        collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.at(v).pos, &movable, &within_bounds);
     }
     // The face's mesh from triangles over triangulation vertices, checked.
     let build = |tris: &[[usize; 3]], verts: &mut Verts| -> Result<FaceMesh, String> {
         let mut out = FaceMesh::default();
-        let mut local: HashMap<Key, u32> = HashMap::new();
+        let mut local: FxHashMap<Key, u32> = FxHashMap::default();
         for &ids in tris {
-            let q = ids.map(|i| cdt.vertex(spade::handles::FixedVertexHandle::from_index(i)).position());
-            let keys = ids.map(|i| verts.key.get(&i).copied());
+            let q = ids.map(|i| cdt.vertex(FixedVertexHandle::from_index(i)).position());
+            let keys = ids.map(|i| verts.get(i).map(|v| v.key));
             let [Some(k0), Some(k1), Some(k2)] = keys else { return Err("unkeyed triangulation vertex".into()) };
             // A triangle with two corners on one pole (or one key) is a segment in 3D: dropped.
             if k0 == k1 || k1 == k2 || k0 == k2 {
                 continue;
             }
-            let p3 = [0, 1, 2].map(|k| verts.pos[&ids[k]]);
+            let p3 = [0, 1, 2].map(|k| verts.at(ids[k]).pos);
             if domain.plane.is_none() {
-                let s3 = [0, 1, 2].map(|k| verts.spos[&ids[k]]);
+                let s3 = [0, 1, 2].map(|k| verts.at(ids[k]).spos);
                 out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(ids))?);
             }
             let mut out_ids = [0u32; 3];
@@ -535,7 +561,7 @@ pub(crate) fn mesh_face(
 /// many triangles as the polygons traverse it (twice for a seam or a cut), every other edge by
 /// exactly two. Anything else (a doubly periodic face glued wrongly, a missing sliver) is an
 /// error for this face rather than a hole in the shell.
-fn self_check(polygons: &[Vec<BPoint>], local: &HashMap<Key, u32>, triangles: &[[u32; 3]]) -> Result<(), String> {
+fn self_check(polygons: &[Vec<BPoint>], local: &FxHashMap<Key, u32>, triangles: &[[u32; 3]]) -> Result<(), String> {
     // Ordered maps: the first mismatch reported is the same on every run.
     let mut expected: std::collections::BTreeMap<(u32, u32), i64> = std::collections::BTreeMap::new();
     for l in polygons {

@@ -99,8 +99,8 @@ pub struct MeshProgress {
 
 /// True when every edge of the face meshes, in weld-key space, is used by exactly two triangles.
 fn closed_in_keys(faces: &[(FaceId, bool, &FaceMesh)]) -> bool {
-    let mut uses: std::collections::HashMap<(crate::face_domain::Key, crate::face_domain::Key), u32> =
-        std::collections::HashMap::new();
+    let mut uses: rustc_hash::FxHashMap<(crate::face_domain::Key, crate::face_domain::Key), u32> =
+        rustc_hash::FxHashMap::default();
     for (_, _, m) in faces {
         for t in &m.triangles {
             for k in 0..3 {

@@ -21,7 +21,7 @@ pub(crate) fn collapse_short_edges(
     movable: &dyn Fn(usize) -> Option<Vec3>,
     within_bounds: &dyn Fn([usize; 3]) -> bool,
 ) -> usize {
-    let mut of_vertex: std::collections::HashMap<usize, Vec<usize>> = std::collections::HashMap::new();
+    let mut of_vertex: rustc_hash::FxHashMap<usize, Vec<usize>> = rustc_hash::FxHashMap::default();
     for (t, tri) in tris.iter().enumerate() {
         for &v in tri {
             of_vertex.entry(v).or_default().push(t);

@@ -8,7 +8,7 @@ use crate::face_domain::{surface_prep, Key, SurfacePrep};
 use crate::face_mesh::{mesh_face, FaceMesh};
 use crate::MeshError;
 use nurbs::{FaceId, Model, ShellId, Vec3};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// A triangle mesh of one shape item (a solid, a shell, a face, or a tessellated item).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -51,7 +51,7 @@ impl ShellMesh {
     /// True when every edge of the welded mesh is used by exactly two triangles (a closed
     /// 2-manifold, for a closed shell).
     pub fn is_watertight(&self) -> bool {
-        let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut uses: FxHashMap<(u32, u32), u32> = FxHashMap::default();
         for t in self.welded_triangles() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
@@ -108,7 +108,7 @@ pub(crate) fn mesh_face_isolated(
 /// normals at creases sharper than `crease` (radians).
 pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMesh {
     let mut out = ShellMesh::default();
-    let mut welded_of: HashMap<Key, u32> = HashMap::new();
+    let mut welded_of: FxHashMap<Key, u32> = FxHashMap::default();
     let mut welded_pos: Vec<Vec3> = Vec::new();
     // Per welded vertex: its normal clusters (normal sum, first normal, output vertex).
     let mut clusters: Vec<Vec<(Vec3, Vec3, u32)>> = Vec::new();
