@@ -45,6 +45,31 @@ fn predicted_area_distortion(positions: &[V3], tris: &[[u32; 3]], u: &[f64]) -> 
     per.iter().map(|&(a, r)| a * (r * norm).max(1.0 / (r * norm))).sum::<f64>() / a_sum
 }
 
+/// The scale factors `x` corrected to vanish at the cones: `x − Σ λ_c g_c` with `green[c]` the
+/// Laplacian's response `L⁻¹e_c` to cone `c`, and λ solving `[g_c(c')] λ = x(C)` (a principal
+/// block of `L⁻¹`, symmetric positive definite, so Cholesky).
+fn with_cones(x: &[f64], green: &[Vec<f64>], cones: &[u32]) -> Result<Vec<f64>, UvError> {
+    let m = cones.len();
+    let a = faer::Mat::<f64>::from_fn(m, m, |i, j| green[j][cones[i] as usize]);
+    let r = faer::Mat::<f64>::from_fn(m, 1, |i, _| x[cones[i] as usize]);
+    let llt = a.llt(faer::Side::Lower).map_err(|e| UvError::Internal(format!("cone system: {e:?}")))?;
+    let lambda = faer::linalg::solvers::Solve::solve(&llt, &r);
+    let mut u = x.to_vec();
+    for (j, g) in green.iter().enumerate() {
+        let l = lambda[(j, 0)];
+        for (ui, gi) in u.iter_mut().zip(g) {
+            *ui -= l * gi;
+        }
+    }
+    if u.iter().any(|v| !v.is_finite()) {
+        return Err(UvError::Internal("non-finite cone scale factors".into()));
+    }
+    for &c in cones {
+        u[c as usize] = 0.0;
+    }
+    Ok(u)
+}
+
 /// Places up to `max_cones` cones on `prep`'s disk until the predicted area distortion is at
 /// most `target`, and cuts them open. `None` when no cone is needed or the cut fails.
 pub(crate) fn place_cones(prep: &Prepared, target: f64, max_cones: usize) -> Result<Option<ConeDisk>, UvError> {
@@ -57,23 +82,34 @@ pub(crate) fn place_cones(prep: &Prepared, target: f64, max_cones: usize) -> Res
     for &(t, k) in &disk.boundary {
         fixed[tris[t as usize][k as usize] as usize] = true;
     }
+    // One factorisation with the boundary fixed. Fixing a cone too (u = 0 there) is solved on
+    // it as a correction: with x = L⁻¹(−K) and g_c = L⁻¹e_c per cone, u = x − Σ λ_c g_c where
+    // the small system [g_c(c')] λ = x(C) makes u vanish at the cones. Then L u = −K holds at
+    // every other vertex, so u is the solution with the cones' rows and columns removed,
+    // without refactorising for each cone.
+    let solver = InteriorSolver::new(&intr, tris, &fixed)?;
+    let minus_k: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI }).collect();
+    let x = solver.solve(&[minus_k])?.remove(0);
     let mut cones: Vec<u32> = Vec::new();
-    let u = loop {
-        let solver = InteriorSolver::new(&intr, tris, &fixed)?;
-        let minus_k: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI }).collect();
-        let u = solver.solve(&[minus_k])?.remove(0);
+    let mut green: Vec<Vec<f64>> = Vec::new();
+    let mut u = x.clone();
+    loop {
         if cones.len() >= max_cones || predicted_area_distortion(&disk.positions, tris, &u) <= target {
-            break u;
+            break;
         }
         let worst = (0..nv).filter(|&v| !fixed[v]).max_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs()).then(b.cmp(&a)));
         match worst {
             Some(v) if u[v] != 0.0 => {
                 fixed[v] = true;
                 cones.push(v as u32);
+                let mut unit = vec![0.0; nv];
+                unit[v] = 1.0;
+                green.push(solver.solve(&[unit])?.remove(0));
+                u = with_cones(&x, &green, &cones)?;
             }
-            _ => break u,
+            _ => break,
         }
-    };
+    }
     if cones.is_empty() {
         return Ok(None);
     }
