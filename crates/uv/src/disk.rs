@@ -3,7 +3,7 @@
 //! chart between two far-apart vertices. The result is a [`DiskMesh`] plus the map from
 //! the chart's corners to the disk's vertices.
 
-use std::collections::HashSet;
+use rustc_hash::FxHashSet;
 use std::f64::consts::PI;
 
 use crate::bff::DiskMesh;
@@ -118,7 +118,7 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
     };
 
     // Seams on the filled topology's local vertices.
-    let mut seams: HashSet<(u32, u32)> = HashSet::new();
+    let mut seams: FxHashSet<(u32, u32)> = FxHashSet::default();
     let mut endpoints: Vec<u32> = Vec::new();
     let need_join = filled.loops.len() > 1;
     if handles {
@@ -197,7 +197,7 @@ pub(crate) fn prepare(topo: &Topology, positions: &[V3], how: Diskify) -> Result
 /// from the boundary (or from vertex 0 of a closed chart); a spanning tree of the dual takes
 /// the edges not in it, longest loops first; each edge left over closes one loop with the
 /// tree, and those loops are the seams. `None` when the count of loops is not 2·genus.
-fn handle_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> {
+fn handle_seams(topo: &Topology, positions: &[V3]) -> Option<FxHashSet<(u32, u32)>> {
     let nv = topo.num_vertices();
     let graph = Graph::new(nv, &topo.interior_vertex_pairs(), positions);
     let mut roots: Vec<u32> = topo.loops.iter().flatten().map(|&h| topo.start(h)).collect();
@@ -224,7 +224,7 @@ fn handle_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>
     }
     dual.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
     let mut faces = crate::union_find::UnionFind::new(topo.triangles.len());
-    let mut seams = HashSet::new();
+    let mut seams = FxHashSet::default();
     let mut loops = 0i64;
     for &(_, i) in &dual {
         let (ta, k, tb, _) = topo.interior[i];
@@ -248,7 +248,7 @@ fn handle_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>
 /// Seams joining the cone points of a disk chart to its boundary: repeated multi-source
 /// shortest paths from the boundary and the seams so far to the nearest remaining cone.
 /// `None` when the chart has no cone point.
-fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> {
+fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<FxHashSet<(u32, u32)>> {
     let nv = topo.num_vertices();
     let mut on_boundary = vec![false; nv];
     for lp in &topo.loops {
@@ -274,7 +274,7 @@ fn cone_seams(topo: &Topology, positions: &[V3]) -> Option<HashSet<(u32, u32)>> 
 /// Seams joining the given interior vertices of a disk to its boundary: repeated
 /// multi-source shortest paths from the boundary and the seams so far to the nearest
 /// remaining vertex. `None` when one cannot be reached.
-pub(crate) fn seams_to_boundary(topo: &Topology, positions: &[V3], cones: &[u32]) -> Option<HashSet<(u32, u32)>> {
+pub(crate) fn seams_to_boundary(topo: &Topology, positions: &[V3], cones: &[u32]) -> Option<FxHashSet<(u32, u32)>> {
     let nv = topo.num_vertices();
     let mut is_cone = vec![false; nv];
     for &v in cones {
@@ -285,7 +285,7 @@ pub(crate) fn seams_to_boundary(topo: &Topology, positions: &[V3], cones: &[u32]
     let mut sources: Vec<u32> = topo.loops.iter().flatten().map(|&h| topo.start(h)).collect();
     sources.sort_unstable();
     sources.dedup();
-    let mut seams = HashSet::new();
+    let mut seams = FxHashSet::default();
     for _ in 0..cones.len() {
         let t = graph.dijkstra(&sources, &|v| is_cone[v as usize], &mut dist, &mut pred)?;
         is_cone[t as usize] = false;

@@ -5,6 +5,7 @@
 use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
+use rustc_hash::FxHashMap;
 
 use crate::error::UvError;
 use crate::geom::{dist3, V3};
@@ -12,6 +13,23 @@ use crate::geom::{dist3, V3};
 /// Relative margin of the triangle inequality after mollification (BFF v1.6 uses 1e-6 of
 /// the mean edge length).
 const MOLLIFY_MARGIN: f64 = 1e-6;
+
+/// The (triangle, slot) half-edges of one undirected edge: the first two, and how many there
+/// are (an edge of more than two is left alone by the flips).
+#[derive(Clone, Copy, Default)]
+struct Halves {
+    h: [(u32, u8); 2],
+    n: u8,
+}
+
+impl Halves {
+    fn push(&mut self, half: (u32, u8)) {
+        if let Some(slot) = self.h.get_mut(usize::from(self.n)) {
+            *slot = half;
+        }
+        self.n = self.n.saturating_add(1);
+    }
+}
 
 /// Intrinsic data per triangle. Slot `k` is the edge from corner `k` to corner `k + 1`,
 /// opposite corner `k + 2`.
@@ -82,18 +100,18 @@ impl Intrinsic {
     /// cotan Laplacian becomes an M-matrix: slivers and needles of a CAD mesh no longer
     /// amplify small curvature errors in the harmonic extension. Returns the triangles.
     pub(crate) fn delaunay(&self, tris: &[[u32; 3]]) -> (Vec<[u32; 3]>, Self) {
-        use std::collections::HashMap;
         let mut tris = tris.to_vec();
         let mut lengths = self.lengths.clone();
         let key = |a: u32, b: u32| (a.min(b), a.max(b));
         // Each undirected edge → its (triangle, slot) half-edges.
-        let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(3 * tris.len());
+        let mut edges: FxHashMap<(u32, u32), Halves> = FxHashMap::default();
+        edges.reserve(3 * tris.len());
         for (t, tri) in tris.iter().enumerate() {
             for k in 0..3 {
                 edges.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push((t as u32, k as u8));
             }
         }
-        let mut stack: Vec<(u32, u32)> = edges.iter().filter(|(_, h)| h.len() == 2).map(|(&e, _)| e).collect();
+        let mut stack: Vec<(u32, u32)> = edges.iter().filter(|(_, h)| h.n == 2).map(|(&e, _)| e).collect();
         stack.sort_unstable();
         let cot_opposite = |l: &[f64; 3], k: usize| {
             // Cotangent of the angle opposite slot k's edge.
@@ -108,10 +126,10 @@ impl Intrinsic {
                 break;
             }
             let Some(h) = edges.get(&e) else { continue };
-            if h.len() != 2 {
+            if h.n != 2 {
                 continue;
             }
-            let ((t1, k1), (t2, k2)) = ((h[0].0 as usize, h[0].1 as usize), (h[1].0 as usize, h[1].1 as usize));
+            let [(t1, k1), (t2, k2)] = h.h.map(|(t, k)| (t as usize, k as usize));
             let (l1, l2) = (lengths[t1], lengths[t2]);
             if cot_opposite(&l1, k1) + cot_opposite(&l2, k2) >= -1e-12 {
                 continue;
@@ -144,7 +162,7 @@ impl Intrinsic {
             let (t1, t2) = (t1 as u32, t2 as u32);
             for (t, k, x, y) in [(t1, 0u8, c, a), (t1, 1, a, d), (t2, 0, d, b), (t2, 1, b, c)] {
                 if let Some(v) = edges.get_mut(&key(x, y)) {
-                    for hh in v.iter_mut() {
+                    for hh in v.h.iter_mut().take(usize::from(v.n)) {
                         if hh.0 == t1 || hh.0 == t2 {
                             *hh = (t, k);
                         }
@@ -152,7 +170,7 @@ impl Intrinsic {
                 }
                 stack.push(key(x, y));
             }
-            edges.insert(key(c, d), vec![(t1, 2), (t2, 2)]);
+            edges.insert(key(c, d), Halves { h: [(t1, 2), (t2, 2)], n: 2 });
         }
         (tris, Self::from_lengths(lengths))
     }
