@@ -3,13 +3,15 @@
 //! - whole model: re-tessellating a document already read, against reading the file and
 //!   tessellating it (what a fresh `convert` does), target ≤ 0.8;
 //! - one part: re-tessellating one part alone, against that part's share of a full tessellation
-//!   (the full wall time × the part's share of the summed face-meshing time), target ≤ 1.5.
+//!   (the full wall time × the part's share of the summed CPU time of edges, faces and welding),
+//!   target ≤ 1.5.
 //!
 //! ```text
-//! cargo run --release -p cadto3d --example retessellate -- FILE... [--chord-rel 0.0005] [--repeat 3]
+//! cargo run --release -p cadto3d --example retessellate -- FILE... [--chord-rel 0.0005] [--repeat 3] [--verbose]
 //! ```
 //! Each timing is the median of `--repeat` runs. Parts whose share is under 1 ms are not timed
-//! alone (their time would be the call's fixed cost); `timed` counts the others.
+//! alone (their time would be the call's fixed cost); `timed` counts the others. `--verbose`
+//! prints each timed part's figures.
 
 use cadto3d::{ChordSetting, Document, PartSettings, Settings};
 use std::time::Instant;
@@ -32,16 +34,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut files = Vec::new();
     let mut chord_rel = 5e-4;
     let mut repeat = 3usize;
+    let mut verbose = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--chord-rel" => chord_rel = args.next().ok_or("--chord-rel needs a value")?.parse()?,
+            "--verbose" => verbose = true,
             "--repeat" => repeat = args.next().ok_or("--repeat needs a value")?.parse::<usize>()?.max(1),
             _ => files.push(a),
         }
     }
     if files.is_empty() {
-        return Err("usage: retessellate FILE... [--chord-rel X] [--repeat N]".into());
+        return Err("usage: retessellate FILE... [--chord-rel X] [--repeat N] [--verbose]".into());
     }
     let settings = Settings {
         defaults: PartSettings { chord: Some(ChordSetting::Relative(chord_rel)), ..PartSettings::default() },
@@ -88,10 +92,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let whole = t_again / t_file;
         whole_ratios.push(whole);
         // Each part alone, against its share of the full tessellation.
-        let total_cpu: f64 = full.meshed().map(|p| p.face_seconds).sum();
+        let total_cpu: f64 = full.meshed().map(|p| p.seconds).sum();
         let mut ratios = Vec::new();
         for mp in full.meshed() {
-            let share = t_full * mp.face_seconds / total_cpu.max(1e-12);
+            let share = t_full * mp.seconds / total_cpu.max(1e-12);
             if mp.mesh.items.is_empty() || share < 1e-3 {
                 continue;
             }
@@ -101,7 +105,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 t?;
                 one.push(s);
             }
-            ratios.push(median(one) / share);
+            let alone = median(one);
+            let ratio = alone / share;
+            if verbose {
+                let part = &doc.model().parts[mp.mesh.part.index()];
+                let tris = mp.mesh.triangle_count();
+                println!(
+                    "  part {:<36} {tris:>8} triangles  share {:.4} s  alone {:.4} s  {ratio:.2}",
+                    part.name, share, alone
+                );
+            }
+            ratios.push(ratio);
         }
         let part_max = ratios.iter().copied().fold(f64::NAN, f64::max);
         println!(

@@ -41,8 +41,9 @@ pub struct MeshedPart {
     pub uv: bool,
     /// Its forced UV chart merges and splits.
     pub uv_layout: crate::UvLayout,
-    /// Seconds its faces took to mesh, summed over threads (a measurement).
-    pub face_seconds: f64,
+    /// Seconds its edges, faces and welding took, summed over threads (a measurement; see
+    /// [`mesher::ModelMesh::part_seconds`]).
+    pub seconds: f64,
 }
 
 /// The meshes of a document's parts at one level of detail. Parts keep their mesh until they are
@@ -228,7 +229,7 @@ impl Document {
         let mut out = Tessellation { parts: vec![None; model.parts.len()], ..Tessellation::default() };
         out.edge_failures = mesh.edge_failures.iter().map(|e| e.to_string()).collect();
         out.timings = mesh.timings;
-        for (pm, secs) in mesh.parts.into_iter().zip(mesh.part_face_seconds) {
+        for (pm, secs) in mesh.parts.into_iter().zip(mesh.part_seconds) {
             let i = pm.part.index();
             let r = &resolved[i];
             out.parts[i] = Some(MeshedPart {
@@ -236,7 +237,7 @@ impl Document {
                 uv: r.uv,
                 uv_layout: r.uv_layout.clone(),
                 mesh: pm,
-                face_seconds: secs,
+                seconds: secs,
             });
         }
         Ok(out)

@@ -68,8 +68,8 @@ pub struct MeshTimings {
 }
 
 /// The meshes of a model. `parts` and `edge_failures` are the same whatever the number of
-/// threads; `timings`, `slowest_faces` and `part_face_seconds` are measurements and vary from
-/// run to run.
+/// threads; `timings`, `slowest_faces` and `part_seconds` are measurements and vary from run to
+/// run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ModelMesh {
     /// One entry per meshed part, in part order.
@@ -80,9 +80,10 @@ pub struct ModelMesh {
     pub timings: MeshTimings,
     /// The slowest faces to mesh (at most [`SLOWEST_KEPT`]), slowest first, with seconds.
     pub slowest_faces: Vec<(FaceId, f64)>,
-    /// Per entry of `parts`, the seconds its faces took to mesh, summed over the faces (CPU time
-    /// across threads, not wall time): a part's share of the work.
-    pub part_face_seconds: Vec<f64>,
+    /// Per entry of `parts`, the seconds its edges, its faces and its welding took, summed over
+    /// them (CPU time across threads, not wall time): a part's share of the work. An edge or a
+    /// face that several of the parts use counts for each.
+    pub part_seconds: Vec<f64>,
 }
 
 /// How many of the slowest faces [`ModelMesh::slowest_faces`] keeps.
@@ -140,9 +141,29 @@ fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ 
     })
 }
 
-/// Discretises edges in parallel, each to its bounds.
-fn discretize_all(model: &Model, edges: &[(EdgeId, EdgeBounds)]) -> Vec<Result<EdgePolyline, MeshError>> {
-    edges.par_iter().map(|(e, b)| discretize_edge(model, *e, b)).collect()
+/// Discretises edges in parallel, each to its bounds, adding the seconds each took to
+/// `seconds`.
+fn discretize_all(
+    model: &Model,
+    edges: &[(EdgeId, EdgeBounds)],
+    seconds: &mut BTreeMap<EdgeId, f64>,
+) -> Vec<Result<EdgePolyline, MeshError>> {
+    let timed: Vec<(Result<EdgePolyline, MeshError>, f64)> = edges
+        .par_iter()
+        .map(|(e, b)| {
+            let t = Instant::now();
+            let r = discretize_edge(model, *e, b);
+            (r, t.elapsed().as_secs_f64())
+        })
+        .collect();
+    timed
+        .into_iter()
+        .zip(edges)
+        .map(|((r, t), (e, _))| {
+            *seconds.entry(*e).or_default() += t;
+            r
+        })
+        .collect()
 }
 
 /// Puts each discretised edge's polyline in its slot and collects the failures.
@@ -253,7 +274,8 @@ pub fn mesh_prepared(
     let edges: Vec<(EdgeId, EdgeBounds)> = edge_bounds.iter().map(|(e, b)| (*e, *b)).collect();
     let mut polylines: Vec<Option<EdgePolyline>> = vec![None; topo.edges.len()];
     let mut out = ModelMesh::default();
-    store_polylines(discretize_all(model, &edges), &mut polylines, &mut out.edge_failures);
+    let mut edge_seconds: BTreeMap<EdgeId, f64> = BTreeMap::new();
+    store_polylines(discretize_all(model, &edges, &mut edge_seconds), &mut polylines, &mut out.edge_failures);
     out.timings.edges_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
@@ -299,7 +321,7 @@ pub fn mesh_prepared(
         }
         let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
         // A failed edge keeps its coarser polyline; the failure is reported.
-        store_polylines(discretize_all(model, &changed), &mut polylines, &mut out.edge_failures);
+        store_polylines(discretize_all(model, &changed, &mut edge_seconds), &mut polylines, &mut out.edge_failures);
         let redo: Vec<usize> = (0..faces.len())
             .filter(|&i| face_edges(model, faces[i].0).any(|e| changed.binary_search_by_key(&e, |c| c.0).is_ok()))
             .collect();
@@ -320,18 +342,23 @@ pub fn mesh_prepared(
     out.timings.faces_s = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
-    out.part_face_seconds = plan
+    let meshing_seconds: Vec<f64> = plan
         .iter()
         .map(|(_, _, _, prep)| {
             let mut faces: Vec<FaceId> = prep.faces().collect();
             faces.sort();
             faces.dedup();
-            faces.iter().filter_map(|f| face_seconds.get(f)).sum()
+            let mut edges: Vec<EdgeId> = faces.iter().flat_map(|f| face_edges(model, *f)).collect();
+            edges.sort();
+            edges.dedup();
+            faces.iter().filter_map(|f| face_seconds.get(f)).sum::<f64>()
+                + edges.iter().filter_map(|e| edge_seconds.get(e)).sum::<f64>()
         })
         .collect();
-    out.parts = plan
+    let welded: Vec<(PartMesh, f64)> = plan
         .par_iter()
         .map(|(p, o, b, prep)| {
+            let t = Instant::now();
             let part = &model.parts[p.index()];
             let items = part
                 .items
@@ -393,9 +420,11 @@ pub fn mesh_prepared(
                     ItemMesh { item: i, kind: item.kind, closed, mesh }
                 })
                 .collect();
-            PartMesh { part: *p, options: *o, chord: b.chord, items }
+            (PartMesh { part: *p, options: *o, chord: b.chord, items }, t.elapsed().as_secs_f64())
         })
         .collect();
+    out.part_seconds = welded.iter().zip(&meshing_seconds).map(|((_, w), m)| w + m).collect();
+    out.parts = welded.into_iter().map(|(pm, _)| pm).collect();
     out.timings.weld_s = t2.elapsed().as_secs_f64();
     Ok(out)
 }
