@@ -3,7 +3,7 @@
 //! (supernodal/simplicial LLᵀ with AMD ordering) and reused for every solve of the chart.
 
 use faer::linalg::solvers::Solve;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::SparseColMat;
 use faer::{Mat, Side};
 use rustc_hash::FxHashMap;
 
@@ -200,6 +200,73 @@ impl Intrinsic {
     }
 }
 
+/// The lower triangle of `L_II` (what a lower Cholesky reads), assembled column by column: a
+/// counting sort of the edges by column and a sort of each column's few rows, instead of a
+/// sort of every triplet of the matrix.
+fn lower_laplacian(
+    intr: &Intrinsic,
+    tris: &[[u32; 3]],
+    index: &[u32],
+    n: usize,
+) -> SparseColMat<u32, f64> {
+    let mut diag = vec![0.0; n];
+    let mut count = vec![0usize; n + 1];
+    let interior_edges = || {
+        tris.iter().zip(&intr.weights).flat_map(|(t, w)| {
+            (0..3).map(move |k| (index[t[k] as usize], index[t[(k + 1) % 3] as usize], w[k]))
+        })
+    };
+    for (i, j, w) in interior_edges() {
+        if i == j {
+            continue; // a collapsed edge: its diagonal and off-diagonal terms cancel
+        }
+        if i != u32::MAX {
+            diag[i as usize] += w;
+        }
+        if j != u32::MAX {
+            diag[j as usize] += w;
+        }
+        if i != u32::MAX && j != u32::MAX {
+            count[i.min(j) as usize + 1] += 1;
+        }
+    }
+    for c in 0..n {
+        count[c + 1] += count[c];
+    }
+    let mut next = count.clone();
+    let mut below: Vec<(u32, f64)> = vec![(0, 0.0); count[n]];
+    for (i, j, w) in interior_edges() {
+        if i != j && i != u32::MAX && j != u32::MAX {
+            let c = i.min(j) as usize;
+            below[next[c]] = (i.max(j), -w);
+            next[c] += 1;
+        }
+    }
+    let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
+    let mut row_idx: Vec<u32> = Vec::with_capacity(n + count[n]);
+    let mut values: Vec<f64> = Vec::with_capacity(n + count[n]);
+    for c in 0..n {
+        col_ptr.push(row_idx.len() as u32);
+        row_idx.push(c as u32);
+        values.push(diag[c]);
+        let rows = &mut below[count[c]..count[c + 1]];
+        rows.sort_unstable_by_key(|&(r, _)| r);
+        for &(r, w) in rows.iter() {
+            if row_idx.last() == Some(&r) {
+                if let Some(v) = values.last_mut() {
+                    *v += w;
+                }
+            } else {
+                row_idx.push(r);
+                values.push(w);
+            }
+        }
+    }
+    col_ptr.push(row_idx.len() as u32);
+    let symbolic = faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+    SparseColMat::new(symbolic, values)
+}
+
 /// The interior block `L_II` of the cotan Laplacian, factorised.
 pub(crate) struct InteriorSolver {
     /// Interior index of each vertex, `u32::MAX` for fixed (boundary) vertices.
@@ -223,25 +290,7 @@ impl InteriorSolver {
         if num_interior == 0 {
             return Ok(Self { index, num_interior, llt: None });
         }
-        let mut trip = Vec::with_capacity(tris.len() * 9);
-        for (t, w) in tris.iter().zip(&intr.weights) {
-            for k in 0..3 {
-                let (i, j) = (index[t[k] as usize], index[t[(k + 1) % 3] as usize]);
-                let wk = w[k];
-                if i != u32::MAX {
-                    trip.push(Triplet::new(i, i, wk));
-                }
-                if j != u32::MAX {
-                    trip.push(Triplet::new(j, j, wk));
-                }
-                if i != u32::MAX && j != u32::MAX {
-                    trip.push(Triplet::new(i, j, -wk));
-                    trip.push(Triplet::new(j, i, -wk));
-                }
-            }
-        }
-        let mat = SparseColMat::<u32, f64>::try_new_from_triplets(num_interior, num_interior, &trip)
-            .map_err(|e| UvError::Internal(format!("sparse matrix: {e:?}")))?;
+        let mat = lower_laplacian(intr, tris, &index, num_interior);
         let llt =
             mat.sp_cholesky(Side::Lower).map_err(|e| UvError::Internal(format!("cholesky of L_II failed: {e:?}")))?;
         Ok(Self { index, num_interior, llt: Some(llt) })
