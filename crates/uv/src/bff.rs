@@ -62,120 +62,158 @@ pub(crate) enum Boundary<'a> {
     Curvature(&'a [f64]),
 }
 
-/// Flattens the disk with the given boundary condition.
+/// Flattens the disk with the given boundary condition (one [`Flattener`] used once).
+pub(crate) fn flatten(disk: &DiskMesh, boundary: Boundary, delaunay: bool) -> Result<Vec<V2>, UvError> {
+    Flattener::new(disk, delaunay)?.flatten(disk, boundary)
+}
+
+/// A disk's Laplacian, factorised with the boundary fixed, for any number of flattenings of
+/// that disk with different boundary conditions (a free boundary and a rectangle share it).
 ///
 /// With `delaunay`, the Laplacian lives on the intrinsic Delaunay triangulation (same
 /// vertices, boundary and metric): slivers and needles of a CAD mesh then no longer amplify
 /// small curvature errors, but a 3D sliver of the input may come out flipped (its error
 /// tolerance is its thickness), so the caller falls back to the input triangulation.
-pub(crate) fn flatten(disk: &DiskMesh, boundary: Boundary, delaunay: bool) -> Result<Vec<V2>, UvError> {
-    let nv = disk.positions.len();
-    let nb = disk.boundary.len();
-    if nb < 3 {
-        return Err(UvError::Internal("disk boundary with fewer than 3 edges".into()));
-    }
-    let input = Intrinsic::new(&disk.positions, &disk.triangles);
-    // The boundary lengths come from the input's boundary edges (never flipped).
-    let (tris, intr) = if delaunay { input.delaunay(&disk.triangles) } else { (disk.triangles.clone(), input.clone()) };
-    let mut fixed = vec![false; nv];
-    for i in 0..nb {
-        fixed[disk.boundary_vertex(i) as usize] = true;
-    }
-    let solver = InteriorSolver::new(&intr, &tris, &fixed)?;
-    let sums = intr.angle_sums(&tris, nv);
+pub(crate) struct Flattener {
+    /// The input triangulation's edge lengths (the boundary lengths come from them: boundary
+    /// edges are never flipped).
+    input_lengths: Vec<[f64; 3]>,
+    tris: Vec<[u32; 3]>,
+    intr: Intrinsic,
+    fixed: Vec<bool>,
+    sums: Vec<f64>,
+    solver: InteriorSolver,
+}
 
-    let lengths0: Vec<f64> = disk.boundary.iter().map(|&(t, k)| input.lengths[t as usize][k as usize]).collect();
-    // Turning angles k̃ at the boundary vertices (loop order) and target boundary lengths.
-    let (ktilde, lengths): (Vec<f64>, Vec<f64>) = match boundary {
-        Boundary::Curvature(k) if k.len() == nb => {
-            // Neumann → Dirichlet: (L u)_I = −K_I, (L u)_B = k̃ − k, grounded at one vertex
-            // (the right-hand side sums to zero when Σk̃ = 2π, so dropping a row is exact).
-            let ground = disk.boundary_vertex(0) as usize;
-            let mut only_ground = vec![false; nv];
-            only_ground[ground] = true;
-            let neumann = InteriorSolver::new(&intr, &tris, &only_ground)?;
-            let mut rhs: Vec<f64> = (0..nv).map(|v| sums[v] - 2.0 * PI).collect();
-            for (i, &kt) in k.iter().enumerate() {
-                let v = disk.boundary_vertex(i) as usize;
-                rhs[v] = kt - (PI - sums[v]);
-            }
-            let u = neumann.solve(&[rhs])?.remove(0);
-            (k.to_vec(), scaled_lengths(disk, &u, &lengths0)?)
+impl Flattener {
+    /// Factorises `disk`'s Laplacian with its boundary fixed.
+    pub(crate) fn new(disk: &DiskMesh, delaunay: bool) -> Result<Self, UvError> {
+        let nv = disk.positions.len();
+        let nb = disk.boundary.len();
+        if nb < 3 {
+            return Err(UvError::Internal("disk boundary with fewer than 3 edges".into()));
         }
-        Boundary::Curvature(_) => return Err(UvError::Internal("target curvature length".into())),
-        Boundary::Scale(u) if u.len() != nv => return Err(UvError::Internal("scale factor length".into())),
-        Boundary::MinArea | Boundary::Scale(_) => {
-            // Dirichlet → Neumann: L_II u_I = −K_I − L_IB u_B, then k̃ = k + (L u)_B.
-            let mut u: Vec<f64> = match boundary {
-                Boundary::Scale(s) => (0..nv).map(|v| if fixed[v] { s[v] } else { 0.0 }).collect(),
-                _ => vec![0.0; nv],
-            };
-            let mut lub = vec![0.0; nv];
-            intr.apply(&tris, &u, &mut lub);
-            let rhs: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI - lub[v] }).collect();
-            let ui = solver.solve(&[rhs])?.remove(0);
-            for v in 0..nv {
-                if !fixed[v] {
-                    u[v] = ui[v];
-                }
-            }
-            let mut lu = vec![0.0; nv];
-            intr.apply(&tris, &u, &mut lu);
-            let kt = (0..nb)
-                .map(|i| {
+        let input = Intrinsic::new(&disk.positions, &disk.triangles);
+        let (tris, intr) =
+            if delaunay { input.delaunay(&disk.triangles) } else { (disk.triangles.clone(), input.clone()) };
+        let mut fixed = vec![false; nv];
+        for i in 0..nb {
+            fixed[disk.boundary_vertex(i) as usize] = true;
+        }
+        let solver = InteriorSolver::new(&intr, &tris, &fixed)?;
+        let sums = intr.angle_sums(&tris, nv);
+        Ok(Flattener { input_lengths: input.lengths, tris, intr, fixed, sums, solver })
+    }
+
+    /// The factorised `L_II` with the boundary fixed (of the input triangulation when the
+    /// flattener was made without `delaunay`).
+    pub(crate) fn solver(&self) -> &InteriorSolver {
+        &self.solver
+    }
+
+    /// Flattens `disk` (the one the flattener was made for) with the given boundary condition.
+    pub(crate) fn flatten(&self, disk: &DiskMesh, boundary: Boundary) -> Result<Vec<V2>, UvError> {
+        let (tris, intr, fixed, sums, solver) = (&self.tris, &self.intr, &self.fixed, &self.sums, &self.solver);
+        let nv = disk.positions.len();
+        let nb = disk.boundary.len();
+        if fixed.len() != nv {
+            return Err(UvError::Internal("flattener made for another disk".into()));
+        }
+        let lengths0: Vec<f64> =
+            disk.boundary.iter().map(|&(t, k)| self.input_lengths[t as usize][k as usize]).collect();
+        // Turning angles k̃ at the boundary vertices (loop order) and target boundary lengths.
+        let (ktilde, lengths): (Vec<f64>, Vec<f64>) = match boundary {
+            Boundary::Curvature(k) if k.len() == nb => {
+                // Neumann → Dirichlet: (L u)_I = −K_I, (L u)_B = k̃ − k, grounded at one vertex
+                // (the right-hand side sums to zero when Σk̃ = 2π, so dropping a row is exact).
+                let ground = disk.boundary_vertex(0) as usize;
+                let mut only_ground = vec![false; nv];
+                only_ground[ground] = true;
+                let neumann = InteriorSolver::new(&intr, &tris, &only_ground)?;
+                let mut rhs: Vec<f64> = (0..nv).map(|v| sums[v] - 2.0 * PI).collect();
+                for (i, &kt) in k.iter().enumerate() {
                     let v = disk.boundary_vertex(i) as usize;
-                    (PI - sums[v]) + lu[v]
-                })
-                .collect();
-            (kt, scaled_lengths(disk, &u, &lengths0)?)
+                    rhs[v] = kt - (PI - sums[v]);
+                }
+                let u = neumann.solve(&[rhs])?.remove(0);
+                (k.to_vec(), scaled_lengths(disk, &u, &lengths0)?)
+            }
+            Boundary::Curvature(_) => return Err(UvError::Internal("target curvature length".into())),
+            Boundary::Scale(u) if u.len() != nv => return Err(UvError::Internal("scale factor length".into())),
+            Boundary::MinArea | Boundary::Scale(_) => {
+                // Dirichlet → Neumann: L_II u_I = −K_I − L_IB u_B, then k̃ = k + (L u)_B.
+                let mut u: Vec<f64> = match boundary {
+                    Boundary::Scale(s) => (0..nv).map(|v| if fixed[v] { s[v] } else { 0.0 }).collect(),
+                    _ => vec![0.0; nv],
+                };
+                let mut lub = vec![0.0; nv];
+                intr.apply(&tris, &u, &mut lub);
+                let rhs: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI - lub[v] }).collect();
+                let ui = solver.solve(&[rhs])?.remove(0);
+                for v in 0..nv {
+                    if !fixed[v] {
+                        u[v] = ui[v];
+                    }
+                }
+                let mut lu = vec![0.0; nv];
+                intr.apply(&tris, &u, &mut lu);
+                let kt = (0..nb)
+                    .map(|i| {
+                        let v = disk.boundary_vertex(i) as usize;
+                        (PI - sums[v]) + lu[v]
+                    })
+                    .collect();
+                (kt, scaled_lengths(disk, &u, &lengths0)?)
+            }
+        };
+
+        // Unit tangents.
+        let mut phi = 0.0;
+        let tangents: Vec<V2> = ktilde
+            .iter()
+            .map(|&k| {
+                phi += k;
+                [phi.cos(), phi.sin()]
+            })
+            .collect();
+        // Close the curve: l̃ = l* − N⁻¹Tᵀ(T N⁻¹ Tᵀ)⁻¹ T l*, with N⁻¹ = diag(l*).
+        let (mut m00, mut m01, mut m11, mut r0, mut r1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (l, t) in lengths.iter().zip(&tangents) {
+            m00 += l * t[0] * t[0];
+            m01 += l * t[0] * t[1];
+            m11 += l * t[1] * t[1];
+            r0 += l * t[0];
+            r1 += l * t[1];
         }
-    };
+        let det = m00 * m11 - m01 * m01;
+        if det == 0.0 || !det.is_finite() {
+            return Err(UvError::Internal("boundary tangents do not span the plane".into()));
+        }
+        let s0 = (m11 * r0 - m01 * r1) / det;
+        let s1 = (m00 * r1 - m01 * r0) / det;
+        let mut gamma = [vec![0.0; nv], vec![0.0; nv]];
+        let mut p = [0.0, 0.0];
+        for i in 0..nb {
+            let v = disk.boundary_vertex(i) as usize;
+            gamma[0][v] = p[0];
+            gamma[1][v] = p[1];
+            let t = tangents[i];
+            let lt = lengths[i] - lengths[i] * (t[0] * s0 + t[1] * s1);
+            p[0] += lt * t[0];
+            p[1] += lt * t[1];
+        }
 
-    // Unit tangents.
-    let mut phi = 0.0;
-    let tangents: Vec<V2> = ktilde
-        .iter()
-        .map(|&k| {
-            phi += k;
-            [phi.cos(), phi.sin()]
-        })
-        .collect();
-    // Close the curve: l̃ = l* − N⁻¹Tᵀ(T N⁻¹ Tᵀ)⁻¹ T l*, with N⁻¹ = diag(l*).
-    let (mut m00, mut m01, mut m11, mut r0, mut r1) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (l, t) in lengths.iter().zip(&tangents) {
-        m00 += l * t[0] * t[0];
-        m01 += l * t[0] * t[1];
-        m11 += l * t[1] * t[1];
-        r0 += l * t[0];
-        r1 += l * t[1];
+        // Harmonic extension: L_II x_I = −L_IB γ_B.
+        let mut rhs = [vec![0.0; nv], vec![0.0; nv]];
+        for c in 0..2 {
+            intr.apply(&tris, &gamma[c], &mut rhs[c]);
+            rhs[c].iter_mut().for_each(|x| *x = -*x);
+        }
+        let x = solver.solve(&rhs)?;
+        let uv: Vec<V2> =
+            (0..nv).map(|v| if fixed[v] { [gamma[0][v], gamma[1][v]] } else { [x[0][v], x[1][v]] }).collect();
+        Ok(uv)
     }
-    let det = m00 * m11 - m01 * m01;
-    if det == 0.0 || !det.is_finite() {
-        return Err(UvError::Internal("boundary tangents do not span the plane".into()));
-    }
-    let s0 = (m11 * r0 - m01 * r1) / det;
-    let s1 = (m00 * r1 - m01 * r0) / det;
-    let mut gamma = [vec![0.0; nv], vec![0.0; nv]];
-    let mut p = [0.0, 0.0];
-    for i in 0..nb {
-        let v = disk.boundary_vertex(i) as usize;
-        gamma[0][v] = p[0];
-        gamma[1][v] = p[1];
-        let t = tangents[i];
-        let lt = lengths[i] - lengths[i] * (t[0] * s0 + t[1] * s1);
-        p[0] += lt * t[0];
-        p[1] += lt * t[1];
-    }
-
-    // Harmonic extension: L_II x_I = −L_IB γ_B.
-    let mut rhs = [vec![0.0; nv], vec![0.0; nv]];
-    for c in 0..2 {
-        intr.apply(&tris, &gamma[c], &mut rhs[c]);
-        rhs[c].iter_mut().for_each(|x| *x = -*x);
-    }
-    let x = solver.solve(&rhs)?;
-    let uv: Vec<V2> = (0..nv).map(|v| if fixed[v] { [gamma[0][v], gamma[1][v]] } else { [x[0][v], x[1][v]] }).collect();
-    Ok(uv)
 }
 
 #[cfg(test)]

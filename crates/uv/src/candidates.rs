@@ -2,7 +2,7 @@
 //! candidates, BFF on each, the native (u,v), selection of the best valid candidate, and
 //! recursive splitting when nothing is valid or the area distortion is too high.
 
-use crate::bff::{flatten, Boundary};
+use crate::bff::{flatten, Boundary, Flattener};
 use crate::chart_quality::{evaluate, Quality};
 use crate::cones::place_cones;
 use crate::disk::{prepare, Diskify};
@@ -33,6 +33,17 @@ const MAX_PLACED_CONES: usize = 24;
 /// split bound's excess (`1 + 0.5 · (max − 1)`): the flattening lands a little off the
 /// prediction.
 const CONE_TARGET_FRACTION: f64 = 0.5;
+
+/// A disk's [`Flattener`]s, made when first asked for: index 0 on the intrinsic Delaunay
+/// triangulation, 1 on the input's (`None` when the factorisation failed).
+#[derive(Default)]
+struct Flatteners([Option<Option<Flattener>>; 2]);
+
+impl Flatteners {
+    fn get(&mut self, disk: &crate::bff::DiskMesh, delaunay: bool) -> Option<&Flattener> {
+        self.0[usize::from(!delaunay)].get_or_insert_with(|| Flattener::new(disk, delaunay).ok()).as_ref()
+    }
+}
 
 /// Shared, read-only context of an unwrap.
 pub(crate) struct Context<'a> {
@@ -171,12 +182,14 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             }
             targets.push((Candidate::Rectangle, Some(k)));
         }
+        // The disk's Laplacian, factorised once per triangulation for all its targets.
+        let mut flatteners = Flatteners::default();
         for (cand, k) in targets {
             let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
             // flips a 3D sliver or fails.
             for delaunay in [true, false] {
-                if let Ok(uvv) = flatten(&prep.disk, boundary, delaunay) {
+                if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
                     let (uv, q) = judge(&prep, uvv);
                     let valid = q.valid;
                     results.push((cand, uv, q));
@@ -186,7 +199,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
                 }
             }
         }
-        preps.push(prep);
+        preps.push((prep, flatteners));
     }
     if let Some(native) = ctx.native {
         let nat: Vec<[V2; 3]> = tris.iter().map(|&t| native[t as usize]).collect();
@@ -200,8 +213,10 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     let within = |r: &(Candidate, Vec<[V2; 3]>, Quality)| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
     if tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within) {
         let target = 1.0 + CONE_TARGET_FRACTION * (ctx.max_area_distortion - 1.0);
-        for prep in &preps {
-            let Ok(Some(cd)) = place_cones(prep, target, MAX_PLACED_CONES) else { continue };
+        for (prep, flatteners) in &mut preps {
+            // The cones' Laplacian is the input triangulation's with the boundary fixed.
+            let Some(plain) = flatteners.get(&prep.disk, false) else { continue };
+            let Ok(Some(cd)) = place_cones(prep, plain.solver(), target, MAX_PLACED_CONES) else { continue };
             for delaunay in [true, false] {
                 if let Ok(uvv) = flatten(&cd.prep.disk, Boundary::Scale(&cd.scale), delaunay) {
                     let (uv, q) = judge(&cd.prep, uvv);

@@ -72,7 +72,13 @@ fn with_cones(x: &[f64], green: &[Vec<f64>], cones: &[u32]) -> Result<Vec<f64>, 
 
 /// Places up to `max_cones` cones on `prep`'s disk until the predicted area distortion is at
 /// most `target`, and cuts them open. `None` when no cone is needed or the cut fails.
-pub(crate) fn place_cones(prep: &Prepared, target: f64, max_cones: usize) -> Result<Option<ConeDisk>, UvError> {
+/// `solver` is the disk's `L_II` on its input triangulation with the boundary fixed.
+pub(crate) fn place_cones(
+    prep: &Prepared,
+    solver: &InteriorSolver,
+    target: f64,
+    max_cones: usize,
+) -> Result<Option<ConeDisk>, UvError> {
     let disk = &prep.disk;
     let nv = disk.positions.len();
     let tris = &disk.triangles;
@@ -82,12 +88,11 @@ pub(crate) fn place_cones(prep: &Prepared, target: f64, max_cones: usize) -> Res
     for &(t, k) in &disk.boundary {
         fixed[tris[t as usize][k as usize] as usize] = true;
     }
-    // One factorisation with the boundary fixed. Fixing a cone too (u = 0 there) is solved on
+    // The one factorisation, with the boundary fixed (the caller's). Fixing a cone too (u = 0 there) is solved on
     // it as a correction: with x = L⁻¹(−K) and g_c = L⁻¹e_c per cone, u = x − Σ λ_c g_c where
     // the small system [g_c(c')] λ = x(C) makes u vanish at the cones. Then L u = −K holds at
     // every other vertex, so u is the solution with the cones' rows and columns removed,
     // without refactorising for each cone.
-    let solver = InteriorSolver::new(&intr, tris, &fixed)?;
     let minus_k: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI }).collect();
     let x = solver.solve(&[minus_k])?.remove(0);
     let mut cones: Vec<u32> = Vec::new();
@@ -169,7 +174,8 @@ mod tests {
         let pos: Vec<V3> = topo.vertex_source.iter().map(|&v| positions[v as usize]).collect();
         let prep = prepare(&topo, &pos, Diskify::AsIs)?.ok_or_else(|| UvError::Internal("no disk".into()))?;
         let target = 1.05;
-        let cd = place_cones(&prep, target, 24)?.ok_or_else(|| UvError::Internal("no cones".into()))?;
+        let input = crate::bff::Flattener::new(&prep.disk, false)?;
+        let cd = place_cones(&prep, input.solver(), target, 24)?.ok_or_else(|| UvError::Internal("no cones".into()))?;
         let uv = flatten(&cd.prep.disk, Boundary::Scale(&cd.scale), true)?;
         let p3: Vec<[V3; 3]> = topo.triangles.iter().map(|t| t.map(|v| pos[v as usize])).collect();
         let per_corner: Vec<[[f64; 2]; 3]> =

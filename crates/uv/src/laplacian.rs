@@ -203,18 +203,13 @@ impl Intrinsic {
 /// The lower triangle of `L_II` (what a lower Cholesky reads), assembled column by column: a
 /// counting sort of the edges by column and a sort of each column's few rows, instead of a
 /// sort of every triplet of the matrix.
-fn lower_laplacian(
-    intr: &Intrinsic,
-    tris: &[[u32; 3]],
-    index: &[u32],
-    n: usize,
-) -> SparseColMat<u32, f64> {
+fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32], n: usize) -> SparseColMat<u32, f64> {
     let mut diag = vec![0.0; n];
     let mut count = vec![0usize; n + 1];
     let interior_edges = || {
-        tris.iter().zip(&intr.weights).flat_map(|(t, w)| {
-            (0..3).map(move |k| (index[t[k] as usize], index[t[(k + 1) % 3] as usize], w[k]))
-        })
+        tris.iter()
+            .zip(&intr.weights)
+            .flat_map(|(t, w)| (0..3).map(move |k| (index[t[k] as usize], index[t[(k + 1) % 3] as usize], w[k])))
     };
     for (i, j, w) in interior_edges() {
         if i == j {
