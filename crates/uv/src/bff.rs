@@ -129,7 +129,7 @@ impl Flattener {
                 let ground = disk.boundary_vertex(0) as usize;
                 let mut only_ground = vec![false; nv];
                 only_ground[ground] = true;
-                let neumann = InteriorSolver::new(&intr, &tris, &only_ground)?;
+                let neumann = InteriorSolver::new(intr, tris, &only_ground)?;
                 let mut rhs: Vec<f64> = (0..nv).map(|v| sums[v] - 2.0 * PI).collect();
                 for (i, &kt) in k.iter().enumerate() {
                     let v = disk.boundary_vertex(i) as usize;
@@ -147,7 +147,7 @@ impl Flattener {
                     _ => vec![0.0; nv],
                 };
                 let mut lub = vec![0.0; nv];
-                intr.apply(&tris, &u, &mut lub);
+                intr.apply(tris, &u, &mut lub);
                 let rhs: Vec<f64> = (0..nv).map(|v| if fixed[v] { 0.0 } else { sums[v] - 2.0 * PI - lub[v] }).collect();
                 let ui = solver.solve(&[rhs])?.remove(0);
                 for v in 0..nv {
@@ -156,7 +156,7 @@ impl Flattener {
                     }
                 }
                 let mut lu = vec![0.0; nv];
-                intr.apply(&tris, &u, &mut lu);
+                intr.apply(tris, &u, &mut lu);
                 let kt = (0..nb)
                     .map(|i| {
                         let v = disk.boundary_vertex(i) as usize;
@@ -206,7 +206,7 @@ impl Flattener {
         // Harmonic extension: L_II x_I = −L_IB γ_B.
         let mut rhs = [vec![0.0; nv], vec![0.0; nv]];
         for c in 0..2 {
-            intr.apply(&tris, &gamma[c], &mut rhs[c]);
+            intr.apply(tris, &gamma[c], &mut rhs[c]);
             rhs[c].iter_mut().for_each(|x| *x = -*x);
         }
         let x = solver.solve(&rhs)?;
