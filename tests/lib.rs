@@ -78,6 +78,34 @@ pub fn closure(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> (usize, usi
     (open, misoriented, volume)
 }
 
+/// Edges that are not used by exactly two triangles once the vertices are welded by position
+/// rounded to f32 (what a GLB stores and an importer welds), leaving out triangles that collapse
+/// in that weld (two corners within f32 rounding). Welded by identity a shell can be closed while
+/// two of its sheets meet at one place in space (a face refined onto its own boundary), which
+/// importers and manifold checks see as non-manifold.
+pub fn closure_by_position(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> usize {
+    let mut id: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::new();
+    let welded: Vec<u32> = positions
+        .iter()
+        .map(|p| {
+            let next = id.len() as u32;
+            *id.entry([p.x as f32, p.y as f32, p.z as f32].map(f32::to_bits)).or_insert(next)
+        })
+        .collect();
+    let mut count: std::collections::HashMap<(u32, u32), usize> = std::collections::HashMap::new();
+    for t in triangles {
+        let w = t.map(|i| welded[i as usize]);
+        if w[0] == w[1] || w[1] == w[2] || w[0] == w[2] {
+            continue;
+        }
+        for k in 0..3 {
+            let (a, b) = (w[k], w[(k + 1) % 3]);
+            *count.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    count.values().filter(|&&c| c != 2).count()
+}
+
 /// Per triangle its chart in a written atlas: connected components through corners at the same
 /// (u,v), to within 1e-7 (a ten-thousandth of a texel at 1024²; f32 rounding and an unwrap's
 /// nudges of degenerate triangles move corners by less). Charts are kept at least a gutter

@@ -1,12 +1,15 @@
 //! Every corpus file and fixture goes through the whole mesher (`mesh_model`, faces in parallel)
 //! and the GLB writer. Every solid or closed shell whose faces all mesh must come out a closed,
-//! consistently oriented 2-manifold with positive volume (voids negative), its curved triangles
+//! consistently oriented 2-manifold with positive volume (voids negative), closed also when welded
+//! by position (as an importer welds a GLB), its curved triangles
 //! within the chord of the exact surface (centroids inverted onto the face's surface), and the
 //! GLB must be well formed, in metres, with one node per instance. Where the Khronos validator is
 //! installed (`gltf-validate` on PATH, from ../shared/tools), every GLB must have 0 errors and
 //! 0 warnings. Faces not meshed are counted by reason, so progress shows.
 
-use cadto3d_tests::{closure, corpus_dir, fixtures_dir, gltf_validator, step_files, validate_gltf};
+use cadto3d_tests::{
+    closure, closure_by_position, corpus_dir, fixtures_dir, gltf_validator, step_files, validate_gltf,
+};
 use mesher::{mesh_model, MeshOptions};
 use nurbs::{InversionOptions, ShapeKind};
 use std::collections::{BTreeMap, HashMap};
@@ -99,6 +102,11 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
                         "{name} shell {entity}: {open} open, {misoriented} misoriented edges"
                     );
                     assert!(volume > 0.0, "{name} shell {entity}: volume {volume}");
+                    let by_position = closure_by_position(&sm.welded_positions(), &sm.welded_triangles());
+                    assert_eq!(
+                        by_position, 0,
+                        "{name} shell {entity}: {by_position} edges not used twice once welded by position"
+                    );
                     complete += 1;
                     triangles += sm.triangles.len();
                 }

@@ -218,9 +218,13 @@ impl Synth<'_> {
             let pm = self.point(at(0.5 * (t0 + t1)))?;
             let sag = (pm.point - (p0.point + p1.point) * 0.5).length();
             let long = self.bounds.max_edge.is_some_and(|m| (p1.point - p0.point).length() > m);
-            // Coarse pieces are split regardless, so a sag test cannot be fooled by symmetry.
-            let bad =
-                depth < 2 || sag > 0.9 * self.bounds.chord || ang(p0.normal, p1.normal) > self.bounds.angle || long;
+            // Coarse pieces are split regardless, so a sag test cannot be fooled by symmetry. The
+            // normal's turn is not asked of a piece shorter than a thousandth of the chord (as for
+            // edges): across a crease of the surface it jumps, and splitting would pile points
+            // onto the crease down to the depth limit (collapsed triangles in the output).
+            let turns = ang(p0.normal, p1.normal) > self.bounds.angle
+                && (p1.point - p0.point).length() >= 1e-3 * self.bounds.chord;
+            let bad = depth < 2 || sag > 0.9 * self.bounds.chord || turns || long;
             if bad && depth < 24 {
                 stack.push((0.5 * (t0 + t1), t1, depth + 1));
                 stack.push((t0, 0.5 * (t0 + t1), depth + 1));
@@ -327,6 +331,10 @@ pub(crate) fn surface_prep(model: &Model, face: FaceId, scale: f64) -> Result<Su
     Ok(SurfacePrep { surface: s, plane, dom, periods, poles, wrap })
 }
 
+/// Distance, as a fraction of the domain's range, within which an inverted boundary point is
+/// moved onto a bound of a direction that is not closed.
+const SNAP_TO_BOUND: f64 = 1e-9;
+
 /// Builds the (u,v) polygons of a face from its prepared surface and its edges' polylines.
 pub(crate) fn face_domain(
     model: &Model,
@@ -345,6 +353,22 @@ pub(crate) fn face_domain(
     // Boundary points lie on the surface: Newton from the previous point is enough when it lands
     // within a thousandth of the chord.
     let opts = InversionOptions::default().with_accept(1e-3 * bounds.chord);
+    // A boundary point on an edge along a bound of the surface's domain (a B-spline's first
+    // row) is inverted to within round-off of it, on either side: snapped onto it, the points
+    // of that edge are collinear in (u,v), and no triangle of three of them (a sliver of zero
+    // area whose refinement piles points onto the boundary) can form.
+    let snap = |x: f64, (a, b): (f64, f64), closed: Option<f64>| {
+        let tol = SNAP_TO_BOUND * (b - a);
+        if closed.is_some() || !tol.is_finite() {
+            x
+        } else if (x - a).abs() <= tol {
+            a
+        } else if (x - b).abs() <= tol {
+            b
+        } else {
+            x
+        }
+    };
     let mut synth = Synth { geo, s, wrap, face, bounds, next: 0 };
 
     let mut loops: Vec<UvLoop> = Vec::new();
@@ -377,7 +401,7 @@ pub(crate) fn face_domain(
                     if inv.distance > 10.0 * bounds.chord {
                         return Err(format!("a boundary point lies {:.3e} off the surface", inv.distance));
                     }
-                    (inv.u, inv.v)
+                    (snap(inv.u, dom.u, periods[0]), snap(inv.v, dom.v, periods[1]))
                 }
             };
             hint = Some(q);

@@ -180,6 +180,10 @@ const MAX_FACE_POINTS: usize = 60_000;
 /// Edges between refinement points shorter than this fraction of the chord are collapsed
 /// (see [`crate::needles`]): no bound needs them.
 const NEEDLE_EDGE: f64 = 0.01;
+/// The centroid's distance to the triangle is held to this fraction of the chord: it is
+/// measured at one point, the surface at the (u,v) centroid, and the triangle's worst point
+/// can lie a little further off (the edge sampler keeps the same margin).
+const CENTRE_MARGIN: f64 = 0.98;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -307,7 +311,11 @@ pub(crate) fn mesh_face(
     let sags = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<([f64; 3], f64), String> {
         let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
         let (cu, cv) = unscale(c);
-        let centre = (position(cu, cv)? - (p3[0] + p3[1] + p3[2]) / 3.0).length();
+        // The centre is measured to the triangle, not to its centroid: where the parametrisation
+        // is not uniform (a B-spline's rows bunched along a boundary curve), the surface at the
+        // (u,v) centroid lies beside the 3D centroid, in the triangle's plane, and counting that
+        // as distance refines a sliver along the boundary without end.
+        let centre = distance_to_triangle(position(cu, cv)?, p3[0], p3[1], p3[2]);
         let mut edges = [0.0; 3];
         for k in 0..3 {
             let m = Point2::new(0.5 * (q[k].x + q[(k + 1) % 3].x), 0.5 * (q[k].y + q[(k + 1) % 3].y));
@@ -418,7 +426,7 @@ pub(crate) fn mesh_face(
                     x
                 });
                 let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
-                let centre_excess = centre / bounds.chord;
+                let centre_excess = centre / (CENTRE_MARGIN * bounds.chord);
                 if excess[k] <= 1.0 && centre_excess <= 1.0 {
                     good.insert(id);
                     continue;
