@@ -594,6 +594,51 @@ fn shifted(p: BPoint, axis: usize, by: f64) -> BPoint {
     BPoint { uv: with_coord(p.uv, axis, coord(p.uv, axis) + by), ..p }
 }
 
+/// Whether two segments cross at a point inside both (touching does not count).
+fn segments_cross(p1: (f64, f64), p2: (f64, f64), q1: (f64, f64), q2: (f64, f64)) -> bool {
+    let side = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+    let (d1, d2) = (side(q1, q2, p1), side(q1, q2, p2));
+    let (d3, d4) = (side(p1, p2, q1), side(p1, p2, q2));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+/// Whether the straight cut from `pa` (point `ia` of loop `a`) to `pb` (point `ib` of loop `b`,
+/// already shifted next to `pa`) misses every segment of both loops but the ones at its ends.
+/// A winding loop's closing segment spans its advance; each segment is tried at the whole
+/// periods that bring it next to the cut.
+#[allow(clippy::too_many_arguments)]
+fn cut_is_clear(
+    pa: (f64, f64),
+    ia: usize,
+    a: &[BPoint],
+    adv_a: f64,
+    pb: (f64, f64),
+    ib: usize,
+    b: &[BPoint],
+    adv_b: f64,
+    axis: usize,
+    per: f64,
+) -> bool {
+    let mid = 0.5 * (coord(pa, axis) + coord(pb, axis));
+    let clear_of = |l: &[BPoint], adv: f64, end: usize| {
+        let n = l.len();
+        (0..n).all(|m| {
+            if m == end || (m + 1) % n == end {
+                return true;
+            }
+            let p = l[m].uv;
+            let q = if m + 1 == n { with_coord(l[0].uv, axis, coord(l[0].uv, axis) + adv) } else { l[m + 1].uv };
+            let k = ((mid - 0.5 * (coord(p, axis) + coord(q, axis))) / per).round();
+            (-1..=1).all(|d| {
+                let by = (k + f64::from(d)) * per;
+                let (p, q) = (with_coord(p, axis, coord(p, axis) + by), with_coord(q, axis, coord(q, axis) + by));
+                !segments_cross(pa, pb, p, q)
+            })
+        })
+    };
+    clear_of(a, adv_a, ia) && clear_of(b, adv_b, ib)
+}
+
 /// Two loops winding opposite ways around `axis` (a band) joined by a cut into one polygon.
 fn band(
     synth: &mut Synth,
@@ -605,18 +650,34 @@ fn band(
     holes: &[Vec<BPoint>],
 ) -> Result<Vec<BPoint>, String> {
     let adv = winds_a as f64 * per;
-    let ra = rotated(a, cut_start(a, axis, per, holes), axis, adv);
-    let end_a = ra[ra.len() - 1];
-    // The point of b nearest the cut, shifted by whole periods next to a's end.
-    let target = coord(end_a.uv, axis);
-    let near = |p: &BPoint| {
-        let c = coord(p.uv, axis);
-        let k = ((target - c) / per).round();
-        (c + k * per - target).abs()
+    // The point of b nearest a's point `i` in the periodic coordinate, and the whole periods
+    // that bring it next to that point at the end of a's turn (one advance on), where the cut
+    // leaves.
+    let partner = |i: usize| {
+        let target = coord(a[i].uv, axis) + adv;
+        let near = |p: &BPoint| {
+            let c = coord(p.uv, axis);
+            let k = ((target - c) / per).round();
+            (c + k * per - target).abs()
+        };
+        let j = (0..b.len()).min_by(|&x, &y| near(&b[x]).total_cmp(&near(&b[y]))).unwrap_or(0);
+        (j, ((target - coord(b[j].uv, axis)) / per).round() * per)
     };
-    let j = (0..b.len()).min_by(|&i, &k| near(&b[i]).total_cmp(&near(&b[k]))).unwrap_or(0);
-    let c = coord(b[j].uv, axis);
-    let k = ((target - c) / per).round() * per;
+    // The cut starts where it is furthest from the holes, unless a straight cut from there
+    // crosses one of the two loops (a loop that turns back in the periodic coordinate): then
+    // from the next point in that order whose cut is clear.
+    let first = cut_start(a, axis, per, holes);
+    let start = std::iter::once(first)
+        .chain((1..a.len()).map(|k| (first + k) % a.len()))
+        .find(|&i| {
+            let (j, k) = partner(i);
+            let pa = with_coord(a[i].uv, axis, coord(a[i].uv, axis) + adv);
+            cut_is_clear(pa, i, a, adv, with_coord(b[j].uv, axis, coord(b[j].uv, axis) + k), j, b, -adv, axis, per)
+        })
+        .unwrap_or(first);
+    let ra = rotated(a, start, axis, adv);
+    let end_a = ra[ra.len() - 1];
+    let (j, k) = partner(start);
     let rb: Vec<BPoint> = rotated(b, j, axis, -adv).into_iter().map(|p| shifted(p, axis, k)).collect();
     let cut = synth.cut(end_a.uv, rb[0].uv)?;
     let mut out: Vec<BPoint> = ra;
