@@ -28,6 +28,7 @@ fn a_band_whose_loop_turns_back_is_cut_where_the_cut_is_clear() -> Result<(), Bo
     for chord in [0.05, 0.5] {
         let opts = MeshOptions { chord: Chord::Absolute(chord * mm), ..MeshOptions::default() };
         let mesh = mesh_model(m, &opts)?;
+        assert!(mesh.edge_failures.is_empty(), "at {chord} mm: {:?}", mesh.edge_failures);
         for part in &mesh.parts {
             for item in &part.items {
                 let sm = &item.mesh;

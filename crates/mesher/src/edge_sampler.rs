@@ -19,7 +19,13 @@ const PROBES: [f64; 7] = [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875];
 
 /// Probes must lie within this fraction of the chord, leaving room for the deviation between
 /// probes (measured on the corpus with 16 probes per segment: at most 1.003 × chord without it).
-const CHORD_MARGIN: f64 = 0.98;
+/// A face's refinement holds its one-point centroid test to the same margin.
+pub(crate) const CHORD_MARGIN: f64 = 0.98;
+
+/// A piece shorter than this fraction of the chord is not asked to turn less than the angle: at
+/// a cusp, a C0 knot or a crease the tangent or normal jumps, and splitting would pile points
+/// onto one spot down to the depth limit (duplicate points, collapsed triangles).
+pub(crate) const MIN_TURNING_PIECE: f64 = 1e-3;
 
 /// Deepest bisection of one initial segment (2^24 pieces: far beyond any sane tolerance).
 const MAX_DEPTH: u32 = 24;
@@ -166,12 +172,10 @@ pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Resu
                         break;
                     }
                 }
-                // The tangent's turn is not asked of a segment shorter than a thousandth of the
-                // chord: at a cusp or a C0 knot the tangent jumps, and splitting would pile points
-                // onto one spot down to the depth limit (duplicate points, collapsed triangles).
+                // The tangent's turn is not asked of a very short segment (MIN_TURNING_PIECE).
                 split = split
                     || (angle_between(c0.d1, c1.d1) > bounds.angle
-                        && (c1.point - c0.point).length() >= 1e-3 * bounds.chord);
+                        && (c1.point - c0.point).length() >= MIN_TURNING_PIECE * bounds.chord);
                 split = split || bounds.max_edge.is_some_and(|m| (c1.point - c0.point).length() > m);
             }
             if split {

@@ -13,7 +13,7 @@
 //! - a face bounded by its natural boundary gets the domain's rectangle, with periodic sides
 //!   identified and collapsed sides reduced to one key.
 
-use crate::edge_sampler::{EdgeBounds, EdgePolyline};
+use crate::edge_sampler::{EdgeBounds, EdgePolyline, MIN_TURNING_PIECE};
 use crate::natural_boundary::{
     is_closed_surface, outer_rectangle, shift_holes_into_window, signed_area, window_clear_of,
 };
@@ -219,11 +219,10 @@ impl Synth<'_> {
             let sag = (pm.point - (p0.point + p1.point) * 0.5).length();
             let long = self.bounds.max_edge.is_some_and(|m| (p1.point - p0.point).length() > m);
             // Coarse pieces are split regardless, so a sag test cannot be fooled by symmetry. The
-            // normal's turn is not asked of a piece shorter than a thousandth of the chord (as for
-            // edges): across a crease of the surface it jumps, and splitting would pile points
-            // onto the crease down to the depth limit (collapsed triangles in the output).
+            // normal's turn is not asked of a very short piece (as for edges: across a crease of
+            // the surface it jumps).
             let turns = ang(p0.normal, p1.normal) > self.bounds.angle
-                && (p1.point - p0.point).length() >= 1e-3 * self.bounds.chord;
+                && (p1.point - p0.point).length() >= MIN_TURNING_PIECE * self.bounds.chord;
             let bad = depth < 2 || sag > 0.9 * self.bounds.chord || turns || long;
             if bad && depth < 24 {
                 stack.push((0.5 * (t0 + t1), t1, depth + 1));
@@ -331,10 +330,6 @@ pub(crate) fn surface_prep(model: &Model, face: FaceId, scale: f64) -> Result<Su
     Ok(SurfacePrep { surface: s, plane, dom, periods, poles, wrap })
 }
 
-/// Distance, as a fraction of the domain's range, within which an inverted boundary point is
-/// moved onto a bound of a direction that is not closed.
-const SNAP_TO_BOUND: f64 = 1e-9;
-
 /// Builds the (u,v) polygons of a face from its prepared surface and its edges' polylines.
 pub(crate) fn face_domain(
     model: &Model,
@@ -353,22 +348,6 @@ pub(crate) fn face_domain(
     // Boundary points lie on the surface: Newton from the previous point is enough when it lands
     // within a thousandth of the chord.
     let opts = InversionOptions::default().with_accept(1e-3 * bounds.chord);
-    // A boundary point on an edge along a bound of the surface's domain (a B-spline's first
-    // row) is inverted to within round-off of it, on either side: snapped onto it, the points
-    // of that edge are collinear in (u,v), and no triangle of three of them (a sliver of zero
-    // area whose refinement piles points onto the boundary) can form.
-    let snap = |x: f64, (a, b): (f64, f64), closed: Option<f64>| {
-        let tol = SNAP_TO_BOUND * (b - a);
-        if closed.is_some() || !tol.is_finite() {
-            x
-        } else if (x - a).abs() <= tol {
-            a
-        } else if (x - b).abs() <= tol {
-            b
-        } else {
-            x
-        }
-    };
     let mut synth = Synth { geo, s, wrap, face, bounds, next: 0 };
 
     let mut loops: Vec<UvLoop> = Vec::new();
@@ -401,7 +380,7 @@ pub(crate) fn face_domain(
                     if inv.distance > 10.0 * bounds.chord {
                         return Err(format!("a boundary point lies {:.3e} off the surface", inv.distance));
                     }
-                    (snap(inv.u, dom.u, periods[0]), snap(inv.v, dom.v, periods[1]))
+                    (inv.u, inv.v)
                 }
             };
             hint = Some(q);
@@ -549,6 +528,12 @@ pub(crate) fn face_domain(
 /// Rotates a winding loop to start at the point whose periodic coordinate is furthest from every
 /// hole, so that the cut starting there misses them.
 fn cut_start(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> usize {
+    by_clearance(pts, axis, per, holes).first().copied().unwrap_or(0)
+}
+
+/// The indices of a winding loop's points, furthest from every hole (in the periodic
+/// coordinate) first; ties go to the later index. Without holes, in loop order.
+fn by_clearance(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> Vec<usize> {
     let wrap = |x: f64| x.rem_euclid(per);
     let ranges: Vec<(f64, f64)> = holes
         .iter()
@@ -557,8 +542,9 @@ fn cut_start(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> us
             h.iter().fold((c0, c0), |(lo, hi), p| (lo.min(coord(p.uv, axis)), hi.max(coord(p.uv, axis))))
         })
         .collect();
+    let mut order: Vec<usize> = (0..pts.len()).collect();
     if ranges.is_empty() {
-        return 0;
+        return order;
     }
     let clearance = |x: f64| {
         ranges
@@ -570,9 +556,9 @@ fn cut_start(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> us
             })
             .fold(f64::INFINITY, f64::min)
     };
-    (0..pts.len())
-        .max_by(|&i, &j| clearance(coord(pts[i].uv, axis)).total_cmp(&clearance(coord(pts[j].uv, axis))))
-        .unwrap_or(0)
+    let c: Vec<f64> = pts.iter().map(|p| clearance(coord(p.uv, axis))).collect();
+    order.sort_by(|&i, &j| c[j].total_cmp(&c[i]).then(j.cmp(&i)));
+    order
 }
 
 /// The loop from index `start`, unwrapped continuously, ending with the start point again one
@@ -594,40 +580,39 @@ fn shifted(p: BPoint, axis: usize, by: f64) -> BPoint {
     BPoint { uv: with_coord(p.uv, axis, coord(p.uv, axis) + by), ..p }
 }
 
-/// Whether two segments cross at a point inside both (touching does not count).
+/// Whether two segments cross at a point inside both (touching does not count), decided with
+/// exact orientation predicates.
 fn segments_cross(p1: (f64, f64), p2: (f64, f64), q1: (f64, f64), q2: (f64, f64)) -> bool {
-    let side = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
-    let (d1, d2) = (side(q1, q2, p1), side(q1, q2, p2));
-    let (d3, d4) = (side(p1, p2, q1), side(p1, p2, q2));
-    d1 * d2 < 0.0 && d3 * d4 < 0.0
+    let c = |p: (f64, f64)| robust::Coord { x: p.0, y: p.1 };
+    let side = |a, b, p| robust::orient2d(c(a), c(b), c(p));
+    side(q1, q2, p1) * side(q1, q2, p2) < 0.0 && side(p1, p2, q1) * side(p1, p2, q2) < 0.0
 }
 
-/// Whether the straight cut from `pa` (point `ia` of loop `a`) to `pb` (point `ib` of loop `b`,
-/// already shifted next to `pa`) misses every segment of both loops but the ones at its ends.
-/// A winding loop's closing segment spans its advance; each segment is tried at the whole
-/// periods that bring it next to the cut.
-#[allow(clippy::too_many_arguments)]
-fn cut_is_clear(
-    pa: (f64, f64),
-    ia: usize,
-    a: &[BPoint],
-    adv_a: f64,
-    pb: (f64, f64),
-    ib: usize,
-    b: &[BPoint],
-    adv_b: f64,
-    axis: usize,
-    per: f64,
-) -> bool {
+/// A loop that a cut must not cross: its points, its advance in the periodic coordinate (the
+/// closing segment spans it; 0 for a hole) and the point the cut ends at, whose two segments
+/// it touches.
+struct Crossed<'a> {
+    pts: &'a [BPoint],
+    advance: f64,
+    end: Option<usize>,
+}
+
+/// Whether the straight cut `pa`→`pb` misses every segment of the loops but the ones at its
+/// ends. Each segment is tried at the whole periods that bring it next to the cut.
+fn cut_is_clear(pa: (f64, f64), pb: (f64, f64), loops: &[Crossed], axis: usize, per: f64) -> bool {
     let mid = 0.5 * (coord(pa, axis) + coord(pb, axis));
-    let clear_of = |l: &[BPoint], adv: f64, end: usize| {
-        let n = l.len();
+    loops.iter().all(|l| {
+        let n = l.pts.len();
         (0..n).all(|m| {
-            if m == end || (m + 1) % n == end {
+            if l.end.is_some_and(|e| m == e || (m + 1) % n == e) {
                 return true;
             }
-            let p = l[m].uv;
-            let q = if m + 1 == n { with_coord(l[0].uv, axis, coord(l[0].uv, axis) + adv) } else { l[m + 1].uv };
+            let p = l.pts[m].uv;
+            let q = if m + 1 == n {
+                with_coord(l.pts[0].uv, axis, coord(l.pts[0].uv, axis) + l.advance)
+            } else {
+                l.pts[m + 1].uv
+            };
             let k = ((mid - 0.5 * (coord(p, axis) + coord(q, axis))) / per).round();
             (-1..=1).all(|d| {
                 let by = (k + f64::from(d)) * per;
@@ -635,8 +620,7 @@ fn cut_is_clear(
                 !segments_cross(pa, pb, p, q)
             })
         })
-    };
-    clear_of(a, adv_a, ia) && clear_of(b, adv_b, ib)
+    })
 }
 
 /// Two loops winding opposite ways around `axis` (a band) joined by a cut into one polygon.
@@ -664,15 +648,20 @@ fn band(
         (j, ((target - coord(b[j].uv, axis)) / per).round() * per)
     };
     // The cut starts where it is furthest from the holes, unless a straight cut from there
-    // crosses one of the two loops (a loop that turns back in the periodic coordinate): then
-    // from the next point in that order whose cut is clear.
-    let first = cut_start(a, axis, per, holes);
-    let start = std::iter::once(first)
-        .chain((1..a.len()).map(|k| (first + k) % a.len()))
+    // crosses a loop (one that turns back in the periodic coordinate): then from the next point
+    // in order of clearance whose cut is clear.
+    let order = by_clearance(a, axis, per, holes);
+    let first = order.first().copied().unwrap_or(0);
+    let start = order
+        .into_iter()
         .find(|&i| {
             let (j, k) = partner(i);
             let pa = with_coord(a[i].uv, axis, coord(a[i].uv, axis) + adv);
-            cut_is_clear(pa, i, a, adv, with_coord(b[j].uv, axis, coord(b[j].uv, axis) + k), j, b, -adv, axis, per)
+            let pb = with_coord(b[j].uv, axis, coord(b[j].uv, axis) + k);
+            let mut loops =
+                vec![Crossed { pts: a, advance: adv, end: Some(i) }, Crossed { pts: b, advance: -adv, end: Some(j) }];
+            loops.extend(holes.iter().map(|h| Crossed { pts: h, advance: 0.0, end: None }));
+            cut_is_clear(pa, pb, &loops, axis, per)
         })
         .unwrap_or(first);
     let ra = rotated(a, start, axis, adv);
@@ -713,4 +702,39 @@ fn cap(
     out.push(top_start);
     out.extend(cut.iter().rev().map(|p| shifted(*p, axis, -adv)));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    fn pts(uv: &[(f64, f64)]) -> Vec<BPoint> {
+        let face = FaceId::from_index(0);
+        uv.iter()
+            .enumerate()
+            .map(|(i, &uv)| BPoint { key: Key::Synthetic(face, i as u32), p: Vec3::ZERO, uv })
+            .collect()
+    }
+
+    #[test]
+    fn crossing_is_proper_and_exact() {
+        assert!(segments_cross((0.0, -1.0), (0.0, 1.0), (-1.0, 0.0), (1.0, 0.0)));
+        // Touching at an end point, or collinear, is no crossing.
+        assert!(!segments_cross((0.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (1.0, 0.0)));
+        assert!(!segments_cross((0.0, 0.0), (2.0, 0.0), (1.0, 0.0), (3.0, 0.0)));
+    }
+
+    /// A loop winding once around u that turns back (u 4 → 2 at v = 1): the straight cut up from
+    /// its point at u = 3 crosses it one period on, the cut from its first point does not.
+    #[test]
+    fn a_cut_through_a_loop_that_turns_back_is_not_clear() {
+        let a = pts(&[(0.0, 0.0), (3.0, 0.0), (4.0, 0.0), (4.0, 1.0), (2.0, 1.0), (2.0, 2.0), (TAU, 2.0)]);
+        let b = pts(&[(TAU, 5.0), (0.0, 5.0)]);
+        let loops = |end: usize| {
+            [Crossed { pts: &a, advance: TAU, end: Some(end) }, Crossed { pts: &b, advance: -TAU, end: None }]
+        };
+        assert!(!cut_is_clear((3.0 + TAU, 0.0), (3.0 + TAU, 5.0), &loops(1), 0, TAU));
+        assert!(cut_is_clear((TAU, 0.0), (TAU, 5.0), &loops(0), 0, TAU));
+    }
 }

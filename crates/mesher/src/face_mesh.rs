@@ -6,7 +6,7 @@
 //! weld keys of its vertices say which vertices it shares with its neighbours.
 
 use crate::distance::distance_to_triangle;
-use crate::edge_sampler::{EdgeBounds, EdgePolyline};
+use crate::edge_sampler::{EdgeBounds, EdgePolyline, CHORD_MARGIN};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
@@ -180,10 +180,6 @@ const MAX_FACE_POINTS: usize = 60_000;
 /// Edges between refinement points shorter than this fraction of the chord are collapsed
 /// (see [`crate::needles`]): no bound needs them.
 const NEEDLE_EDGE: f64 = 0.01;
-/// The centroid's distance to the triangle is held to this fraction of the chord: it is
-/// measured at one point, the surface at the (u,v) centroid, and the triangle's worst point
-/// can lie a little further off (the edge sampler keeps the same margin).
-const CENTRE_MARGIN: f64 = 0.98;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -233,10 +229,10 @@ fn angle(a: Vec3, b: Vec3) -> f64 {
 /// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`).
 pub(crate) const CROSSING: &str = "boundary segments cross in the parameter plane";
 
-/// Triangulates one face. Planar faces get no interior points; other faces are refined by
-/// inserting triangle centroids until each triangle's centroid and edge midpoints lie within the
-/// chord of the exact surface, the normals at its corners within the angle, and its edges within
-/// the longest edge.
+/// Triangulates one face. Planar faces get no interior points; other faces are refined (edge
+/// midpoints, else centroids) until the surface at each triangle's edge midpoints lies within
+/// the chord of their chords and at its (u,v) centroid within the chord of the triangle, the
+/// normals at its corners within the angle, and its edges within the longest edge.
 pub(crate) fn mesh_face(
     model: &Model,
     face: FaceId,
@@ -306,8 +302,8 @@ pub(crate) fn mesh_face(
         }
         Ok(n)
     };
-    // How far a triangle is from the surface: each edge's midpoint and the centroid against the
-    // surface at the same parameters.
+    // How far a triangle is from the surface: each edge's midpoint against the surface at the
+    // same parameters, and the surface at the (u,v) centroid against the triangle.
     let sags = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<([f64; 3], f64), String> {
         let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
         let (cu, cv) = unscale(c);
@@ -426,7 +422,8 @@ pub(crate) fn mesh_face(
                     x
                 });
                 let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
-                let centre_excess = centre / (CENTRE_MARGIN * bounds.chord);
+                // One point stands for the triangle's worst: held to the edge sampler's margin.
+                let centre_excess = centre / (CHORD_MARGIN * bounds.chord);
                 if excess[k] <= 1.0 && centre_excess <= 1.0 {
                     good.insert(id);
                     continue;

@@ -83,6 +83,9 @@ pub(crate) struct Flattener {
     fixed: Vec<bool>,
     sums: Vec<f64>,
     solver: InteriorSolver,
+    /// The full Laplacian grounded at the first boundary vertex, for prescribed turning angles;
+    /// factorised when first needed.
+    neumann: std::cell::OnceCell<InteriorSolver>,
 }
 
 impl Flattener {
@@ -102,7 +105,7 @@ impl Flattener {
         }
         let solver = InteriorSolver::new(&intr, &tris, &fixed)?;
         let sums = intr.angle_sums(&tris, nv);
-        Ok(Flattener { input_lengths: input.lengths, tris, intr, fixed, sums, solver })
+        Ok(Flattener { input_lengths: input.lengths, tris, intr, fixed, sums, solver, neumann: Default::default() })
     }
 
     /// The factorised `L_II` with the boundary fixed (of the input triangulation when the
@@ -126,10 +129,16 @@ impl Flattener {
             Boundary::Curvature(k) if k.len() == nb => {
                 // Neumann → Dirichlet: (L u)_I = −K_I, (L u)_B = k̃ − k, grounded at one vertex
                 // (the right-hand side sums to zero when Σk̃ = 2π, so dropping a row is exact).
-                let ground = disk.boundary_vertex(0) as usize;
-                let mut only_ground = vec![false; nv];
-                only_ground[ground] = true;
-                let neumann = InteriorSolver::new(intr, tris, &only_ground)?;
+                let neumann = match self.neumann.get() {
+                    Some(n) => n,
+                    None => {
+                        let ground = disk.boundary_vertex(0) as usize;
+                        let mut only_ground = vec![false; nv];
+                        only_ground[ground] = true;
+                        let n = InteriorSolver::new(intr, tris, &only_ground)?;
+                        self.neumann.get_or_init(|| n)
+                    }
+                };
                 let mut rhs: Vec<f64> = (0..nv).map(|v| sums[v] - 2.0 * PI).collect();
                 for (i, &kt) in k.iter().enumerate() {
                     let v = disk.boundary_vertex(i) as usize;

@@ -211,7 +211,16 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     }
     // Too distorted everywhere: cones placed on each disk, cut open and flattened again.
     let within = |r: &(Candidate, Vec<[V2; 3]>, Quality)| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
-    if tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within) {
+    // The cones need only the input triangulation's factorisation, and none is needed when a
+    // candidate is within the bound already: the other factors are let go.
+    let cones_needed = tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within);
+    for (_, f) in &mut preps {
+        f.0[0] = None;
+        if !cones_needed {
+            f.0[1] = None;
+        }
+    }
+    if cones_needed {
         let target = 1.0 + CONE_TARGET_FRACTION * (ctx.max_area_distortion - 1.0);
         for (prep, flatteners) in &mut preps {
             // The cones' Laplacian is the input triangulation's with the boundary fixed.

@@ -39,7 +39,9 @@
 //!    with those scale factors on the cut ([`Candidate::Cones`]).
 //! 3. **Flattening**: BFF with the minimal-area-distortion boundary condition (u = 0),
 //!    intrinsic mollified cotan Laplacian on the intrinsic Delaunay triangulation (edge
-//!    flips; the input triangulation's Laplacian when that flips a 3D sliver) factorised once per candidate with faer's sparse
+//!    flips; the input triangulation's Laplacian when that flips a 3D sliver) factorised once per
+//!    disk and triangulation (shared by its free-boundary and rectangle targets and by cone
+//!    placement, where each cone is a correction on that factorisation) with faer's sparse
 //!    Cholesky (AMD ordering) and reused for every solve, harmonic extension of the closed
 //!    boundary curve. Prescribed corner angles add one factorisation of the grounded full
 //!    Laplacian (the Neumann problem for the boundary scale factors).
