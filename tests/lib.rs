@@ -15,6 +15,33 @@ pub fn fixtures_dir() -> Option<PathBuf> {
     std::env::var_os("CADTO3D_FIXTURES").map(PathBuf::from).filter(|p| p.is_dir())
 }
 
+/// A corpus file, or `None` after saying why the test skips (no corpus, or the file absent).
+pub fn corpus_file(name: &str) -> Option<PathBuf> {
+    let Some(dir) = corpus_dir() else {
+        eprintln!("skipped: CADTO3D_CORPUS is not set");
+        return None;
+    };
+    existing(dir.join(name))
+}
+
+/// A generated fixture, or `None` after saying why the test skips.
+pub fn fixture_file(name: &str) -> Option<PathBuf> {
+    let Some(dir) = fixtures_dir() else {
+        eprintln!("skipped: CADTO3D_FIXTURES is not set");
+        return None;
+    };
+    existing(dir.join(name))
+}
+
+fn existing(path: PathBuf) -> Option<PathBuf> {
+    if path.is_file() {
+        Some(path)
+    } else {
+        eprintln!("skipped: {} is missing", path.display());
+        None
+    }
+}
+
 /// The Khronos validator (`gltf-validate` on PATH, from ../shared/tools), if installed.
 pub fn gltf_validator() -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;

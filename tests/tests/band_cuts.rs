@@ -8,20 +8,12 @@
 //! `closed_shells`; at 0.05 mm two neighbouring faces, #12171 and #12187, still share one
 //! triangle over three common boundary points, an edge used four times.)
 
-use cadto3d_tests::corpus_dir;
+use cadto3d_tests::corpus_file;
 use mesher::{mesh_model, Chord, MeshOptions};
 
 #[test]
 fn a_band_whose_loop_turns_back_is_cut_where_the_cut_is_clear() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(dir) = corpus_dir() else {
-        eprintln!("skipped: CADTO3D_CORPUS is not set");
-        return Ok(());
-    };
-    let path = dir.join("pythonocc_cylinder_block.stp");
-    if !path.exists() {
-        eprintln!("skipped: {} is absent", path.display());
-        return Ok(());
-    }
+    let Some(path) = corpus_file("pythonocc_cylinder_block.stp") else { return Ok(()) };
     let read = step_parser::read(&std::fs::read(&path)?)?;
     let m = &read.model;
     let mm = 1e-3 / m.units.length.si_factor;

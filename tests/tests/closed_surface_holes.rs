@@ -66,15 +66,7 @@ fn a_loop_on_a_sphere_bounds_the_cap_or_the_rest() -> Result<(), Box<dyn std::er
 /// charts (splitting for distortion into as many parts as the excess asked gave ten).
 #[test]
 fn a_torus_minus_a_disk_is_the_rest_of_the_torus_in_two_charts() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(dir) = cadto3d_tests::corpus_dir() else {
-        eprintln!("skipped: CADTO3D_CORPUS is not set");
-        return Ok(());
-    };
-    let path = dir.join("occt_bug28414_bug_toroidal_surface.stp");
-    if !path.is_file() {
-        eprintln!("skipped: {} is missing", path.display());
-        return Ok(());
-    }
+    let Some(path) = cadto3d_tests::corpus_file("occt_bug28414_bug_toroidal_surface.stp") else { return Ok(()) };
     let out = cadto3d::convert(&std::fs::read(&path)?, &cadto3d::Options::default())?;
     let part = &out.report.parts[0];
     assert_eq!((part.faces, part.faces_meshed), (1, 1));

@@ -11,20 +11,12 @@
 //!   lost a face to boundary chords crossing in (u,v) (now its edges are refined and retried).
 
 use cadto3d::{Document, Length, Options, Rule, Settings};
-use cadto3d_tests::{corpus_dir, fixtures_dir, gltf_validator, validate_gltf};
+use cadto3d_tests::{corpus_dir, fixture_file, fixtures_dir, gltf_validator, validate_gltf};
 use std::path::PathBuf;
 
 #[test]
 fn one_part_follows_its_own_settings_and_the_others_keep_their_meshes() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(dir) = fixtures_dir() else {
-        eprintln!("skipped: CADTO3D_FIXTURES is not set");
-        return Ok(());
-    };
-    let path = dir.join("assembly_parts.step");
-    if !path.is_file() {
-        eprintln!("skipped: {} is missing", path.display());
-        return Ok(());
-    }
+    let Some(path) = fixture_file("assembly_parts.step") else { return Ok(()) };
     let doc = Document::open(&std::fs::read(&path)?, &cadto3d::ReadOptions::default())?;
     assert!(doc.model().parts.len() >= 50, "the fixture has at least 50 distinct parts");
     let coarse = Settings { rules: vec![Rule::parse("*=chord:0.2mm")?], ..Settings::default() };

@@ -213,6 +213,11 @@ impl Verts {
     fn at(&self, i: usize) -> &Vert {
         self.get(i).expect("every triangulation vertex is recorded when inserted")
     }
+    fn set_normal(&mut self, i: usize, n: Vec3) {
+        if let Some(Some(v)) = self.0.get_mut(i) {
+            v.normal = Some(n);
+        }
+    }
     fn set(&mut self, i: usize, v: Vert) {
         if self.0.len() <= i {
             self.0.resize(i + 1, None);
@@ -297,9 +302,7 @@ pub(crate) fn mesh_face(
         }
         let (u, v) = unscale(q);
         let n = eval(u, v)?.normal;
-        if let Some(Some(v)) = verts.0.get_mut(i) {
-            v.normal = Some(n);
-        }
+        verts.set_normal(i, n);
         Ok(n)
     };
     // How far a triangle is from the surface: each edge's midpoint against the surface at the

@@ -341,7 +341,6 @@ pub fn mesh_prepared(
     out.slowest_faces = slow;
     out.timings.faces_s = t1.elapsed().as_secs_f64();
 
-    let t2 = Instant::now();
     let meshing_seconds: Vec<f64> = plan
         .iter()
         .map(|(_, _, _, prep)| {
@@ -355,6 +354,7 @@ pub fn mesh_prepared(
                 + edges.iter().filter_map(|e| edge_seconds.get(e)).sum::<f64>()
         })
         .collect();
+    let t2 = Instant::now();
     let welded: Vec<(PartMesh, f64)> = plan
         .par_iter()
         .map(|(p, o, b, prep)| {
