@@ -10,8 +10,12 @@
 use crate::error::UvError;
 use crate::geom::{orient2, V2};
 
-/// Bisection steps on the global scale (relative precision 2⁻³⁰).
+/// Most bisection steps on the global scale (relative precision 2⁻³⁰).
 const BISECTION_STEPS: usize = 30;
+/// The bisection stops once the feasible scale is known to this relative precision: the area
+/// it leaves unused is at most twice that (a ten-thousandth of the square at 5·10⁻⁵), and
+/// every step is a whole packing (most of the UV time of a file of a thousand small charts).
+const SCALE_PRECISION: f64 = 5e-5;
 /// The gap is inflated by this relative amount, plus [`GAP_SAFETY_ABS`], so that rounding
 /// (f64 placement, then every corner rounded to f32 and the apex of a one-triangle chart
 /// pushed by a few f32 ulps, see `finish`) never brings two charts closer than the
@@ -317,6 +321,9 @@ fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64, packer: P
         hi *= 2.0;
     }
     for _ in 0..BISECTION_STEPS {
+        if hi - lo <= SCALE_PRECISION * lo {
+            break;
+        }
         let mid = 0.5 * (lo + hi);
         match try_scale(mid) {
             Some(p) => {
