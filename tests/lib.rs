@@ -15,6 +15,18 @@ pub fn fixtures_dir() -> Option<PathBuf> {
     std::env::var_os("CADTO3D_FIXTURES").map(PathBuf::from).filter(|p| p.is_dir())
 }
 
+/// Removes `--name VALUE` from the arguments of a diagnostic example and parses the value;
+/// `None` when the option is absent.
+pub fn take_option<T: std::str::FromStr>(args: &mut Vec<String>, name: &str) -> Result<Option<T>, String>
+where
+    T::Err: std::fmt::Display,
+{
+    let Some(i) = args.iter().position(|a| a == name) else { return Ok(None) };
+    let value = args.get(i + 1).ok_or(format!("{name} needs a value"))?.parse().map_err(|e| format!("{name}: {e}"))?;
+    args.drain(i..i + 2);
+    Ok(Some(value))
+}
+
 /// A corpus file, or `None` after saying why the test skips (no corpus, or the file absent).
 pub fn corpus_file(name: &str) -> Option<PathBuf> {
     let Some(dir) = corpus_dir() else {

@@ -11,11 +11,7 @@ use std::collections::BTreeMap;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let mut chord = 0.5;
-    if let Some(i) = args.iter().position(|a| a == "--chord") {
-        chord = args.get(i + 1).ok_or("--chord needs a value")?.parse()?;
-        args.drain(i..i + 2);
-    }
+    let chord: f64 = cadto3d_tests::take_option(&mut args, "--chord")?.unwrap_or(0.5);
     for path in &args {
         let read = step_parser::read(&std::fs::read(path)?)?;
         let m = &read.model;

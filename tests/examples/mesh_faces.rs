@@ -8,11 +8,7 @@ use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let mut slow = 0.5;
-    if let Some(i) = args.iter().position(|a| a == "--slow") {
-        slow = args.get(i + 1).ok_or("--slow needs a value")?.parse()?;
-        args.drain(i..i + 2);
-    }
+    let slow: f64 = cadto3d_tests::take_option(&mut args, "--slow")?.unwrap_or(0.5);
     let mut files = Vec::new();
     for a in &args {
         let p = std::path::PathBuf::from(a);
