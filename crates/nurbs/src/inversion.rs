@@ -138,6 +138,32 @@ impl Geometry {
         Ok(SurfaceInversion { u, v, point: sp.point, distance: (sp.point - p).length(), iterations, converged })
     }
 
+    /// The foot of `p` on surface `s` that Newton reaches from `hint`: the closed form on
+    /// elementary surfaces, else Newton alone, without [`Geometry::invert_surface`]'s global
+    /// search. A local foot's distance is at least the distance from `p` to the surface, so it
+    /// bounds that from above. `None` when Newton does not converge.
+    pub fn surface_foot_near(
+        &self,
+        s: SurfaceId,
+        p: Vec3,
+        hint: (f64, f64),
+        opts: &InversionOptions,
+    ) -> Result<Option<SurfaceInversion>, EvalError> {
+        if self.elementary_base(s)?.is_some() {
+            return self.invert_surface(s, p, Some(hint), opts).map(Some);
+        }
+        if !p.is_finite() {
+            return Err(EvalError::NotFinite);
+        }
+        let dom = self.surface_domain(s)?;
+        let (u, v, iterations, converged) = self.newton_surface(s, p, hint.0, hint.1, &dom, opts)?;
+        if !converged {
+            return Ok(None);
+        }
+        let point = self.surface_position(s, u, v)?;
+        Ok(Some(SurfaceInversion { u, v, point, distance: (point - p).length(), iterations, converged }))
+    }
+
     /// The elementary surface under trims and bounds, if it is one.
     fn elementary_base(&self, s: SurfaceId) -> Result<Option<SurfaceId>, EvalError> {
         let b = self.basis_surface(s);
