@@ -5,7 +5,7 @@
 //! A face is meshed on its own, without touching any other face, so faces mesh in parallel; the
 //! weld keys of its vertices say which vertices it shares with its neighbours.
 
-use crate::distance::distance_to_triangle;
+use crate::distance::{distance_to_segment, distance_to_triangle};
 use crate::edge_sampler::{EdgeBounds, EdgePolyline, CHORD_MARGIN};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
@@ -180,6 +180,16 @@ const MAX_FACE_POINTS: usize = 60_000;
 /// Edges between refinement points shorter than this fraction of the chord are collapsed
 /// (see [`crate::needles`]): no bound needs them.
 const NEEDLE_EDGE: f64 = 0.01;
+/// The excess given to the side split in a folded triangle (any value above 1 asks for it).
+const FOLD_EXCESS: f64 = 2.0;
+/// A sample confirmed by its foot (see `confirm` in [`mesh_face`]) is held to this fraction of
+/// the bound: the foot is found at one point of the side or the centre, and between such points
+/// the flat triangle can stand a little further off (seen: 1.003 × the chord on occt_pr1sy
+/// without the margin).
+const FOOT_MARGIN: f64 = 0.95;
+/// Refinement passes in a row without fewer folded triangles (otherwise within bounds) after
+/// which a face's folds are no longer split.
+const FOLD_PATIENCE: usize = 6;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -224,6 +234,11 @@ impl Verts {
         }
         self.0[i] = Some(v);
     }
+}
+
+/// The centroid of a triangle in the plane.
+fn centroid(q: &[Point2<f64>; 3]) -> Point2<f64> {
+    Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0)
 }
 
 fn angle(a: Vec3, b: Vec3) -> f64 {
@@ -305,10 +320,31 @@ pub(crate) fn mesh_face(
         verts.set_normal(i, n);
         Ok(n)
     };
-    // How far a triangle is from the surface: each edge's midpoint against the surface at the
-    // same parameters, and the surface at the (u,v) centroid against the triangle.
+    // Where the parametrisation is uneven (a B-spline's columns bunched at one end), the surface
+    // at a (u,v) midpoint lies far from the 3D midpoint, along the surface, and the image of a
+    // straight (u,v) side bows away from the 3D side although the flat triangle hugs the
+    // surface. A sample found out of bounds is therefore confirmed from the other side: the
+    // distance from the triangle's own point to its foot on the surface, by Newton from the
+    // (u,v) sample (closed form on elementary surfaces). That distance bounds the triangle's
+    // distance to the surface there from above; the smaller of the two counts.
+    let foot_opts = nurbs::InversionOptions::default();
+    let foot = |p: Vec3, hint: Point2<f64>| -> f64 {
+        match geo.surface_foot_near(s, p, wrap.apply(unscale(hint)), &foot_opts) {
+            Ok(Some(foot)) => foot.distance,
+            _ => f64::INFINITY,
+        }
+    };
+    let confirm = |sample: f64, limit: f64, p: Vec3, hint: Point2<f64>| -> f64 {
+        if sample <= limit {
+            return sample;
+        }
+        sample.min(foot(p, hint))
+    };
+    // How far a triangle is from the surface: the surface at each side's (u,v) midpoint against
+    // the side, and the surface at the (u,v) centroid against the triangle (to be confirmed as
+    // above where out of bounds).
     let sags = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<([f64; 3], f64), String> {
-        let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
+        let c = centroid(q);
         let (cu, cv) = unscale(c);
         // The centre is measured to the triangle, not to its centroid: where the parametrisation
         // is not uniform (a B-spline's rows bunched along a boundary curve), the surface at the
@@ -317,9 +353,10 @@ pub(crate) fn mesh_face(
         let centre = distance_to_triangle(position(cu, cv)?, p3[0], p3[1], p3[2]);
         let mut edges = [0.0; 3];
         for k in 0..3 {
-            let m = Point2::new(0.5 * (q[k].x + q[(k + 1) % 3].x), 0.5 * (q[k].y + q[(k + 1) % 3].y));
+            let j = (k + 1) % 3;
+            let m = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
             let (mu, mv) = unscale(m);
-            edges[k] = (position(mu, mv)? - (p3[k] + p3[(k + 1) % 3]) * 0.5).length();
+            edges[k] = distance_to_segment(position(mu, mv)?, p3[k], p3[j]);
         }
         Ok((edges, centre))
     };
@@ -337,15 +374,16 @@ pub(crate) fn mesh_face(
         let off = |(u, v): (f64, f64)| -> Result<f64, String> {
             Ok(distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]))
         };
-        let c = Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0);
-        let mut worst = off(unscale(c))?;
+        let c = centroid(q);
+        let mut worst = confirm(off(unscale(c))?, bounds.chord, (p3[0] + p3[1] + p3[2]) / 3.0, c);
         for k in 0..3 {
             let j = (k + 1) % 3;
-            let m = unscale(Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y)));
+            let ms = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
+            let m = unscale(ms);
             let mid = (p3[k] + p3[j]) * 0.5;
             let d = match boundary[k].then(|| geo.invert_surface(s, mid, Some(wrap.apply(m)), &near)) {
                 Some(Ok(inv)) => inv.distance,
-                _ => off(m)?,
+                _ => confirm(off(m)?, bounds.chord, mid, ms),
             };
             worst = worst.max(d);
         }
@@ -354,7 +392,13 @@ pub(crate) fn mesh_face(
     if domain.plane.is_none() {
         let mut added = 0usize;
         let mut good: FxHashSet<[usize; 3]> = FxHashSet::default();
+        // Folds are split while that mends them: once FOLD_PATIENCE passes in a row find no fewer
+        // triangles folded but otherwise within bounds than the fewest so far (a cusp of the
+        // boundary, where every triangle is a sliver and splitting one makes two), they are left
+        // as they are.
+        let (mut unfold, mut fewest_folds, mut stalled) = (true, usize::MAX, 0usize);
         for _ in 0..MAX_PASSES {
+            let mut folds = 0usize;
             // Points to insert, each with a corner of the triangle it came from: spade's search
             // for where a point lies starts there instead of at the last point inserted.
             let mut todo: Vec<(Point2<f64>, FixedVertexHandle)> = Vec::new();
@@ -396,7 +440,7 @@ pub(crate) fn mesh_face(
                 }
                 let p3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).pos);
                 let s3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).spos);
-                let (sags, centre) = sags(&q, &s3)?;
+                let (mut sags, mut centre) = sags(&q, &s3)?;
                 let mut ns = [Vec3::ZERO; 3];
                 for k in 0..3 {
                     ns[k] = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
@@ -406,27 +450,67 @@ pub(crate) fn mesh_face(
                 // edge cannot be split (that would leave a T-junction with the neighbouring face)
                 // and interior points cannot change it, so it does not count: its sag and turn are
                 // the edge discretisation's to bound.
-                let excess: [f64; 3] = [0, 1, 2].map(|k| {
-                    if !splittable[k] {
-                        return 0.0;
-                    }
+                let turn_and_length: [f64; 3] = [0, 1, 2].map(|k| {
                     let j = (k + 1) % 3;
                     // An edge shorter than a tenth of the chord is not asked to turn less than the
                     // angle: across a crease inside a B-spline (a C0 knot) the normal jumps, and
                     // splitting there would pile points into the crease down to round-off.
                     let at_pole = verts.at(vs[k].fix().index()).singular || verts.at(vs[j].fix().index()).singular;
-                    if (p3[k] - p3[j]).length() < 0.1 * bounds.chord || at_pole {
-                        return sags[k] / bounds.chord;
+                    if !splittable[k] || (p3[k] - p3[j]).length() < 0.1 * bounds.chord || at_pole {
+                        return 0.0;
                     }
-                    let mut x = (sags[k] / bounds.chord).max(angle(ns[k], ns[j]) / bounds.angle);
-                    if let Some(m) = bounds.max_edge {
-                        x = x.max((p3[k] - p3[j]).length() / m);
-                    }
-                    x
+                    let x = angle(ns[k], ns[j]) / bounds.angle;
+                    bounds.max_edge.map_or(x, |m| x.max((p3[k] - p3[j]).length() / m))
                 });
-                let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
+                // Every sample out of bounds is confirmed by its foot, held to FOOT_MARGIN. (Confirming
+                // only until one stays out, the triangle being split either way, costs fewer feet
+                // but splits sides a foot would have passed: 10 % more triangles on occt_pr1sy, 30 %
+                // on the torus fixture, for no time saved.)
+                let centre_limit = CHORD_MARGIN * bounds.chord;
+                if centre > centre_limit {
+                    centre = centre.min(foot((s3[0] + s3[1] + s3[2]) / 3.0, centroid(&q)) / FOOT_MARGIN);
+                }
+                for k in 0..3 {
+                    if !splittable[k] || sags[k] <= bounds.chord {
+                        continue;
+                    }
+                    let j = (k + 1) % 3;
+                    let m = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
+                    sags[k] = sags[k].min(foot((s3[k] + s3[j]) * 0.5, m) / FOOT_MARGIN);
+                }
+                let mut excess: [f64; 3] =
+                    [0, 1, 2].map(
+                        |k| {
+                            if splittable[k] {
+                                (sags[k] / bounds.chord).max(turn_and_length[k])
+                            } else {
+                                0.0
+                            }
+                        },
+                    );
+                // A triangle folded over the surface (its flat normal against the surface normal
+                // at a corner) is out of bounds whatever its sag: a sliver along a curved row of
+                // the parametrisation (a latitude near a pole), where the straight (u,v) side and
+                // the 3D chord bend apart, turns over in 3D while counter-clockwise in (u,v). Its
+                // longest side that may be split is. The surface points at the corners say so, not
+                // the boundary points: where an edge curve lies off its surface by more than a
+                // triangle's size (a file's loose tolerance), no refinement can unfold it.
+                let flat = (s3[1] - s3[0]).cross(s3[2] - s3[0]);
+                let folded = (0..3).any(|i| !verts.at(vs[i].fix().index()).singular && flat.dot(ns[i]) <= 0.0);
+                let length = |i: usize| (p3[i] - p3[(i + 1) % 3]).length();
                 // One point stands for the triangle's worst: held to the edge sampler's margin.
-                let centre_excess = centre / (CHORD_MARGIN * bounds.chord);
+                let centre_excess = centre / centre_limit;
+                let within = excess.iter().all(|&x| x <= 1.0) && centre_excess <= 1.0;
+                if folded && within && unfold {
+                    let longest = (0..3)
+                        .filter(|&i| splittable[i] && length(i) >= bounds.chord)
+                        .max_by(|&i, &j| length(i).total_cmp(&length(j)));
+                    if let Some(i) = longest {
+                        excess[i] = FOLD_EXCESS;
+                        folds += 1;
+                    }
+                }
+                let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
                 if excess[k] <= 1.0 && centre_excess <= 1.0 {
                     good.insert(id);
                     continue;
@@ -439,11 +523,16 @@ pub(crate) fn mesh_face(
                 if splittable && excess[k] >= centre_excess {
                     todo.push((Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)), vs[k].fix()));
                 } else {
-                    todo.push((
-                        Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0),
-                        vs[0].fix(),
-                    ));
+                    todo.push((centroid(&q), vs[0].fix()));
                 }
+            }
+            if folds == 0 {
+                (fewest_folds, stalled) = (usize::MAX, 0);
+            } else if folds < fewest_folds {
+                (fewest_folds, stalled) = (folds, 0);
+            } else {
+                stalled += 1;
+                unfold = unfold && stalled < FOLD_PATIENCE;
             }
             if todo.is_empty() {
                 todo = across_seam;
