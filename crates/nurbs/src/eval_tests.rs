@@ -204,6 +204,33 @@ fn inversion_round_trips_on_and_off_every_surface() -> Result<(), EvalError> {
 }
 
 #[test]
+fn a_foot_from_a_nearby_hint_is_the_closest_point_and_never_nearer() -> Result<(), EvalError> {
+    let (g, zoo) = zoo();
+    let opts = InversionOptions::default().with_tolerance(1e-13);
+    let mut rng = Rng(0xf007_5eed);
+    for (s, name, ur, vr) in zoo {
+        for _ in 0..20 {
+            let (u, v) = (rng.range(ur.0 + 0.1, ur.1 - 0.1), rng.range(vr.0 + 0.1, vr.1 - 0.1));
+            let sp = g.surface_point(s, u, v)?;
+            let off = rng.range(-0.05, 0.05);
+            let q = sp.point + sp.normal * off;
+            let foot = g.surface_foot_near(s, q, (u + 0.02, v - 0.02), &opts)?;
+            let global = g.invert_surface(s, q, None, &opts)?;
+            // A local foot bounds the distance from above; from a hint this close it is the foot.
+            let Some(foot) = foot else { panic!("{name}: Newton from ({}, {}) did not converge", u + 0.02, v - 0.02) };
+            assert!(
+                foot.distance >= global.distance - 1e-12,
+                "{name}: foot {} under {}",
+                foot.distance,
+                global.distance
+            );
+            assert!((foot.distance - off.abs()).abs() < 1e-9, "{name}: foot {} for offset {off}", foot.distance);
+        }
+    }
+    Ok(())
+}
+
+#[test]
 fn inversion_picks_the_seam_side_nearest_the_hint() -> Result<(), EvalError> {
     let (g, _) = zoo();
     let cyl = SurfaceId(1);
