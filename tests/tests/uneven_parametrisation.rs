@@ -1,9 +1,12 @@
 //! A surface whose parametrisation is uneven is refined for its shape, not for its speed. A
 //! parabolic trough, 10 long and curved across, whose v runs along the straight direction as a
 //! cubic with its control points bunched at one end (the middle of v lies at x = 1.475), needs
-//! about the triangles of the same trough parametrised evenly. Measuring a side's sag from the
-//! surface at its (u,v) midpoint to its 3D midpoint, instead of to the side, counted that offset
-//! along the straight rulings as distance, and split them down towards the chord.
+//! about the triangles of the same trough parametrised evenly. The surface at a side's (u,v)
+//! midpoint lies along the straight rulings away from the side's 3D midpoint, and beside the
+//! flat triangle: measured at the same parameters, the bunched face failed (over 60 000 points).
+//! The mesher confirms such samples by the triangle's own point's foot on the surface. The
+//! deviation is checked here independently, against the exact parabola, on a dense grid of
+//! points of every triangle.
 
 use cadto3d_tests::{mesh_area, one_part_step};
 use mesher::{mesh_model, Chord, MeshOptions};
@@ -62,7 +65,45 @@ fn triangles(xs: [f64; 4], chord: f64) -> Result<usize, Box<dyn std::error::Erro
     let (area, exact) = (mesh_area(&sm.positions, &sm.triangles), 10.0 * arc);
     assert!(area <= exact && area >= exact * (1.0 - 1e-3), "area {area}, exact {exact}");
     assert!(sm.max_error <= chord, "max error {} over the chord {chord}", sm.max_error);
+    let worst = max_deviation(&sm.positions, &sm.triangles);
+    assert!(worst <= chord, "a triangle stands {worst} off the trough, over the chord {chord}");
     Ok(sm.triangles.len())
+}
+
+/// Distance from (y, z) to the trough's parabola (10t, 8t(1 − t)), t in [0, 1]: the nearest of
+/// 200 samples, polished by Newton on the squared distance.
+fn to_parabola(y: f64, z: f64) -> f64 {
+    let d2 = |t: f64| (10.0 * t - y).powi(2) + (8.0 * t * (1.0 - t) - z).powi(2);
+    let mut t = (0..=200).map(|k| k as f64 / 200.0).min_by(|a, b| d2(*a).total_cmp(&d2(*b))).unwrap_or(0.5);
+    for _ in 0..20 {
+        // f(t) = ½ d²'(t) and its derivative, with P(t) = (10t, 8t − 8t²).
+        let (p, dp, ddp) = ((10.0 * t, 8.0 * t * (1.0 - t)), (10.0, 8.0 - 16.0 * t), (0.0, -16.0));
+        let f = (p.0 - y) * dp.0 + (p.1 - z) * dp.1;
+        let df = dp.0 * dp.0 + dp.1 * dp.1 + (p.0 - y) * ddp.0 + (p.1 - z) * ddp.1;
+        if df <= 0.0 {
+            break;
+        }
+        t = (t - f / df).clamp(0.0, 1.0);
+    }
+    d2(t).sqrt()
+}
+
+/// The largest distance from the trough of the points of a 10 × 10 barycentric grid on every
+/// triangle.
+fn max_deviation(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> f64 {
+    let n = 10;
+    let mut worst = 0.0f64;
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        for i in 0..=n {
+            for j in 0..=n - i {
+                let (wb, wc) = (i as f64 / n as f64, j as f64 / n as f64);
+                let p = a * (1.0 - wb - wc) + b * wb + c * wc;
+                worst = worst.max(to_parabola(p.y, p.z));
+            }
+        }
+    }
+    worst
 }
 
 #[test]

@@ -5,7 +5,9 @@
 //! A face is meshed on its own, without touching any other face, so faces mesh in parallel; the
 //! weld keys of its vertices say which vertices it shares with its neighbours.
 
-use crate::distance::{distance_to_segment, distance_to_triangle};
+use crate::distance::{
+    circumcentre_weights, distance_to_segment, distance_to_triangle, plane_weights, segment_fraction,
+};
 use crate::edge_sampler::{EdgeBounds, EdgePolyline, CHORD_MARGIN};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
@@ -29,8 +31,10 @@ pub(crate) struct FaceMesh {
     pub uvs: Vec<(f64, f64)>,
     /// Triangles, counter-clockwise seen from the face's outward side.
     pub triangles: Vec<[u32; 3]>,
-    /// Largest distance measured between a triangle (centroid and edge midpoints) and the surface
-    /// at the same parameters (model units).
+    /// Largest distance measured between a triangle and the surface (model units), at its
+    /// centroid and side midpoints: the surface at the same (u,v) against the triangle, or the
+    /// triangle's point to its foot on the surface where that sample is out of bounds or off the
+    /// middle (see `mesh_face`).
     pub max_error: f64,
 }
 
@@ -182,11 +186,16 @@ const MAX_FACE_POINTS: usize = 60_000;
 const NEEDLE_EDGE: f64 = 0.01;
 /// The excess given to the side split in a folded triangle (any value above 1 asks for it).
 const FOLD_EXCESS: f64 = 2.0;
-/// A sample confirmed by its foot (see `confirm` in [`mesh_face`]) is held to this fraction of
-/// the bound: the foot is found at one point of the side or the centre, and between such points
-/// the flat triangle can stand a little further off (seen: 1.003 × the chord on occt_pr1sy
-/// without the margin).
+/// A foot (see `confirm` in [`mesh_face`]) is held to this fraction of the bound: it is found
+/// at one point of a side or at the centre, and between such points the flat triangle can stand
+/// a little further off (seen: 1.028 × the chord on occt_pr1sy without the margin, 0.991 with).
 const FOOT_MARGIN: f64 = 0.95;
+/// A sample whose projection onto its side lands further than this fraction of the side from
+/// the side's middle (for the centre: a barycentric weight further than this from a third) was
+/// taken off the middle by an uneven parametrisation, and is replaced by the middle's foot.
+const OFF_MIDDLE: f64 = 0.2;
+/// A triangle's centre sample above this fraction of its bound has its circumcentre measured too.
+const CIRCUMCENTRE_FROM: f64 = 0.85;
 /// Refinement passes in a row without fewer folded triangles (otherwise within bounds) after
 /// which a face's folds are no longer split.
 const FOLD_PATIENCE: usize = 6;
@@ -250,9 +259,10 @@ fn angle(a: Vec3, b: Vec3) -> f64 {
 pub(crate) const CROSSING: &str = "boundary segments cross in the parameter plane";
 
 /// Triangulates one face. Planar faces get no interior points; other faces are refined (edge
-/// midpoints, else centroids) until the surface at each triangle's edge midpoints lies within
-/// the chord of their chords and at its (u,v) centroid within the chord of the triangle, the
-/// normals at its corners within the angle, and its edges within the longest edge.
+/// midpoints, else centroids) until each triangle's sides and centre lie within the chord of
+/// the surface (sampled at the (u,v) middles, confirmed by feet on the surface), the normals at
+/// its corners within the angle, its edges within the longest edge, and until it no longer
+/// folds against the surface normals (while splitting mends folds).
 pub(crate) fn mesh_face(
     model: &Model,
     face: FaceId,
@@ -320,13 +330,25 @@ pub(crate) fn mesh_face(
         verts.set_normal(i, n);
         Ok(n)
     };
-    // Where the parametrisation is uneven (a B-spline's columns bunched at one end), the surface
-    // at a (u,v) midpoint lies far from the 3D midpoint, along the surface, and the image of a
-    // straight (u,v) side bows away from the 3D side although the flat triangle hugs the
-    // surface. A sample found out of bounds is therefore confirmed from the other side: the
-    // distance from the triangle's own point to its foot on the surface, by Newton from the
-    // (u,v) sample (closed form on elementary surfaces). That distance bounds the triangle's
-    // distance to the surface there from above; the smaller of the two counts.
+    // How far a triangle is from the surface, sampled cheaply: the surface at each side's (u,v)
+    // midpoint against the side, and at the (u,v) centroid against the triangle. The centre is
+    // measured to the triangle and a side to the segment, not to their 3D middles: where the
+    // parametrisation is uneven (a B-spline's rows bunched along a boundary curve, its columns
+    // at one end), the surface at the (u,v) middle lies beside the 3D middle, and counting that
+    // offset as distance refines slivers without end.
+    //
+    // Two cases take the foot instead: the distance from the triangle's own point (a side's
+    // middle, the centroid) to its foot on the surface, by Newton from the (u,v) sample (closed
+    // form on elementary surfaces), an upper bound of that point's distance to the surface. A
+    // sample out of `limit` is confirmed by it (the smaller counts): the image of a straight
+    // (u,v) side can bow away from a flat triangle that hugs the surface. And a sample whose
+    // projection lands off the middle (by OFF_MIDDLE) stood beside the place it stands for: the
+    // foot replaces it (the sample can err either way: beside a long side it counts an offset
+    // along the surface as distance, at the lower end of a curve it misses the sag). Feet are
+    // held to `margin` (see FOOT_MARGIN). Every sample out of bounds is confirmed: confirming
+    // only until one stays out (the triangle is split either way) costs fewer feet but splits
+    // sides a foot would have passed, 10 % more triangles on occt_pr1sy and 30 % on the torus
+    // fixture, for no time saved.
     let foot_opts = nurbs::InversionOptions::default();
     let foot = |p: Vec3, hint: Point2<f64>| -> f64 {
         match geo.surface_foot_near(s, p, wrap.apply(unscale(hint)), &foot_opts) {
@@ -334,56 +356,70 @@ pub(crate) fn mesh_face(
             _ => f64::INFINITY,
         }
     };
-    let confirm = |sample: f64, limit: f64, p: Vec3, hint: Point2<f64>| -> f64 {
-        if sample <= limit {
+    let confirm = |sample: f64, off_middle: bool, limit: f64, margin: f64, p: Vec3, hint: Point2<f64>| -> f64 {
+        if sample <= limit && !off_middle {
             return sample;
         }
-        sample.min(foot(p, hint))
-    };
-    // How far a triangle is from the surface: the surface at each side's (u,v) midpoint against
-    // the side, and the surface at the (u,v) centroid against the triangle (to be confirmed as
-    // above where out of bounds).
-    let sags = |q: &[Point2<f64>; 3], p3: &[Vec3; 3]| -> Result<([f64; 3], f64), String> {
-        let c = centroid(q);
-        let (cu, cv) = unscale(c);
-        // The centre is measured to the triangle, not to its centroid: where the parametrisation
-        // is not uniform (a B-spline's rows bunched along a boundary curve), the surface at the
-        // (u,v) centroid lies beside the 3D centroid, in the triangle's plane, and counting that
-        // as distance refines a sliver along the boundary without end.
-        let centre = distance_to_triangle(position(cu, cv)?, p3[0], p3[1], p3[2]);
-        let mut edges = [0.0; 3];
-        for k in 0..3 {
-            let j = (k + 1) % 3;
-            let m = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
-            let (mu, mv) = unscale(m);
-            edges[k] = distance_to_segment(position(mu, mv)?, p3[k], p3[j]);
+        let f = foot(p, hint) / margin;
+        if off_middle && f.is_finite() {
+            f
+        } else {
+            sample.min(f)
         }
-        Ok((edges, centre))
     };
-    // The deviation reported: the surface at the side midpoints and the centroid (in (u,v))
-    // against the triangle itself, so that a non-uniform parametrisation, whose midpoint is not
-    // the arc's, does not count as distance. A side on the boundary (a constraint edge) is measured from
-    // its 3D midpoint to the surface instead: the surface at its (u,v) midpoint is off the
-    // boundary curve, beside the triangle where the curve bends more than the surface does (a
-    // small circle on a sphere, seen from outside it), and is not a point of the face.
-    // Newton from the (u,v) midpoint is taken when it lands within the chord (it can only
-    // overstate the distance); else the global search runs.
-    let near = nurbs::InversionOptions::default().with_accept(bounds.chord);
-    let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3]| -> Result<f64, String> {
-        // The surface at (u,v) against the triangle.
-        let off = |(u, v): (f64, f64)| -> Result<f64, String> {
-            Ok(distance_to_triangle(position(u, v)?, p3[0], p3[1], p3[2]))
-        };
+    let midpoint = |a: Point2<f64>, b: Point2<f64>| Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y));
+    // The centre, to be held to `limit`.
+    let centre_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], limit: f64, margin: f64| -> Result<f64, String> {
         let c = centroid(q);
-        let mut worst = confirm(off(unscale(c))?, bounds.chord, (p3[0] + p3[1] + p3[2]) / 3.0, c);
+        let sp = position(unscale(c).0, unscale(c).1)?;
+        let off = plane_weights(sp, p3[0], p3[1], p3[2]).iter().any(|w| (w - 1.0 / 3.0).abs() > OFF_MIDDLE);
+        let d = distance_to_triangle(sp, p3[0], p3[1], p3[2]);
+        let centre = confirm(d, off, limit, margin, (p3[0] + p3[1] + p3[2]) / 3.0, c);
+        // Near the bound, the circumcentre too, where it lies inside: a flat triangle with its
+        // corners on a sphere stands furthest from it there (on sphere.step the centroid and the
+        // side midpoints saw 0.974 of the worst, 1.01 × the chord).
+        if centre > CIRCUMCENTRE_FROM * limit {
+            if let Some(w) = circumcentre_weights(p3[0], p3[1], p3[2]).filter(|w| w.iter().all(|&x| x >= 0.0)) {
+                let p = p3[0] * w[0] + p3[1] * w[1] + p3[2] * w[2];
+                let hint = Point2::new(
+                    w[0] * q[0].x + w[1] * q[1].x + w[2] * q[2].x,
+                    w[0] * q[0].y + w[1] * q[1].y + w[2] * q[2].y,
+                );
+                let f = foot(p, hint);
+                if f.is_finite() {
+                    return Ok(centre.max(f));
+                }
+            }
+        }
+        Ok(centre)
+    };
+    // Side k, to be held to the chord: to the segment, or to the triangle (`whole`) where the
+    // side is not split alone.
+    let side_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], k: usize, whole: bool, margin: f64| -> Result<f64, String> {
+        let j = (k + 1) % 3;
+        let m = midpoint(q[k], q[j]);
+        let sp = position(unscale(m).0, unscale(m).1)?;
+        let off = (segment_fraction(sp, p3[k], p3[j]) - 0.5).abs() > OFF_MIDDLE;
+        let d =
+            if whole { distance_to_triangle(sp, p3[0], p3[1], p3[2]) } else { distance_to_segment(sp, p3[k], p3[j]) };
+        Ok(confirm(d, off, bounds.chord, margin, (p3[k] + p3[j]) * 0.5, m))
+    };
+    // The deviation reported (`margin` 1) and checked by collapses (FOOT_MARGIN): as above, but a
+    // side on the boundary (a constraint edge) is measured from its 3D midpoint to the surface:
+    // the surface at its (u,v) midpoint is off the boundary curve, beside the triangle where the
+    // curve bends more than the surface does (a small circle on a sphere, seen from outside it),
+    // and is not a point of the face. Newton from the (u,v) midpoint is taken when it lands
+    // within the chord (it can only overstate the distance); else the global search runs.
+    let near = nurbs::InversionOptions::default().with_accept(bounds.chord);
+    let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3], margin: f64| -> Result<f64, String> {
+        let mut worst = centre_sag(q, p3, bounds.chord, margin)?;
         for k in 0..3 {
             let j = (k + 1) % 3;
-            let ms = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
-            let m = unscale(ms);
-            let mid = (p3[k] + p3[j]) * 0.5;
-            let d = match boundary[k].then(|| geo.invert_surface(s, mid, Some(wrap.apply(m)), &near)) {
+            let m = unscale(midpoint(q[k], q[j]));
+            let d = match boundary[k].then(|| geo.invert_surface(s, (p3[k] + p3[j]) * 0.5, Some(wrap.apply(m)), &near))
+            {
                 Some(Ok(inv)) => inv.distance,
-                _ => confirm(off(m)?, bounds.chord, mid, ms),
+                _ => side_sag(q, p3, k, true, margin)?,
             };
             worst = worst.max(d);
         }
@@ -395,7 +431,9 @@ pub(crate) fn mesh_face(
         // Folds are split while that mends them: once FOLD_PATIENCE passes in a row find no fewer
         // triangles folded but otherwise within bounds than the fewest so far (a cusp of the
         // boundary, where every triangle is a sliver and splitting one makes two), they are left
-        // as they are.
+        // as they are. A pass without folds starts the count afresh (on boxed_sphere, counting
+        // across such passes gave up too early: 8 flipped triangles instead of 0); MAX_PASSES
+        // bounds the whole.
         let (mut unfold, mut fewest_folds, mut stalled) = (true, usize::MAX, 0usize);
         for _ in 0..MAX_PASSES {
             let mut folds = 0usize;
@@ -440,7 +478,12 @@ pub(crate) fn mesh_face(
                 }
                 let p3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).pos);
                 let s3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).spos);
-                let (mut sags, mut centre) = sags(&q, &s3)?;
+                let centre_limit = CHORD_MARGIN * bounds.chord;
+                let centre = centre_sag(&q, &s3, centre_limit, FOOT_MARGIN)?;
+                let mut sags = [0.0; 3];
+                for k in (0..3).filter(|&k| splittable[k]) {
+                    sags[k] = side_sag(&q, &s3, k, false, FOOT_MARGIN)?;
+                }
                 let mut ns = [Vec3::ZERO; 3];
                 for k in 0..3 {
                     ns[k] = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
@@ -462,22 +505,6 @@ pub(crate) fn mesh_face(
                     let x = angle(ns[k], ns[j]) / bounds.angle;
                     bounds.max_edge.map_or(x, |m| x.max((p3[k] - p3[j]).length() / m))
                 });
-                // Every sample out of bounds is confirmed by its foot, held to FOOT_MARGIN. (Confirming
-                // only until one stays out, the triangle being split either way, costs fewer feet
-                // but splits sides a foot would have passed: 10 % more triangles on occt_pr1sy, 30 %
-                // on the torus fixture, for no time saved.)
-                let centre_limit = CHORD_MARGIN * bounds.chord;
-                if centre > centre_limit {
-                    centre = centre.min(foot((s3[0] + s3[1] + s3[2]) / 3.0, centroid(&q)) / FOOT_MARGIN);
-                }
-                for k in 0..3 {
-                    if !splittable[k] || sags[k] <= bounds.chord {
-                        continue;
-                    }
-                    let j = (k + 1) % 3;
-                    let m = Point2::new(0.5 * (q[k].x + q[j].x), 0.5 * (q[k].y + q[j].y));
-                    sags[k] = sags[k].min(foot((s3[k] + s3[j]) * 0.5, m) / FOOT_MARGIN);
-                }
                 let mut excess: [f64; 3] =
                     [0, 1, 2].map(
                         |k| {
@@ -601,7 +628,7 @@ pub(crate) fn mesh_face(
             let q = t.map(|i| cdt.vertex(FixedVertexHandle::from_index(i)).position());
             let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
             let s3 = t.map(|i| verts.at(i).spos);
-            ccw && deviation(&q, &s3, boundary_sides(t)).is_ok_and(|d| d <= bounds.chord)
+            ccw && deviation(&q, &s3, boundary_sides(t), FOOT_MARGIN).is_ok_and(|d| d <= bounds.chord)
         };
         collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.at(v).pos, &movable, &within_bounds);
     }
@@ -620,7 +647,7 @@ pub(crate) fn mesh_face(
             let p3 = [0, 1, 2].map(|k| verts.at(ids[k]).pos);
             if domain.plane.is_none() {
                 let s3 = [0, 1, 2].map(|k| verts.at(ids[k]).spos);
-                out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(ids))?);
+                out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(ids), 1.0)?);
             }
             let mut out_ids = [0u32; 3];
             for k in 0..3 {
