@@ -27,7 +27,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
     let (mut total, mut complete, mut faces, mut faces_ok, mut triangles) = (0usize, 0usize, 0usize, 0usize, 0usize);
     let (mut glbs, mut validated) = (0usize, 0usize);
     let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut worst_at): (f64, String) = (0.0, String::new());
     let mut open_in_file = 0usize;
     for dir in dirs {
         for path in step_files(&dir) {
@@ -89,7 +89,10 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
                             (sm.positions[t[0] as usize] + sm.positions[t[1] as usize] + sm.positions[t[2] as usize])
                                 / 3.0;
                         let inv = m.geometry.invert_surface(sid, c, None, &InversionOptions::default())?;
-                        worst = worst.max(inv.distance / pm.chord);
+                        if inv.distance / pm.chord > worst {
+                            worst = inv.distance / pm.chord;
+                            worst_at = format!("{name} face {}", m.topology.faces[f.index()].entity);
+                        }
                     }
                     if !sm.failures.is_empty() {
                         continue;
@@ -128,11 +131,11 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
         }
     }
     std::fs::remove_dir_all(&scratch)?;
-    eprintln!("{complete}/{total} topologically closed solids and shells fully meshed (watertight, outward), {triangles} triangles; faces meshed {faces_ok}/{faces}; worst centroid deviation {worst:.3} × chord; {open_in_file} closed items open in their file skipped; {glbs} GLBs written, {validated} validated clean");
+    eprintln!("{complete}/{total} topologically closed solids and shells fully meshed (watertight, outward), {triangles} triangles; faces meshed {faces_ok}/{faces}; worst centroid deviation {worst:.3} × chord ({worst_at}); {open_in_file} closed items open in their file skipped; {glbs} GLBs written, {validated} validated clean");
     for (r, n) in &reasons {
         eprintln!("  {n:>5} faces: {r}");
     }
-    assert!(worst <= 1.0, "a triangle centroid is {worst} × chord off its surface");
+    assert!(worst <= 1.0, "a triangle centroid of {worst_at} is {worst} × chord off its surface");
     assert!(complete > 0);
     Ok(())
 }

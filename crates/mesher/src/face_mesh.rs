@@ -194,6 +194,8 @@ const FOOT_MARGIN: f64 = 0.95;
 /// the side's middle (for the centre: a barycentric weight further than this from a third) was
 /// taken off the middle by an uneven parametrisation, and is replaced by the middle's foot.
 const OFF_MIDDLE: f64 = 0.2;
+/// A triangle's centre sample above this fraction of its bound is checked by the centroid's foot.
+const CENTRE_FOOT_FROM: f64 = 0.5;
 /// A triangle's centre sample above this fraction of its bound has its circumcentre measured too.
 const CIRCUMCENTRE_FROM: f64 = 0.85;
 /// Refinement passes in a row without fewer folded triangles (otherwise within bounds) after
@@ -337,8 +339,8 @@ pub(crate) fn mesh_face(
     // at one end), the surface at the (u,v) middle lies beside the 3D middle, and counting that
     // offset as distance refines slivers without end.
     //
-    // Two cases take the foot instead: the distance from the triangle's own point (a side's
-    // middle, the centroid) to its foot on the surface, by Newton from the (u,v) sample (closed
+    // For a side, two cases take the foot instead (the centre takes it more widely, below): the
+    // distance from the triangle's own point (a side's middle, the centroid) to its foot on the surface, by Newton from the (u,v) sample (closed
     // form on elementary surfaces), an upper bound of that point's distance to the surface. A
     // sample out of `limit` is confirmed by it (the smaller counts): the image of a straight
     // (u,v) side can bow away from a flat triangle that hugs the surface. And a sample whose
@@ -369,12 +371,24 @@ pub(crate) fn mesh_face(
     };
     let midpoint = |a: Point2<f64>, b: Point2<f64>| Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y));
     // The centre, to be held to `limit`.
-    let centre_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], limit: f64, margin: f64| -> Result<f64, String> {
+    let centre_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], limit: f64| -> Result<f64, String> {
         let c = centroid(q);
         let sp = position(unscale(c).0, unscale(c).1)?;
         let off = plane_weights(sp, p3[0], p3[1], p3[2]).iter().any(|w| (w - 1.0 / 3.0).abs() > OFF_MIDDLE);
         let d = distance_to_triangle(sp, p3[0], p3[1], p3[2]);
-        let centre = confirm(d, off, limit, margin, (p3[0] + p3[1] + p3[2]) / 3.0, c);
+        // The centroid's own foot, wherever the sample is not far within the bound: the sample
+        // sees the surface beside the triangle's centre by as much as OFF_MIDDLE, and the two can
+        // differ either way (occt_linkrods' torus #14: 1.006 × the chord at the 3D centroid,
+        // sampled within it at the (u,v) one). Beside the centre, the foot alone counts.
+        let f =
+            if off || d > CENTRE_FOOT_FROM * limit { foot((p3[0] + p3[1] + p3[2]) / 3.0, c) } else { f64::INFINITY };
+        let centre = if !f.is_finite() {
+            d
+        } else if off {
+            f
+        } else {
+            d.max(f)
+        };
         // Near the bound, the circumcentre too, where it lies inside: a flat triangle with its
         // corners on a sphere stands furthest from it there (on sphere.step the centroid and the
         // side midpoints saw 0.974 of the worst, 1.01 × the chord).
@@ -412,7 +426,7 @@ pub(crate) fn mesh_face(
     // within the chord (it can only overstate the distance); else the global search runs.
     let near = nurbs::InversionOptions::default().with_accept(bounds.chord);
     let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3], margin: f64| -> Result<f64, String> {
-        let mut worst = centre_sag(q, p3, bounds.chord, margin)?;
+        let mut worst = centre_sag(q, p3, bounds.chord)?;
         for k in 0..3 {
             let j = (k + 1) % 3;
             let m = unscale(midpoint(q[k], q[j]));
@@ -479,7 +493,7 @@ pub(crate) fn mesh_face(
                 let p3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).pos);
                 let s3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).spos);
                 let centre_limit = CHORD_MARGIN * bounds.chord;
-                let centre = centre_sag(&q, &s3, centre_limit, FOOT_MARGIN)?;
+                let centre = centre_sag(&q, &s3, centre_limit)?;
                 let mut sags = [0.0; 3];
                 for k in (0..3).filter(|&k| splittable[k]) {
                     sags[k] = side_sag(&q, &s3, k, false, FOOT_MARGIN)?;
