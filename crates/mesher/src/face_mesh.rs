@@ -247,6 +247,11 @@ impl Verts {
     }
 }
 
+/// The midpoint of a segment in the plane.
+fn midpoint(a: Point2<f64>, b: Point2<f64>) -> Point2<f64> {
+    Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y))
+}
+
 /// The centroid of a triangle in the plane.
 fn centroid(q: &[Point2<f64>; 3]) -> Point2<f64> {
     Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0)
@@ -340,8 +345,9 @@ pub(crate) fn mesh_face(
     // offset as distance refines slivers without end.
     //
     // For a side, two cases take the foot instead (the centre takes it more widely, below): the
-    // distance from the triangle's own point (a side's middle, the centroid) to its foot on the surface, by Newton from the (u,v) sample (closed
-    // form on elementary surfaces), an upper bound of that point's distance to the surface. A
+    // distance from the triangle's own point (a side's middle, the centroid) to its foot on the
+    // surface, by Newton from the (u,v) sample (closed form on elementary surfaces), an upper
+    // bound of that point's distance to the surface. A
     // sample out of `limit` is confirmed by it (the smaller counts): the image of a straight
     // (u,v) side can bow away from a flat triangle that hugs the surface. And a sample whose
     // projection lands off the middle (by OFF_MIDDLE) stood beside the place it stands for: the
@@ -369,11 +375,11 @@ pub(crate) fn mesh_face(
             sample.min(f)
         }
     };
-    let midpoint = |a: Point2<f64>, b: Point2<f64>| Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y));
     // The centre, to be held to `limit`.
     let centre_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], limit: f64| -> Result<f64, String> {
         let c = centroid(q);
-        let sp = position(unscale(c).0, unscale(c).1)?;
+        let (u, v) = unscale(c);
+        let sp = position(u, v)?;
         let off = plane_weights(sp, p3[0], p3[1], p3[2]).iter().any(|w| (w - 1.0 / 3.0).abs() > OFF_MIDDLE);
         let d = distance_to_triangle(sp, p3[0], p3[1], p3[2]);
         // The centroid's own foot, wherever the sample is not far within the bound: the sample
@@ -412,7 +418,8 @@ pub(crate) fn mesh_face(
     let side_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], k: usize, whole: bool, margin: f64| -> Result<f64, String> {
         let j = (k + 1) % 3;
         let m = midpoint(q[k], q[j]);
-        let sp = position(unscale(m).0, unscale(m).1)?;
+        let (u, v) = unscale(m);
+        let sp = position(u, v)?;
         let off = (segment_fraction(sp, p3[k], p3[j]) - 0.5).abs() > OFF_MIDDLE;
         let d =
             if whole { distance_to_triangle(sp, p3[0], p3[1], p3[2]) } else { distance_to_segment(sp, p3[k], p3[j]) };
@@ -480,7 +487,7 @@ pub(crate) fn mesh_face(
                 if same.iter().any(|&x| x) {
                     if let Some(k) = (0..3).find(|&k| same[k] && splittable[k]) {
                         let (a, b) = (q[k], q[(k + 1) % 3]);
-                        across_seam.push((Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)), vs[k].fix()));
+                        across_seam.push((midpoint(a, b), vs[k].fix()));
                     }
                     continue;
                 }
@@ -519,16 +526,8 @@ pub(crate) fn mesh_face(
                     let x = angle(ns[k], ns[j]) / bounds.angle;
                     bounds.max_edge.map_or(x, |m| x.max((p3[k] - p3[j]).length() / m))
                 });
-                let mut excess: [f64; 3] =
-                    [0, 1, 2].map(
-                        |k| {
-                            if splittable[k] {
-                                (sags[k] / bounds.chord).max(turn_and_length[k])
-                            } else {
-                                0.0
-                            }
-                        },
-                    );
+                // (Both are 0 on a side that may not be split.)
+                let mut excess: [f64; 3] = [0, 1, 2].map(|k| (sags[k] / bounds.chord).max(turn_and_length[k]));
                 // A triangle folded over the surface (its flat normal against the surface normal
                 // at a corner) is out of bounds whatever its sag: a sliver along a curved row of
                 // the parametrisation (a latitude near a pole), where the straight (u,v) side and
@@ -562,7 +561,7 @@ pub(crate) fn mesh_face(
                 let (a, b) = (q[k], q[(k + 1) % 3]);
                 let splittable = splittable[k];
                 if splittable && excess[k] >= centre_excess {
-                    todo.push((Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y)), vs[k].fix()));
+                    todo.push((midpoint(a, b), vs[k].fix()));
                 } else {
                     todo.push((centroid(&q), vs[0].fix()));
                 }
