@@ -34,6 +34,14 @@ const MAX_PLACED_CONES: usize = 24;
 /// prediction.
 const CONE_TARGET_FRACTION: f64 = 0.5;
 
+/// A flattening on the intrinsic Delaunay triangulation whose QC is over this is tried on the
+/// input's triangulation too, and the lower QC wins. Needle triangles (a long strip meshed along
+/// its rulings, `occt_bug29715`) flatten more conformally, triangle by triangle, on their own
+/// edges: 1.0985 on the intrinsic Delaunay triangulation, 1.0551 on the input's. Not lower: at
+/// 1.01 every sphere (1.010–1.014 with its cones) was flattened twice for the same QC, 30 % more
+/// UV time on `kcl_ball-bearing`.
+const RETRY_QC: f64 = 1.02;
+
 /// A disk's [`Flattener`]s, made when first asked for: index 0 on the intrinsic Delaunay
 /// triangulation, 1 on the input's (`None` when the factorisation failed).
 #[derive(Default)]
@@ -187,13 +195,13 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
         for (cand, k) in targets {
             let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
-            // flips a 3D sliver or fails.
+            // flips a 3D sliver, fails, or is over `RETRY_QC`.
             for delaunay in [true, false] {
                 if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
                     let (uv, q) = judge(&prep, uvv);
-                    let valid = q.valid;
+                    let done = q.valid && q.qc <= RETRY_QC;
                     results.push((cand, uv, q));
-                    if valid {
+                    if done {
                         break;
                     }
                 }
@@ -229,9 +237,9 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             for delaunay in [true, false] {
                 if let Ok(uvv) = flatten(&cd.prep.disk, Boundary::Scale(&cd.scale), delaunay) {
                     let (uv, q) = judge(&cd.prep, uvv);
-                    let valid = q.valid;
+                    let done = q.valid && q.qc <= RETRY_QC;
                     results.push((Candidate::Cones, uv, q));
-                    if valid {
+                    if done {
                         break;
                     }
                 }

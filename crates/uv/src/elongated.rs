@@ -1,12 +1,19 @@
-//! Cutting very long charts into pieces before packing. A thread's helical face flattens to a
+//! Cutting long charts into pieces before packing. A thread's helical face flattens to a
 //! band a hundred times longer than wide; packed whole, its box sets the atlas scale and the
 //! square stays empty (1.6 % used on a countersunk screw). A chart whose minimum-area box is
 //! more than [`MAX_ASPECT`] times longer than wide and longer than [`MAX_SHARE`] of the side of
 //! a square holding every chart's box (at one texel density) is cut across its length into
-//! pieces no longer than that (at most [`MAX_PIECES`]), by the triangles' centroids. Each piece keeps its (u,v), so it
-//! stays flip-free and injective; only the packing sees separate charts. Long charts that do
-//! not set the atlas's scale (a fillet's strip on a large part) stay whole, and the caller
-//! keeps the pieces only when they pack tighter.
+//! pieces no longer than [`PIECE_SHARE`] of that side (at most [`MAX_PIECES`]), by the
+//! triangles' centroids. Each piece keeps its (u,v), so it stays flip-free and injective; only
+//! the packing sees separate charts. Long charts that do not set the atlas's scale (a fillet's
+//! strip on a large part) stay whole, and the caller keeps the pieces only when they pack
+//! tighter.
+//!
+//! A lone strip k times longer than wide needs about √k pieces to stack into a square: pieces
+//! as long as the square's side give that, where half the side (the first choice) gave twice
+//! as many charts for the same fill (`occt_bug29715`, a single 10 : 1 strip: 7 charts and 0.48
+//! of the square, against 4 charts and 0.61). Cutting from 4 : 1 instead of 10 : 1 raised the
+//! median utilisation over the corpus from 0.632 to 0.640 (`sparkfun_standoff` 0.44 → 0.66).
 
 use crate::candidates::FlatChart;
 use crate::chart_quality::Quality;
@@ -14,11 +21,13 @@ use crate::geom::{area3, signed_area2, V2, V3};
 use crate::pack::obb;
 
 /// Charts longer than this (box length over width) may be cut.
-const MAX_ASPECT: f64 = 10.0;
+const MAX_ASPECT: f64 = 4.0;
 /// ... when their length exceeds this fraction of the side of the square holding all boxes.
 const MAX_SHARE: f64 = 0.5;
 /// Most pieces per chart.
 const MAX_PIECES: usize = 64;
+/// Pieces are no longer than this fraction of that side.
+const PIECE_SHARE: f64 = 1.0;
 
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
@@ -52,7 +61,7 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
             continue;
         }
         cut_any = true;
-        let k = ((long / limit).ceil() as usize).clamp(2, MAX_PIECES);
+        let k = ((long / (PIECE_SHARE * side / density(c))).ceil() as usize).clamp(2, MAX_PIECES);
         let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
         let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
         for (&t, q) in c.triangles.iter().zip(&c.uv) {
@@ -76,7 +85,7 @@ mod tests {
     use super::*;
 
     /// A 40 × 1 strip of 80 triangles alone (the square holding its box has side √40) becomes
-    /// pieces no longer than half that side, which together hold every triangle once with its
+    /// pieces no longer than that side, which together hold every triangle once with its
     /// (u,v) unchanged.
     #[test]
     fn a_long_strip_is_cut_into_short_pieces() {
@@ -94,7 +103,7 @@ mod tests {
             FlatChart { triangles, uv: uv.clone(), candidate: crate::Candidate::Disk, quality: q, split_level: 0 };
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
         let out = cut_elongated(&[chart], &p3).expect("the strip is cut");
-        let k = (40.0 / (MAX_SHARE * 40f64.sqrt())).ceil() as usize;
+        let k = (40.0 / (PIECE_SHARE * 40f64.sqrt())).ceil() as usize;
         assert_eq!(out.len(), k);
         for c in &out {
             // Slabs by centroid: about 40 / k unit squares each.

@@ -82,6 +82,25 @@ fn cylinder_irregular() -> Result<(), UvError> {
 }
 
 #[test]
+fn needle_strip_keeps_its_angles() -> Result<(), UvError> {
+    // A long, gently doubly curved strip of needles (cells 20 times longer than wide), as the
+    // mesher makes along a blade's rulings (`occt_bug29715`). Flattened on the intrinsic
+    // Delaunay triangulation alone its QC was 1.039; the input's triangulation gives 1.026.
+    let mut m = param_grid(6, 8, false, false, Some(&mut Rng::new(11)), &|u, v| {
+        // Every other row shifted by 0.7 of a cell: half the triangles are obtuse needles.
+        let row = (v * 8.0).round() as usize;
+        let x = 20.0 * (u + if row % 2 == 1 && u > 0.0 && u < 1.0 { 0.7 / 6.0 } else { 0.0 });
+        let y = v - 0.5;
+        [x, y, 2.0 * (PI * u).sin() * y * y + 0.05 * x * y]
+    });
+    m.native_uv = None;
+    let (atlas, r) = check_gates("needle strip", &m, &opts())?;
+    println!("{}", describe("needle strip", &atlas, &r));
+    assert!(r.qc_mean <= 1.03, "qc {}", r.qc_mean);
+    Ok(())
+}
+
+#[test]
 fn cylinder_native_uv() -> Result<(), UvError> {
     // Native (angle, height) in [0,1]², not metric-scaled: the per-axis fit must fix it.
     let m = cylinder(40, 10, 1.0, 2.0, None);
