@@ -3,7 +3,8 @@
 //! meshes' charts per B-rep face, area-weighted QC (mean of meshes and worst), area distortion,
 //! texel-density spread across charts (p95 / p5), utilisation at 4 and at 2 texels, the fill of
 //! the cylindrical faces' charts in their oriented boxes, flipped triangles, overlapping texels
-//! at 1024², and the UV time per 100k triangles; then medians and worst over files.
+//! at 1024², and the UV time per 100k triangles; then medians and worst over files, and the charts per face and
+//! seconds per 100k triangles of all files together.
 //!
 //! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR...`
 //! (run with `RAYON_NUM_THREADS=1` for the single-threaded speed figure)
@@ -33,6 +34,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "file", "tris", "ch/f", "qc", "qc_max", "area", "spread", "util4", "util2", "cylfil", "flip", "ovlap", "s/100k"
     );
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 9];
+    // Over all files together: charts, faces, triangles and UV seconds.
+    let (mut all_charts, mut all_faces, mut all_tris, mut all_uv_s) = (0usize, 0usize, 0usize, 0.0f64);
     for path in files {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let bytes = std::fs::read(&path)?;
@@ -100,6 +103,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         let _ = plain;
+        (all_charts, all_faces, all_tris, all_uv_s) =
+            (all_charts + charts, all_faces + faces, all_tris + tris, all_uv_s + uv_s);
         let row = [
             charts as f64 / faces.max(1) as f64,
             qc / wsum,
@@ -129,5 +134,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         println!("{n:<12} median {:.4}  worst {:.4}  over {} files", median(c), worst, c.len());
     }
+    println!(
+        "all files: {all_charts} charts for {all_faces} faces ({:.4} per face), {all_tris} triangles unwrapped in {all_uv_s:.2} s ({:.3} s per 100k)",
+        all_charts as f64 / all_faces.max(1) as f64,
+        all_uv_s / (all_tris.max(1) as f64 / 1e5)
+    );
     Ok(())
 }
