@@ -8,6 +8,9 @@ B-rep (as a multiple of the chord), watertightness (exact weld and manifold3d), 
 triangles, area and volume error, and time (mesh, and the whole conversion against OCCT's read
 plus mesh), with the ratios.
 
+Both meshes are judged with the same `--boundary-tests` cap on the judge's classifications near
+face edges.
+
 `--equal-deviation` re-meshes with OpenCascade at a deflection scaled so that its measured max
 deviation matches ours (two secant steps), and compares triangle counts there (acceptance 4 of
 the convert issue).
@@ -54,8 +57,9 @@ def load(path):
         return None
 
 
-def judge(occt_ref, mesh, step, out_json, timeout):
-    rc, _, err = run([occt_ref, "check", str(mesh), "--step", str(step), "--json", str(out_json)], timeout)
+def judge(occt_ref, mesh, step, out_json, args):
+    rc, _, err = run([occt_ref, "check", str(mesh), "--step", str(step), "--json", str(out_json),
+                      "--max-boundary-tests", str(args.boundary_tests)], args.timeout)
     d = load(out_json)
     if d is None:
         return {"error": f"check failed ({rc}): {err.strip()[-200:]}"}
@@ -105,7 +109,7 @@ def one(step, args, occt_ref, cadto3d):
         "mesh_s": t["edges_s"] + t["faces_s"] + t["weld_s"],
         "total_s": wall,
     }
-    row["ours"].update(judge(occt_ref, ours_glb, step, out / "cadto3d.check.json", args.timeout))
+    row["ours"].update(judge(occt_ref, ours_glb, step, out / "cadto3d.check.json", args))
     # OpenCascade works in millimetres after its unit conversion.
     angle = math.radians(args.angle)
     d = occt_mesh(occt_ref, step, args.chord_mm, angle, out / "occt.glb", out / "occt.json", args.timeout)
@@ -118,7 +122,7 @@ def one(step, args, occt_ref, cadto3d):
         "total_s": (d.get("read_s") or 0) + (d.get("mesh_s_parallel", d.get("mesh_s")) or 0),
         "deflection": args.chord_mm,
     }
-    row["occt"].update(judge(occt_ref, out / "occt.glb", step, out / "occt.check.json", args.timeout))
+    row["occt"].update(judge(occt_ref, out / "occt.glb", step, out / "occt.check.json", args))
     if args.equal_deviation and row["ours"].get("max") and row["occt"].get("max"):
         # Secant on log(deflection) → log(max deviation), aiming at our max deviation.
         target = row["ours"]["max"]
@@ -128,7 +132,7 @@ def one(step, args, occt_ref, cadto3d):
             d2 = occt_mesh(occt_ref, step, defl, angle, out / f"occt_eq{k}.glb", out / f"occt_eq{k}.json", args.timeout)
             if d2 is None:
                 break
-            j = judge(occt_ref, out / f"occt_eq{k}.glb", step, out / f"occt_eq{k}.check.json", args.timeout)
+            j = judge(occt_ref, out / f"occt_eq{k}.glb", step, out / f"occt_eq{k}.check.json", args)
             if not j.get("max"):
                 break
             pts.append((defl, j["max"], d2.get("triangles")))
@@ -159,6 +163,10 @@ def main():
     ap.add_argument("--equal-deviation", action="store_true")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=900)
+    ap.add_argument("--boundary-tests", type=int, default=200000,
+                    help="occt_ref check's cap on trimmed-face classifications near edges (its own default, "
+                         "20000, leaves points near edges unverified on files with many faces: a vertex of "
+                         "assembly_parts measured 0.1 mm off there, 0.048 with every point classified)")
     ap.add_argument("--out", default=str(ROOT / "target" / "compare"))
     ap.add_argument("--json", help="write all rows and the summary here")
     ap.add_argument("--cadto3d", default=str(ROOT / "target" / "release" / "cadto3d"))
