@@ -38,13 +38,27 @@ pub(crate) fn find_span(num_ctrl: usize, p: usize, t: f64, knots: &[f64]) -> usi
 pub const MAX_DEGREE: usize = 25;
 const N: usize = MAX_DEGREE + 1;
 
+/// Degrees below this are evaluated with buffers of this size: zeroing the full-size tables
+/// (26 × 26 for the derivatives) on every call took 12 % of a conversion of
+/// `kcl_ball-bearing` (feet found by Newton on its B-spline faces).
+const SMALL: usize = 8;
+
 /// The p + 1 non-zero basis functions at `t` in span `k` (The NURBS Book, A2.2), without the
 /// derivative table: what a point evaluation needs.
 pub(crate) fn basis_funs(k: usize, t: f64, p: usize, knots: &[f64]) -> [f64; N] {
     debug_assert!(p <= MAX_DEGREE);
+    if p < SMALL {
+        basis_funs_in::<SMALL>(k, t, p, knots)
+    } else {
+        basis_funs_in::<N>(k, t, p, knots)
+    }
+}
+
+/// [`basis_funs`] with work buffers of `M > p` entries.
+fn basis_funs_in<const M: usize>(k: usize, t: f64, p: usize, knots: &[f64]) -> [f64; N] {
     let mut n = [0.0; N];
-    let mut left = [0.0; N];
-    let mut right = [0.0; N];
+    let mut left = [0.0; M];
+    let mut right = [0.0; M];
     n[0] = 1.0;
     for j in 1..=p {
         left[j] = t - knots[k + 1 - j];
@@ -65,9 +79,18 @@ pub(crate) fn basis_funs(k: usize, t: f64, p: usize, knots: &[f64]) -> [f64; N] 
 /// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p <= MAX_DEGREE`.
 pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; N]; 3] {
     debug_assert!(p <= MAX_DEGREE);
-    let mut ndu = [[0.0; N]; N];
-    let mut left = [0.0; N];
-    let mut right = [0.0; N];
+    if p < SMALL {
+        ders_basis_in::<SMALL>(k, t, p, nd, knots)
+    } else {
+        ders_basis_in::<N>(k, t, p, nd, knots)
+    }
+}
+
+/// [`ders_basis`] with work tables of `M > p` entries a side.
+fn ders_basis_in<const M: usize>(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; N]; 3] {
+    let mut ndu = [[0.0; M]; M];
+    let mut left = [0.0; M];
+    let mut right = [0.0; M];
     ndu[0][0] = 1.0;
     for j in 1..=p {
         left[j] = t - knots[k + 1 - j];
@@ -86,7 +109,7 @@ pub(crate) fn ders_basis(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -
         ders[0][j] = ndu[j][p];
     }
     let nd = nd.min(p).min(2);
-    let mut a = [[0.0; N]; 2];
+    let mut a = [[0.0; M]; 2];
     for r in 0..=p {
         let (mut s1, mut s2) = (0usize, 1usize);
         a[0][0] = 1.0;
