@@ -298,9 +298,19 @@ type Spots = Vec<(f64, f64, bool)>;
 /// A rectangle packer: inflated rectangles and insertion order → spots, `None` if full.
 type Packer = fn(&[(f64, f64)], &[usize]) -> Option<Spots>;
 
-/// Largest global scale (by bisection) at which the skyline packs `order`, with the
-/// placements; `None` when even scale 0 does not fit.
-fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64, packer: Packer) -> Option<(f64, Spots)> {
+/// Largest global scale (by bisection) at which `packer` packs `order`, with the placements;
+/// `None` when even scale 0 does not fit, or, given a `floor` (the best scale of an earlier
+/// order), when the order does not fit just above it: it cannot win, and one packing tells.
+/// Without the floor, every order and packer was searched in full, 8 searches of about 15
+/// packings each, and MaxRects was an eighth of the UV stage's time.
+fn best_scale(
+    frames: &[Frame],
+    order: &[usize],
+    total: f64,
+    gap: f64,
+    packer: Packer,
+    floor: Option<f64>,
+) -> Option<(f64, Spots)> {
     let try_scale = |scale: f64| {
         // Landscape: the short side is the height.
         let rects: Vec<(f64, f64)> = frames
@@ -313,12 +323,16 @@ fn best_scale(frames: &[Frame], order: &[usize], total: f64, gap: f64, packer: P
         packer(&rects, order)
     };
     let mut hi = if total > 0.0 { 1.0 / total.sqrt() } else { 1.0 };
-    let mut lo = 0.0;
+    let mut lo = floor.map_or(0.0, |f| f * (1.0 + SCALE_PRECISION));
     let mut best = try_scale(lo)?;
-    if let Some(p) = try_scale(hi) {
-        lo = hi;
-        best = p;
-        hi *= 2.0;
+    if hi > lo {
+        if let Some(p) = try_scale(hi) {
+            lo = hi;
+            best = p;
+            hi *= 2.0;
+        }
+    } else {
+        hi = 2.0 * lo;
     }
     for _ in 0..BISECTION_STEPS {
         if hi - lo <= SCALE_PRECISION * lo {
@@ -365,13 +379,13 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
         for m in metric {
             let mut order: Vec<usize> = (0..items.len()).collect();
             order.sort_by(|&a, &b| m(b).total_cmp(&m(a)).then(key(b).1.total_cmp(&key(a).1)).then(a.cmp(&b)));
-            let (lo, placed) = best_scale(&frames, &order, total, gap, packer).ok_or(UvError::AtlasFull {
-                num_charts: items.len(),
-                resolution: 0,
-                padding: 0.0,
-            })?;
-            if winner.as_ref().is_none_or(|w| lo > w.0) {
-                winner = Some((lo, placed));
+            let floor = winner.as_ref().map(|w| w.0);
+            match best_scale(&frames, &order, total, gap, packer, floor) {
+                Some(found) => winner = Some(found),
+                None if floor.is_none() => {
+                    return Err(UvError::AtlasFull { num_charts: items.len(), resolution: 0, padding: 0.0 })
+                }
+                None => {}
             }
         }
     }
