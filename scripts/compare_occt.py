@@ -19,7 +19,7 @@ The tools come from ../shared/tools (run its `setup` once; `source ~/.cache/cadt
 puts them on PATH). Usage:
 
     python3 scripts/compare_occt.py ../shared/corpus target/fixtures --chord-mm 0.05 --angle 20 \
-        [--equal-deviation] [--jobs 2] [--out target/compare] [--json summary.json]
+        [--equal-deviation] [--jobs 2] [--boundary-tests N] [--out target/compare] [--json summary.json]
 """
 
 import argparse
@@ -166,7 +166,7 @@ def main():
     ap.add_argument("--boundary-tests", type=int, default=200000,
                     help="occt_ref check's cap on trimmed-face classifications near edges (its own default, "
                          "20000, leaves points near edges unverified on files with many faces: a vertex of "
-                         "assembly_parts measured 0.1 mm off there, 0.048 with every point classified)")
+                         "assembly_parts measured 0.1 mm off there, 0.048 with 2 000 000)")
     ap.add_argument("--out", default=str(ROOT / "target" / "compare"))
     ap.add_argument("--json", help="write all rows and the summary here")
     ap.add_argument("--cadto3d", default=str(ROOT / "target" / "release" / "cadto3d"))

@@ -7,6 +7,10 @@
 //! cargo run --release -p uv --example check_dump -- OUT_DIR
 //! ```
 //!
+//! Close to what `convert` gives the UV stage, not the same: items are in their own
+//! coordinates (no placement, no mirroring turned back), and a tessellated item has no groups
+//! (convert groups its triangles by STEP face).
+//!
 //! The meshes come from the default settings (or `--chord-rel`), one file per item mesh with at
 //! least one triangle, named `STEM.PART.ITEM.json`. Items are unwrapped alone here, where
 //! `convert` unwraps a part's visible items together.

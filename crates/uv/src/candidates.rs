@@ -7,6 +7,7 @@ use crate::chart_quality::{evaluate, Quality};
 use crate::cones::place_cones;
 use crate::disk::{prepare, Diskify};
 use crate::geom::{dist3, V2, V3};
+use crate::lscm::lscm;
 use crate::mesh_topology::Topology;
 use crate::native::scaled_native;
 use crate::split::split_into;
@@ -41,6 +42,10 @@ const CONE_TARGET_FRACTION: f64 = 0.5;
 /// 1.01 every sphere (1.010–1.014 with its cones) was flattened twice for the same QC, 30 % more
 /// UV time on `kcl_ball-bearing`.
 const RETRY_QC: f64 = 1.02;
+
+/// Where the best valid flattening's QC is over this, the least-squares conformal map of each
+/// disk is a candidate too (`lscm.rs`).
+const CONFORMAL_FROM: f64 = 1.02;
 
 /// A disk's [`Flattener`]s, made when first asked for: index 0 on the intrinsic Delaunay
 /// triangulation, 1 on the input's (`None` when the factorisation failed).
@@ -78,7 +83,7 @@ fn preference(c: Candidate) -> u8 {
         Candidate::Native => 0,
         Candidate::Rectangle => 1,
         Candidate::Cut | Candidate::FillCut | Candidate::ConeCut | Candidate::Cones => 2,
-        Candidate::Disk | Candidate::ClosedCut | Candidate::HandleCut => 3,
+        Candidate::Disk | Candidate::ClosedCut | Candidate::HandleCut | Candidate::Conformal => 3,
         Candidate::HoleFill => 4,
         Candidate::Triangle => 5,
     }
@@ -207,6 +212,8 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
                 }
             }
         }
+        // The intrinsic Delaunay factorisation serves this plan's targets only.
+        flatteners.0[0] = None;
         preps.push((prep, flatteners));
     }
     if let Some(native) = ctx.native {
@@ -243,6 +250,17 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
                         break;
                     }
                 }
+            }
+        }
+    }
+    // A poor QC everywhere: the least-squares conformal map of each disk, which measures
+    // conformality triangle by triangle.
+    let best_qc = results.iter().filter(|r| r.2.valid).map(|r| r.2.qc).fold(f64::INFINITY, f64::min);
+    if best_qc > CONFORMAL_FROM {
+        for (prep, _) in &preps {
+            if let Ok(uvv) = lscm(&prep.disk) {
+                let (uv, q) = judge(prep, uvv);
+                results.push((Candidate::Conformal, uv, q));
             }
         }
     }

@@ -84,34 +84,69 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
 mod tests {
     use super::*;
 
-    /// A 40 × 1 strip of 80 triangles alone (the square holding its box has side √40) becomes
-    /// pieces no longer than that side, which together hold every triangle once with its
-    /// (u,v) unchanged.
-    #[test]
-    fn a_long_strip_is_cut_into_short_pieces() {
+    /// A `n` × 1 strip of unit squares (two triangles each), alone, cut: the pieces, checked
+    /// to hold every triangle once with its (u,v) unchanged.
+    fn cut_strip(n: usize) -> Vec<FlatChart> {
         let mut uv = Vec::new();
         let mut triangles = Vec::new();
-        for i in 0..40 {
+        for i in 0..n {
             let x = i as f64;
             uv.push([[x, 0.0], [x + 1.0, 0.0], [x + 1.0, 1.0]]);
             uv.push([[x, 0.0], [x + 1.0, 1.0], [x, 1.0]]);
-            triangles.push(2 * i);
-            triangles.push(2 * i + 1);
+            triangles.push(2 * i as u32);
+            triangles.push(2 * i as u32 + 1);
         }
-        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 40.0, area_uv: 40.0 };
+        let area = n as f64;
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart =
             FlatChart { triangles, uv: uv.clone(), candidate: crate::Candidate::Disk, quality: q, split_level: 0 };
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
         let out = cut_elongated(&[chart], &p3).expect("the strip is cut");
-        let k = (40.0 / (PIECE_SHARE * 40f64.sqrt())).ceil() as usize;
-        assert_eq!(out.len(), k);
+        assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
-            // Slabs by centroid: about 40 / k unit squares each.
-            assert!(c.quality.area_3d <= 40.0 / k as f64 + 1.0 + 1e-9, "{}", c.quality.area_3d);
             assert!((c.quality.area_3d - c.quality.area_uv).abs() < 1e-9);
             for (&t, q) in c.triangles.iter().zip(&c.uv) {
                 assert_eq!(*q, uv[t as usize]);
             }
         }
+        out
+    }
+
+    /// A 40 × 1 strip (the square holding its box has side √40 ≈ 6.3) becomes 7 pieces, none
+    /// longer than that side by more than a square (slabs are cut by centroid).
+    #[test]
+    fn a_long_strip_is_cut_into_pieces_as_long_as_the_square() {
+        let out = cut_strip(40);
+        assert_eq!(out.len(), 7);
+        for c in &out {
+            let (_, _, e) = frame(c);
+            let long = e[0].max(e[1]);
+            assert!(long <= PIECE_SHARE * 40f64.sqrt() + 1.0 + 1e-9, "{long}");
+        }
+    }
+
+    /// A 6 × 1 strip is past the 4 : 1 aspect: 3 pieces of 2 × 1 (side √6 ≈ 2.45).
+    #[test]
+    fn a_six_to_one_strip_is_cut_in_three() {
+        let out = cut_strip(6);
+        assert_eq!(out.len(), 3);
+        assert!(out.iter().all(|c| c.triangles.len() == 4));
+    }
+
+    /// A 3 × 1 strip is under the aspect bound: left whole.
+    #[test]
+    fn a_short_strip_is_not_cut() {
+        let uv: Vec<[V2; 3]> =
+            (0..3).map(|i| [[i as f64, 0.0], [i as f64 + 1.0, 0.0], [i as f64 + 1.0, 1.0]]).collect();
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.5, area_uv: 1.5 };
+        let chart = FlatChart {
+            triangles: vec![0, 1, 2],
+            uv: uv.clone(),
+            candidate: crate::Candidate::Disk,
+            quality: q,
+            split_level: 0,
+        };
+        let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
+        assert!(cut_elongated(&[chart], &p3).is_none());
     }
 }

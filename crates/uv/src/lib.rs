@@ -39,12 +39,15 @@
 //!    with those scale factors on the cut ([`Candidate::Cones`]).
 //! 3. **Flattening**: BFF with the minimal-area-distortion boundary condition (u = 0),
 //!    intrinsic mollified cotan Laplacian on the intrinsic Delaunay triangulation (edge
-//!    flips; the input triangulation's Laplacian when that flips a 3D sliver) factorised once per
+//!    flips; the input triangulation's Laplacian when that flips a 3D sliver, fails or has a QC
+//!    over 1.02, the lower QC winning) factorised once per
 //!    disk and triangulation (shared by its free-boundary and rectangle targets and by cone
 //!    placement, where each cone is a correction on that factorisation) with faer's sparse
 //!    Cholesky (AMD ordering) and reused for every solve, harmonic extension of the closed
 //!    boundary curve. Prescribed corner angles add one factorisation of the grounded full
-//!    Laplacian (the Neumann problem for the boundary scale factors).
+//!    Laplacian (the Neumann problem for the boundary scale factors). Where the best QC is still
+//!    over 1.02 (strips of needle triangles), each disk's least-squares conformal map (free
+//!    boundary, two pins, `lscm.rs`) is a candidate too ([`Candidate::Conformal`]).
 //! 4. **Selection**: among candidates with no flipped or collapsed triangle (a triangle
 //!    thinned 1000× relative to its 3D shape counts as collapsed when such triangles carry
 //!    more than 10⁻⁴ of the area; a triangle whose (u,v) area share exceeds its 3D share
@@ -58,12 +61,12 @@
 //!    regions of two far-apart seeds) and each half is unwrapped again, down to single
 //!    triangles.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
-//!    box (rotating calipers; a chart whose box is over 10 times longer than wide and longer
+//!    box (rotating calipers; a chart whose box is over 4 times longer than wide and longer
 //!    than half the side of a square holding all boxes, a thread's band, is also packed cut
-//!    across its length into shorter pieces, each keeping its (u,v), and the tighter packing
-//!    wins), skyline bottom-left and (up to 1500 charts) MaxRects
+//!    across its length into pieces no longer than that side, each keeping its (u,v), and the
+//!    tighter packing wins), skyline bottom-left and (up to 400 charts) MaxRects
 //!    best-short-side-fit packing in four sort orders with both orientations per chart,
-//!    largest global scale by bisection, [`UvOptions::padding`] texels between
+//!    largest global scale by bisection (later orders only when they beat the best so far), [`UvOptions::padding`] texels between
 //!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
 //!    depend on the thread count (faer runs sequentially inside a chart).
 //! 6. **Rounding**: no triangle is clockwise in the atlas, in f64 or once the corners are
@@ -104,6 +107,7 @@ mod error;
 mod finish;
 mod geom;
 mod laplacian;
+mod lscm;
 mod mesh_topology;
 pub mod metrics;
 mod native;
@@ -150,6 +154,9 @@ pub enum Candidate {
     /// the largest conformal scale factors and cut open to the boundary, then BFF with
     /// those scale factors on the cut (a sphere, a torus band, a deep cap).
     Cones,
+    /// A least-squares conformal map (free boundary, two pins) of one of the above disks, tried
+    /// where BFF's best QC is over 1.02 (strips of needle triangles).
+    Conformal,
     /// The input's native (u,v), scaled per axis to the 3D metric.
     Native,
     /// A single triangle laid out isometrically (the last fallback).

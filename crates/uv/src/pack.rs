@@ -3,8 +3,9 @@
 //! landscape, sorted in four orders and packed into the unit square by a bottom-left
 //! skyline and (up to [`MAXRECTS_MAX_CHARTS`] charts) by MaxRects (best short side fit,
 //! which reuses the holes a skyline leaves under tall charts); both orientations are tried
-//! per chart. For each packer and order the global scale is the largest that fits, found by
-//! bisection; the largest scale wins. Padding: every chart rectangle is inflated by the gap, so two charts are at
+//! per chart. For the first packer and order the global scale is the largest that fits, found
+//! by bisection; every later one is searched only when it packs just above the best so far,
+//! and the largest scale wins. Padding: every chart rectangle is inflated by the gap, so two charts are at
 //! least `gap` apart and at least `gap / 2` from the square's border.
 
 use crate::error::UvError;
@@ -300,9 +301,10 @@ type Packer = fn(&[(f64, f64)], &[usize]) -> Option<Spots>;
 
 /// Largest global scale (by bisection) at which `packer` packs `order`, with the placements;
 /// `None` when even scale 0 does not fit, or, given a `floor` (the best scale of an earlier
-/// order), when the order does not fit just above it: it cannot win, and one packing tells.
-/// Without the floor, every order and packer was searched in full, 8 searches of about 15
-/// packings each, and MaxRects was an eighth of the UV stage's time.
+/// order), when the order does not fit just above it: it is taken not to win, on one packing
+/// (a heuristic: the packers are not monotone in scale, so such an order might have fitted
+/// higher up). Without the floor, every order and packer was searched in full, 8 searches of
+/// about 15 packings each, and MaxRects was an eighth of the UV stage's time.
 fn best_scale(
     frames: &[Frame],
     order: &[usize],
@@ -381,11 +383,11 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
             order.sort_by(|&a, &b| m(b).total_cmp(&m(a)).then(key(b).1.total_cmp(&key(a).1)).then(a.cmp(&b)));
             let floor = winner.as_ref().map(|w| w.0);
             match best_scale(&frames, &order, total, gap, packer, floor) {
-                Some(found) => winner = Some(found),
+                Some(found) if floor.is_none_or(|f| found.0 > f) => winner = Some(found),
                 None if floor.is_none() => {
                     return Err(UvError::AtlasFull { num_charts: items.len(), resolution: 0, padding: 0.0 })
                 }
-                None => {}
+                _ => {}
             }
         }
     }

@@ -83,9 +83,10 @@ fn cylinder_irregular() -> Result<(), UvError> {
 
 #[test]
 fn needle_strip_keeps_its_angles() -> Result<(), UvError> {
-    // A long, gently doubly curved strip of needles (cells 20 times longer than wide), as the
+    // A long, gently doubly curved strip of needles (cells 27 times longer than wide), as the
     // mesher makes along a blade's rulings (`occt_bug29715`). Flattened on the intrinsic
-    // Delaunay triangulation alone its QC was 1.039; the input's triangulation gives 1.026.
+    // Delaunay triangulation alone its QC was 1.039; the input's triangulation gives 1.026, and
+    // with the least-squares conformal map among the candidates 1.025.
     let mut m = param_grid(6, 8, false, false, Some(&mut Rng::new(11)), &|u, v| {
         // Every other row shifted by 0.7 of a cell: half the triangles are obtuse needles.
         let row = (v * 8.0).round() as usize;
