@@ -386,14 +386,14 @@ pub(crate) fn mesh_face(
         // sees the surface beside the triangle's centre by as much as OFF_MIDDLE, and the two can
         // differ either way (occt_linkrods' torus #14: 1.006 × the chord at the 3D centroid,
         // sampled within it at the (u,v) one). Beside the centre, the foot alone counts.
-        let f =
-            if off || d > CENTRE_FOOT_FROM * limit { foot((p3[0] + p3[1] + p3[2]) / 3.0, c) } else { f64::INFINITY };
-        let centre = if !f.is_finite() {
-            d
-        } else if off {
-            f
+        let centre = if off || d > CENTRE_FOOT_FROM * limit {
+            match foot((p3[0] + p3[1] + p3[2]) / 3.0, c) {
+                f if !f.is_finite() => d,
+                f if off => f,
+                f => d.max(f),
+            }
         } else {
-            d.max(f)
+            d
         };
         // Near the bound, the circumcentre too, where it lies inside: a flat triangle with its
         // corners on a sphere stands furthest from it there (on sphere.step the centroid and the
