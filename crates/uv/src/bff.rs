@@ -225,37 +225,43 @@ impl Flattener {
     }
 }
 
+/// An `n` × `n` grid of unit cells placed in 3D by `place(i, j)`, two triangles per cell, as a
+/// disk (for the flattening tests).
+#[cfg(test)]
+pub(crate) fn grid_disk(n: u32, place: &dyn Fn(f64, f64) -> V3) -> Result<DiskMesh, UvError> {
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(place(f64::from(i), f64::from(j)));
+        }
+    }
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    let mut tris = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    let topo = crate::mesh_topology::Topology::build(&tris, &|_, _| false)?;
+    if !topo.is_disk() {
+        return Err(UvError::Internal("the grid is not a disk".into()));
+    }
+    Ok(DiskMesh {
+        positions: topo.vertex_source.iter().map(|&v| positions[v as usize]).collect(),
+        triangles: topo.triangles.clone(),
+        boundary: topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh_topology::Topology;
 
     /// A planar grid flattens to itself up to a rigid motion: QC exactly 1 within 1e-9.
     #[test]
     fn planar_grid_is_isometric() -> Result<(), UvError> {
-        let n = 6;
-        let mut positions = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                let (x, y) = (i as f64, j as f64);
-                positions.push([x + 0.1 * y, y, 0.0]);
-            }
-        }
-        let mut tris = Vec::new();
-        let id = |i: u32, j: u32| j * (n + 1) + i;
-        for j in 0..n {
-            for i in 0..n {
-                tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-            }
-        }
-        let topo = Topology::build(&tris, &|_, _| false)?;
-        assert!(topo.is_disk());
-        let disk = DiskMesh {
-            positions: topo.vertex_source.iter().map(|&v| positions[v as usize]).collect(),
-            triangles: topo.triangles.clone(),
-            boundary: topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect(),
-        };
+        let disk = grid_disk(6, &|x, y| [x + 0.1 * y, y, 0.0])?;
         let uv = flatten(&disk, Boundary::MinArea, true)?;
         for t in &disk.triangles {
             let p = t.map(|v| disk.positions[v as usize]);

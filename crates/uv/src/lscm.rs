@@ -119,7 +119,7 @@ pub(crate) fn lscm(disk: &DiskMesh) -> Result<Vec<V2>, UvError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh_topology::Topology;
+    use crate::bff::grid_disk;
 
     /// A sheared planar grid with a bump in its height: flat, it maps to itself up to a
     /// similarity (every triangle scaled alike, none turned over); bent, it stays within QC
@@ -128,28 +128,10 @@ mod tests {
     fn planar_grid_is_a_similarity_and_a_bent_one_stays_conformal() -> Result<(), UvError> {
         let n = 6;
         for bump in [0.0, 0.3] {
-            let mut positions = Vec::new();
-            for j in 0..=n {
-                for i in 0..=n {
-                    let (x, y) = (i as f64, j as f64);
-                    let z = bump * (x * std::f64::consts::PI / n as f64).sin() * (y / n as f64);
-                    positions.push([x + 0.1 * y, y, z]);
-                }
-            }
-            let id = |i: u32, j: u32| j * (n + 1) + i;
-            let mut tris = Vec::new();
-            for j in 0..n {
-                for i in 0..n {
-                    tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                    tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-                }
-            }
-            let topo = Topology::build(&tris, &|_, _| false)?;
-            let disk = DiskMesh {
-                positions: topo.vertex_source.iter().map(|&v| positions[v as usize]).collect(),
-                triangles: topo.triangles.clone(),
-                boundary: topo.loops[0].iter().map(|h| (h.tri, h.slot)).collect(),
-            };
+            let disk = grid_disk(n, &|x, y| {
+                let z = bump * (x * std::f64::consts::PI / f64::from(n)).sin() * (y / f64::from(n));
+                [x + 0.1 * y, y, z]
+            })?;
             let uv = lscm(&disk)?;
             let mut scales = Vec::new();
             for t in &disk.triangles {
