@@ -2,6 +2,9 @@
 //! fold of the mesh against its surface), counted per face when their longest side is over a
 //! thousandth of the chord: a diagnostic for the mesher.
 //!
+//! A second count follows the judge's (`occt_ref check`) rule more closely: the flat normal
+//! against the exact surface normal at the foot of the triangle's centroid ("centroid folds").
+//!
 //! `cargo run --release -p cadto3d-tests --example folds -- FILE... [--chord MM]`; with
 //! `FOLD_FACE=N` set, the folded triangles of face `#N` are printed (corners, flat normal,
 //! corner normals, (u,v)).
@@ -20,13 +23,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mesh = mesh_model(m, &opts)?;
         let mut per_face: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
         let (mut folds, mut total) = (0usize, 0usize);
+        let mut centroid_folds: BTreeMap<usize, usize> = BTreeMap::new();
+        let inv = nurbs::InversionOptions::default();
         for part in &mesh.parts {
             for item in &part.items {
                 let sm = &item.mesh;
-                for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle) {
+                for (ti, (t, f)) in sm.triangles.iter().zip(&sm.face_of_triangle).enumerate() {
                     let [a, b, c] = t.map(|i| sm.positions[i as usize]);
                     let n = (b - a).cross(c - a);
                     let vn = t.iter().fold(nurbs::Vec3::ZERO, |s, &i| s + sm.normals[i as usize]);
+                    let face = &m.topology.faces[f.index()];
+                    if let (Some(s), Some(uv)) = (face.surface, sm.corner_uvs.get(ti)) {
+                        let hint = ((uv[0][0] + uv[1][0] + uv[2][0]) / 3.0, (uv[0][1] + uv[1][1] + uv[2][1]) / 3.0);
+                        let c = (a + b + c) / 3.0;
+                        if let Ok(Some(foot)) = m.geometry.surface_foot_near(s, c, hint, &inv) {
+                            if let Ok(sp) = m.geometry.surface_point(s, foot.u, foot.v) {
+                                let nf = sp.du.cross(sp.dv);
+                                let nf = if nf.dot(vn) < 0.0 { -nf } else { nf };
+                                if n.dot(nf) < 0.0 {
+                                    *centroid_folds.entry(f.index()).or_default() += 1;
+                                    if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
+                                        println!(
+                                            "    centroid fold {:?} n {:?} foot n {:?} uv {:?}",
+                                            [a, b],
+                                            n.try_normalize(),
+                                            nf.try_normalize(),
+                                            uv
+                                        );
+                                    }
+                                }
+                            }
+                        }
+                    }
                     let e = per_face.entry(f.index()).or_default();
                     e.1 += 1;
                     total += 1;
@@ -37,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         folds += 1;
                         let face = &m.topology.faces[f.index()];
                         if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
-                            let uv = sm.corner_uvs.get(sm.triangles.iter().position(|x| x == t).unwrap_or(0));
+                            let uv = sm.corner_uvs.get(ti);
                             println!(
                                 "    fold {:?} n {:?} vn {:?} uv {:?}",
                                 [a, b, c],
@@ -50,7 +78,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
-        println!("{path}: {folds} of {total} triangles folded");
+        let cf: usize = centroid_folds.values().sum();
+        println!("{path}: {folds} of {total} triangles folded, {cf} centroid folds");
+        let mut worst_c: Vec<_> = centroid_folds.into_iter().collect();
+        worst_c.sort_by_key(|w| std::cmp::Reverse(w.1));
+        for (f, k) in worst_c.into_iter().take(6) {
+            let face = &m.topology.faces[f];
+            let kind = face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name());
+            println!("  centroid folds: face {} [{f}] ({kind}): {k}", face.entity);
+        }
         let mut worst: Vec<_> = per_face.into_iter().filter(|(_, (f, _))| *f > 0).collect();
         worst.sort_by_key(|w| std::cmp::Reverse(w.1 .0));
         for (f, (k, n)) in worst.into_iter().take(12) {

@@ -201,6 +201,9 @@ const CIRCUMCENTRE_FROM: f64 = 0.85;
 /// Refinement passes in a row without fewer folded triangles (otherwise within bounds) after
 /// which a face's folds are no longer split.
 const FOLD_PATIENCE: usize = 6;
+/// A pass with more than this many splits for the bounds per fold split is still refining:
+/// its folds start the count towards FOLD_PATIENCE afresh.
+const REFINING: usize = 2;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -453,11 +456,17 @@ pub(crate) fn mesh_face(
         // triangles folded but otherwise within bounds than the fewest so far (a cusp of the
         // boundary, where every triangle is a sliver and splitting one makes two), they are left
         // as they are. A pass without folds starts the count afresh (on boxed_sphere, counting
-        // across such passes gave up too early: 8 flipped triangles instead of 0); MAX_PASSES
-        // bounds the whole.
+        // across such passes gave up too early: 8 flipped triangles instead of 0). So does a pass
+        // still refining for the bounds (more than REFINING splits for them per fold split), from
+        // its own folds: refinement makes folds as it goes, and counted from the first pass's few
+        // they were given up while it did (occt_trj4_pm2's torus #942: 12 folds, then 114 while a
+        // hundred sides a pass were split for the bounds; 26 were left folded, now 2). Near a
+        // cusp the fold splits put a few sides out of bounds themselves, hence the ratio
+        // (occt_trj8_b1 at any pass with splits for the bounds: 100 flipped triangles → 148, at
+        // REFINING 116). MAX_PASSES bounds the whole.
         let (mut unfold, mut fewest_folds, mut stalled) = (true, usize::MAX, 0usize);
         for _ in 0..MAX_PASSES {
-            let mut folds = 0usize;
+            let (mut folds, mut bound_splits) = (0usize, 0usize);
             // Points to insert, each with a corner of the triangle it came from: spade's search
             // for where a point lies starts there instead of at the last point inserted.
             let mut todo: Vec<(Point2<f64>, FixedVertexHandle)> = Vec::new();
@@ -541,6 +550,7 @@ pub(crate) fn mesh_face(
                 // One point stands for the triangle's worst: held to the edge sampler's margin.
                 let centre_excess = centre / centre_limit;
                 let within = excess.iter().all(|&x| x <= 1.0) && centre_excess <= 1.0;
+                let mut fold_split = false;
                 if folded && within && unfold {
                     let longest = (0..3)
                         .filter(|&i| splittable[i] && length(i) >= bounds.chord)
@@ -548,6 +558,7 @@ pub(crate) fn mesh_face(
                     if let Some(i) = longest {
                         excess[i] = FOLD_EXCESS;
                         folds += 1;
+                        fold_split = true;
                     }
                 }
                 let k = (0..3).max_by(|&i, &j| excess[i].total_cmp(&excess[j])).unwrap_or(0);
@@ -560,6 +571,7 @@ pub(crate) fn mesh_face(
                 // slivers that centroids do. An interior error is met at the centroid.
                 let (a, b) = (q[k], q[(k + 1) % 3]);
                 let splittable = splittable[k];
+                bound_splits += usize::from(!fold_split);
                 if splittable && excess[k] >= centre_excess {
                     todo.push((midpoint(a, b), vs[k].fix()));
                 } else {
@@ -568,6 +580,8 @@ pub(crate) fn mesh_face(
             }
             if folds == 0 {
                 (fewest_folds, stalled) = (usize::MAX, 0);
+            } else if bound_splits > REFINING * folds {
+                (fewest_folds, stalled) = (folds, 0);
             } else if folds < fewest_folds {
                 (fewest_folds, stalled) = (folds, 0);
             } else {
