@@ -75,6 +75,11 @@ def judge(occt_ref, mesh, step, out_json, args):
         "flipped": q.get("flipped_triangles"),
         "area_err": d.get("area", {}).get("rel_error"),
         "volume_err": d.get("volume", {}).get("rel_error"),
+        # OpenCascade's own reading of the solid inside out (a negative B-rep volume) while the
+        # mesh encloses a positive one: the judge's reference normals point inward, and its flip
+        # count is against them (occt_nist_ftc_08's tessellated solid: all but a hundred of its
+        # triangles "flipped", OpenCascade's own mesh of it at volume -386 942 mm³, ours +386 942)
+        "reference_inverted": (d.get("volume", {}).get("exact") or 0) < 0 < (d.get("volume", {}).get("mesh") or 0),
     }
 
 
@@ -196,6 +201,11 @@ def main():
 HEADER = False
 
 
+def flips(judged):
+    """The judge's flipped count, marked `!` where its reference is inside out."""
+    return fmt(judged.get("flipped"), "d") + ("!" if judged.get("reference_inverted") else "")
+
+
 def print_row(r, chord):
     global HEADER
     if not HEADER:
@@ -213,7 +223,7 @@ def print_row(r, chord):
     print(f"{r['file'][:44]:44} {o['triangles']:>8} {fmt(c.get('triangles'), 'd'):>8} "
           f"{fmt((o.get('max') or 0) / chord, '.3f'):>6} {fmt((c.get('max') or 0) / chord, '.3f'):>6} "
           f"{fmt((o.get('mean') or 0) / chord, '.3f'):>6} {yn(o.get('watertight')):>3} {yn(o.get('manifold3d')):>3} "
-          f"{yn(c.get('watertight')):>7} {fmt(o.get('flipped'), 'd'):>4} {pct(o.get('area_err')):>7} "
+          f"{yn(c.get('watertight')):>7} {flips(o):>4} {pct(o.get('area_err')):>7} "
           f"{pct(o.get('volume_err')):>7} {fmt(o['mesh_s'], '.3f'):>7} {fmt(c.get('mesh_s'), '.3f'):>7} "
           f"{fmt(ratio, '.2f'):>6} {o['faces_meshed']:>4}/{o['faces']:<4} {fmt(eq, 'd'):>8}")
 
@@ -230,7 +240,10 @@ def summarize(rows, chord):
         "files with max deviation <= chord (occt)": sum(1 for r in ok if (r["occt"].get("max") or 0) <= chord * 1.0),
         "worst max deviation / chord (ours)": max(((r["ours"].get("max") or 0) / chord for r in ok), default=None),
         "not watertight (ours, exact weld)": [r["file"] for r in ok if r["ours"].get("watertight") is False],
-        "flipped triangles (ours)": sum(r["ours"].get("flipped") or 0 for r in ok),
+        "flipped triangles (ours)": sum(r["ours"].get("flipped") or 0 for r in ok
+                                        if not r["ours"].get("reference_inverted")),
+        "files whose judge reference is inside out (flips marked !, not summed)":
+            [r["file"] for r in ok if r["ours"].get("reference_inverted")],
         "median triangles ours/occt at equal nominal": med([r["ours"]["triangles"] / r["occt"]["triangles"]
                                                             for r in ok if r["occt"].get("triangles")]),
         "median mesh time ours/occt parallel": med([r["ours"]["mesh_s"] / r["occt"]["mesh_s"]
