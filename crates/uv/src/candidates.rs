@@ -3,7 +3,7 @@
 //! recursive splitting when nothing is valid or the area distortion is too high.
 
 use crate::bff::{flatten, Boundary, Flattener};
-use crate::chart_quality::{evaluate, Quality};
+use crate::chart_quality::{evaluate, Quality, MAX_VALID_AREA_DISTORTION};
 use crate::cones::place_cones;
 use crate::disk::{prepare, Diskify};
 use crate::geom::{dist3, V2, V3};
@@ -42,10 +42,21 @@ const CONE_TARGET_FRACTION: f64 = 0.5;
 /// 1.01 every sphere (1.010–1.014 with its cones) was flattened twice for the same QC, 30 % more
 /// UV time on `kcl_ball-bearing`.
 const RETRY_QC: f64 = 1.02;
+/// ... but not when it is over this: a shape that far from conformal (a rectangle on a sphere,
+/// QC 1.87) is not the triangulation's doing, and the retry cost a factorisation for nothing.
+const RETRY_QC_MAX: f64 = 1.25;
 
 /// Where the best valid flattening's QC is over this, the least-squares conformal map of each
 /// disk is a candidate too (`lscm.rs`).
 const CONFORMAL_FROM: f64 = 1.02;
+
+/// Whether a flattening on the intrinsic Delaunay triangulation stands without a retry on the
+/// input's: valid and within [`RETRY_QC`], or so far off (a QC over [`RETRY_QC_MAX`], an area
+/// distortion past the valid bound: the hole-filled disk of a ball, a whole sphere but a cap,
+/// at 3325) that the shape is to blame, not the triangulation.
+fn no_retry(q: &Quality) -> bool {
+    (q.valid && (q.qc <= RETRY_QC || q.qc > RETRY_QC_MAX)) || q.area_distortion > MAX_VALID_AREA_DISTORTION
+}
 
 /// A disk's [`Flattener`]s, made when first asked for: index 0 on the intrinsic Delaunay
 /// triangulation, 1 on the input's (`None` when the factorisation failed).
@@ -187,6 +198,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     };
     for (cand, how) in plans {
         let Ok(Some(prep)) = prepare(topo, &positions, how) else { continue };
+        let first = results.len();
         let mut targets = vec![(cand, None)];
         if !prep.rectangle_corners.is_empty() {
             let mut k = vec![0.0; prep.disk.boundary.len()];
@@ -204,7 +216,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             for delaunay in [true, false] {
                 if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
                     let (uv, q) = judge(&prep, uvv);
-                    let done = q.valid && q.qc <= RETRY_QC;
+                    let done = no_retry(&q);
                     results.push((cand, uv, q));
                     if done {
                         break;
@@ -214,7 +226,8 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
         }
         // The intrinsic Delaunay factorisation serves this plan's targets only.
         flatteners.0[0] = None;
-        preps.push((prep, flatteners));
+        let best = results[first..].iter().filter(|r| r.2.valid).map(|r| r.2.qc).fold(f64::INFINITY, f64::min);
+        preps.push((prep, flatteners, best));
     }
     if let Some(native) = ctx.native {
         let nat: Vec<[V2; 3]> = tris.iter().map(|&t| native[t as usize]).collect();
@@ -229,7 +242,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     // The cones need only the input triangulation's factorisation, and none is needed when a
     // candidate is within the bound already: the other factors are let go.
     let cones_needed = tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within);
-    for (_, f) in &mut preps {
+    for (_, f, _) in &mut preps {
         f.0[0] = None;
         if !cones_needed {
             f.0[1] = None;
@@ -237,14 +250,21 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     }
     if cones_needed {
         let target = 1.0 + CONE_TARGET_FRACTION * (ctx.max_area_distortion - 1.0);
-        for (prep, flatteners) in &mut preps {
+        // The disks whose own flattenings did best first, and no further once one disk's cones
+        // are within the bounds (on a ball of kcl_ball-bearing, cones on the cut disk came out
+        // at QC 1.0106, and on the hole-filled one, flattened too, at 1.0136).
+        preps.sort_by(|a, b| a.2.total_cmp(&b.2));
+        for (prep, flatteners, _) in &mut preps {
+            if results.iter().any(|r| r.0 == Candidate::Cones && within(r) && r.2.qc <= RETRY_QC) {
+                break;
+            }
             // The cones' Laplacian is the input triangulation's with the boundary fixed.
             let Some(plain) = flatteners.get(&prep.disk, false) else { continue };
             let Ok(Some(cd)) = place_cones(prep, plain.solver(), target, MAX_PLACED_CONES) else { continue };
             for delaunay in [true, false] {
                 if let Ok(uvv) = flatten(&cd.prep.disk, Boundary::Scale(&cd.scale), delaunay) {
                     let (uv, q) = judge(&cd.prep, uvv);
-                    let done = q.valid && q.qc <= RETRY_QC;
+                    let done = no_retry(&q);
                     results.push((Candidate::Cones, uv, q));
                     if done {
                         break;
@@ -257,7 +277,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     // conformality triangle by triangle.
     let best_qc = results.iter().filter(|r| r.2.valid).map(|r| r.2.qc).fold(f64::INFINITY, f64::min);
     if best_qc > CONFORMAL_FROM {
-        for (prep, _) in &preps {
+        for (prep, _, _) in &preps {
             if let Ok(uvv) = lscm(&prep.disk) {
                 let (uv, q) = judge(prep, uvv);
                 results.push((Candidate::Conformal, uv, q));

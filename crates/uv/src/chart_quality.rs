@@ -18,7 +18,7 @@ const MAX_COLLAPSED_FRACTION: f64 = 1e-4;
 /// A candidate with a mean area distortion above this is invalid whatever its size (the
 /// split for distortion only applies to large charts): a few triangles would take all the
 /// (u,v) area and the packing density of the chart would explode.
-const MAX_VALID_AREA_DISTORTION: f64 = 10.0;
+pub(crate) const MAX_VALID_AREA_DISTORTION: f64 = 10.0;
 /// A triangle whose share of the chart's (u,v) area exceeds its share of the 3D area by
 /// more than this factor is inflated (a 3D sliver blown up by a degenerate native (u,v)).
 const MAX_INFLATION: f64 = 1e3;
