@@ -13,7 +13,7 @@
 use std::f64::consts::PI;
 
 use crate::error::UvError;
-use crate::geom::{V2, V3};
+use crate::geom::{cross3, dot3, norm3, sub3, V2, V3};
 use crate::laplacian::{InteriorSolver, Intrinsic};
 
 /// A disk mesh ready to flatten.
@@ -27,9 +27,26 @@ pub(crate) struct DiskMesh {
 }
 
 impl DiskMesh {
-    fn boundary_vertex(&self, i: usize) -> u32 {
+    pub(crate) fn boundary_vertex(&self, i: usize) -> u32 {
         let (t, k) = self.boundary[i];
         self.triangles[t as usize][k as usize]
+    }
+
+    /// Σ |π − θ_v| over the boundary vertices v not in `except` (θ_v their 3D angle sums): how far
+    /// the boundary is from straight between those vertices, in radians.
+    pub(crate) fn boundary_turning(&self, except: &[usize]) -> f64 {
+        let mut sums = vec![0.0; self.positions.len()];
+        for t in &self.triangles {
+            let p = t.map(|v| self.positions[v as usize]);
+            for k in 0..3 {
+                let (a, b) = (sub3(p[(k + 1) % 3], p[k]), sub3(p[(k + 2) % 3], p[k]));
+                sums[t[k] as usize] += norm3(cross3(a, b)).atan2(dot3(a, b));
+            }
+        }
+        (0..self.boundary.len())
+            .filter(|i| !except.contains(i))
+            .map(|i| (PI - sums[self.boundary_vertex(i) as usize]).abs())
+            .sum()
     }
 }
 
@@ -271,6 +288,25 @@ mod tests {
             assert!(det > 0.0);
             assert!((s1 - 1.0).abs() < 1e-9 && (s2 - 1.0).abs() < 1e-9, "{s1} {s2}");
         }
+        Ok(())
+    }
+
+    /// A planar square's boundary is straight but at its four corners (π/2 each); bent into a
+    /// zigzag (every other boundary point of one side pushed out), it turns on that side too.
+    #[test]
+    fn boundary_turning_is_zero_on_straight_sides() -> Result<(), UvError> {
+        let square = grid_disk(4, &|x, y| [x, y, 0.0])?;
+        let corners: Vec<usize> = (0..square.boundary.len())
+            .filter(|&i| {
+                let p = square.positions[square.boundary_vertex(i) as usize];
+                (p[0] == 0.0 || p[0] == 4.0) && (p[1] == 0.0 || p[1] == 4.0)
+            })
+            .collect();
+        assert_eq!(corners.len(), 4);
+        assert!((square.boundary_turning(&[]) - 2.0 * PI).abs() < 1e-12);
+        assert!(square.boundary_turning(&corners) < 1e-12);
+        let zigzag = grid_disk(4, &|x, y| [x, if y == 0.0 && x % 2.0 == 1.0 { -0.3 } else { y }, 0.0])?;
+        assert!(zigzag.boundary_turning(&corners) > 1.0);
         Ok(())
     }
 }

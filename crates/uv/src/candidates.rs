@@ -21,6 +21,12 @@ const QC_TIE: f64 = 2e-3;
 /// A rectangle (straight borders, texture grids line up) may cost this much more QC than
 /// the best candidate.
 const RECTANGLE_QC_TIE: f64 = 1e-2;
+/// A rectangle is tried only where the disk's boundary between its four corners turns by at
+/// most this much in all (Σ |π − angle sum|, radians): each side is made straight, and a
+/// boundary that turns more cannot come out within [`RECTANGLE_QC_TIE`] of the best. Seen on
+/// the fixtures: turning 0 → QC 1.000, 1.2 → 1.05, 1.6 → 1.07, 4.7 → 1.27, 12.3 → flipped; on
+/// the torus's halves (a jagged split line, 263) QC 10⁴, each a factorisation for nothing.
+const RECTANGLE_TURNING: f64 = std::f64::consts::PI;
 /// Area distortion tolerance of a tie.
 const AREA_TIE: f64 = 1e-2;
 /// Splits triggered by area distortion stop at this depth (splits for validity do not): at
@@ -200,7 +206,9 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
         let Ok(Some(prep)) = prepare(topo, &positions, how) else { continue };
         let first = results.len();
         let mut targets = vec![(cand, None)];
-        if !prep.rectangle_corners.is_empty() {
+        if !prep.rectangle_corners.is_empty()
+            && prep.disk.boundary_turning(&prep.rectangle_corners) <= RECTANGLE_TURNING
+        {
             let mut k = vec![0.0; prep.disk.boundary.len()];
             for &i in &prep.rectangle_corners {
                 k[i] = 0.5 * std::f64::consts::PI;
