@@ -4,6 +4,8 @@
 //!
 //! A second count follows the judge's (`occt_ref check`) rule more closely: the flat normal
 //! against the exact surface normal at the foot of the triangle's centroid ("centroid folds").
+//! A third counts triangles with a side under 4 f32 ulps of their coordinates: distinct points
+//! that a GLB's f32 positions make one, so that the triangle has no area there.
 //!
 //! `cargo run --release -p cadto3d-tests --example folds -- FILE... [--chord MM]`; with
 //! `FOLD_FACE=N` set, the folded triangles of face `#N` are printed (corners, flat normal,
@@ -24,6 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut per_face: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
         let (mut folds, mut total) = (0usize, 0usize);
         let mut centroid_folds: BTreeMap<usize, usize> = BTreeMap::new();
+        let mut micro: BTreeMap<usize, usize> = BTreeMap::new();
         let inv = nurbs::InversionOptions::default();
         for part in &mesh.parts {
             for item in &part.items {
@@ -55,6 +58,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             }
                         }
                     }
+                    if [(b - a).length(), (c - b).length(), (a - c).length()].into_iter().fold(f64::INFINITY, f64::min)
+                        < 1e-7 * a.length().max(b.length()) * 4.0
+                    {
+                        *micro.entry(f.index()).or_default() += 1;
+                        if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
+                            println!(
+                                "    micro {:?} welded {:?} uv {:?}",
+                                [a, b, c],
+                                t.map(|i| sm.welded[i as usize]),
+                                sm.corner_uvs.get(ti)
+                            );
+                        }
+                    }
                     let e = per_face.entry(f.index()).or_default();
                     e.1 += 1;
                     total += 1;
@@ -77,6 +93,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     }
                 }
             }
+        }
+        let za: usize = micro.values().sum();
+        if za > 0 {
+            let mut worst_z: Vec<_> = micro.into_iter().collect();
+            worst_z.sort_by_key(|w| std::cmp::Reverse(w.1));
+            let list: Vec<String> = worst_z
+                .iter()
+                .take(6)
+                .map(|(f, k)| {
+                    let face = &m.topology.faces[*f];
+                    let kind = face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name());
+                    format!("{} ({kind}) {k}", face.entity)
+                })
+                .collect();
+            println!("  triangles with a side under 4 f32 ulps: {za}: {}", list.join(", "));
         }
         let cf: usize = centroid_folds.values().sum();
         println!("{path}: {folds} of {total} triangles folded, {cf} centroid folds");

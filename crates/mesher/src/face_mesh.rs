@@ -580,9 +580,7 @@ pub(crate) fn mesh_face(
             }
             if folds == 0 {
                 (fewest_folds, stalled) = (usize::MAX, 0);
-            } else if bound_splits > REFINING * folds {
-                (fewest_folds, stalled) = (folds, 0);
-            } else if folds < fewest_folds {
+            } else if bound_splits > REFINING * folds || folds < fewest_folds {
                 (fewest_folds, stalled) = (folds, 0);
             } else {
                 stalled += 1;
