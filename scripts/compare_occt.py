@@ -77,7 +77,7 @@ def judge(occt_ref, mesh, step, out_json, args):
         "volume_err": d.get("volume", {}).get("rel_error"),
         # OpenCascade's own reading of the solid inside out (a negative B-rep volume) while the
         # mesh encloses a positive one: the judge's reference normals point inward, and its flip
-        # count is against them (occt_nist_ftc_08's tessellated solid: all but a hundred of its
+        # count is against them (occt_nist_ftc_08's tessellated solid: 3363 of its 3370
         # triangles "flipped", OpenCascade's own mesh of it at volume -386 942 mm³, ours +386 942)
         "reference_inverted": (d.get("volume", {}).get("exact") or 0) < 0 < (d.get("volume", {}).get("mesh") or 0),
     }
@@ -210,7 +210,7 @@ def print_row(r, chord):
     global HEADER
     if not HEADER:
         print(f"{'file':44} {'tris':>8} {'occt':>8} {'max/c':>6} {'occt':>6} {'mean/c':>6} {'wt':>3} {'m3d':>3} "
-              f"{'occt wt':>7} {'flip':>4} {'area%':>7} {'vol%':>7} {'mesh s':>7} {'occt s':>7} {'ratio':>6} "
+              f"{'occt wt':>7} {'flip':>5} {'area%':>7} {'vol%':>7} {'mesh s':>7} {'occt s':>7} {'ratio':>6} "
               f"{'faces':>9} {'eq tris':>8}")
         HEADER = True
     o, c = r.get("ours", {}), r.get("occt", {})
@@ -223,7 +223,7 @@ def print_row(r, chord):
     print(f"{r['file'][:44]:44} {o['triangles']:>8} {fmt(c.get('triangles'), 'd'):>8} "
           f"{fmt((o.get('max') or 0) / chord, '.3f'):>6} {fmt((c.get('max') or 0) / chord, '.3f'):>6} "
           f"{fmt((o.get('mean') or 0) / chord, '.3f'):>6} {yn(o.get('watertight')):>3} {yn(o.get('manifold3d')):>3} "
-          f"{yn(c.get('watertight')):>7} {flips(o):>4} {pct(o.get('area_err')):>7} "
+          f"{yn(c.get('watertight')):>7} {flips(o):>5} {pct(o.get('area_err')):>7} "
           f"{pct(o.get('volume_err')):>7} {fmt(o['mesh_s'], '.3f'):>7} {fmt(c.get('mesh_s'), '.3f'):>7} "
           f"{fmt(ratio, '.2f'):>6} {o['faces_meshed']:>4}/{o['faces']:<4} {fmt(eq, 'd'):>8}")
 

@@ -4,12 +4,12 @@
 //!
 //! A second count follows the judge's (`occt_ref check`) rule more closely: the flat normal
 //! against the exact surface normal at the foot of the triangle's centroid ("centroid folds").
-//! A third counts triangles with a side under 4 f32 ulps of their coordinates: distinct points
-//! that a GLB's f32 positions make one, so that the triangle has no area there.
+//! A third counts triangles with a side under 4 f32 ulps of their coordinates: near-degenerate
+//! in a GLB's f32 positions, where the shortest round to one point and the triangle has no area.
 //!
 //! `cargo run --release -p cadto3d-tests --example folds -- FILE... [--chord MM]`; with
 //! `FOLD_FACE=N` set, the folded triangles of face `#N` are printed (corners, flat normal,
-//! corner normals, (u,v)).
+//! corner normals, (u,v)), and its centroid folds and short-sided triangles too.
 
 use mesher::{mesh_model, Chord, MeshOptions};
 use std::collections::BTreeMap;
@@ -38,8 +38,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let face = &m.topology.faces[f.index()];
                     if let (Some(s), Some(uv)) = (face.surface, sm.corner_uvs.get(ti)) {
                         let hint = ((uv[0][0] + uv[1][0] + uv[2][0]) / 3.0, (uv[0][1] + uv[1][1] + uv[2][1]) / 3.0);
-                        let c = (a + b + c) / 3.0;
-                        if let Ok(Some(foot)) = m.geometry.surface_foot_near(s, c, hint, &inv) {
+                        let centroid = (a + b + c) / 3.0;
+                        if let Ok(Some(foot)) = m.geometry.surface_foot_near(s, centroid, hint, &inv) {
                             if let Ok(sp) = m.geometry.surface_point(s, foot.u, foot.v) {
                                 let nf = sp.du.cross(sp.dv);
                                 let nf = if nf.dot(vn) < 0.0 { -nf } else { nf };
@@ -48,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                     if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
                                         println!(
                                             "    centroid fold {:?} n {:?} foot n {:?} uv {:?}",
-                                            [a, b],
+                                            [a, b, c],
                                             n.try_normalize(),
                                             nf.try_normalize(),
                                             uv
@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         }
                     }
                     if [(b - a).length(), (c - b).length(), (a - c).length()].into_iter().fold(f64::INFINITY, f64::min)
-                        < 1e-7 * a.length().max(b.length()) * 4.0
+                        < 4e-7 * a.length().max(b.length()).max(c.length())
                     {
                         *micro.entry(f.index()).or_default() += 1;
                         if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
@@ -79,7 +79,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     if n.dot(vn) < 0.0 && longest > 1e-3 * chord * mm {
                         e.0 += 1;
                         folds += 1;
-                        let face = &m.topology.faces[f.index()];
                         if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
                             let uv = sm.corner_uvs.get(ti);
                             println!(
@@ -94,6 +93,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
+        let cf: usize = centroid_folds.values().sum();
+        println!("{path}: {folds} of {total} triangles folded, {cf} centroid folds");
         let za: usize = micro.values().sum();
         if za > 0 {
             let mut worst_z: Vec<_> = micro.into_iter().collect();
@@ -109,8 +110,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .collect();
             println!("  triangles with a side under 4 f32 ulps: {za}: {}", list.join(", "));
         }
-        let cf: usize = centroid_folds.values().sum();
-        println!("{path}: {folds} of {total} triangles folded, {cf} centroid folds");
         let mut worst_c: Vec<_> = centroid_folds.into_iter().collect();
         worst_c.sort_by_key(|w| std::cmp::Reverse(w.1));
         for (f, k) in worst_c.into_iter().take(6) {

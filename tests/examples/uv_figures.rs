@@ -6,7 +6,8 @@
 //! at 1024², and the UV time per 100k triangles; then medians and worst over files, and the charts per face and
 //! seconds per 100k triangles of all files together.
 //!
-//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR...`
+//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q]`
+//! (`Q` one of low, medium, high, max; the default options otherwise)
 //! (run with `RAYON_NUM_THREADS=1` for the single-threaded speed figure)
 
 use cadto3d_tests::{mesh_atlas, step_files, uv_charts};
@@ -20,8 +21,19 @@ fn median(v: &[f64]) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let quality = match cadto3d_tests::take_option::<String>(&mut args, "--quality")?.as_deref() {
+        None => None,
+        Some("low") => Some(mesher::Quality::Low),
+        Some("medium") => Some(mesher::Quality::Medium),
+        Some("high") => Some(mesher::Quality::High),
+        Some("max") => Some(mesher::Quality::Max),
+        Some(q) => return Err(format!("--quality {q}: use low, medium, high or max").into()),
+    };
+    let mut base = cadto3d::Options::default();
+    base.settings.defaults.quality = quality;
     let mut files = Vec::new();
-    for a in std::env::args().skip(1) {
+    for a in args {
         let p = std::path::PathBuf::from(a);
         if p.is_dir() {
             files.extend(step_files(&p));
@@ -40,17 +52,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let bytes = std::fs::read(&path)?;
         let Ok(doc) = cadto3d::Document::open(&bytes, &cadto3d::ReadOptions::default()) else { continue };
-        let no_uv = cadto3d::Options { uv: None, ..cadto3d::Options::default() };
+        let no_uv = cadto3d::Options { uv: None, ..base.clone() };
         let t = Instant::now();
         let plain = cadto3d::convert_document(&doc, &no_uv, &|_| {})?;
         let t_plain = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let out = cadto3d::convert_document(&doc, &cadto3d::Options::default(), &|_| {})?;
+        let out = cadto3d::convert_document(&doc, &base, &|_| {})?;
         let uv_s = (t.elapsed().as_secs_f64() - t_plain).max(0.0);
-        let pad2 = cadto3d::Options {
-            uv: Some(uv::UvOptions { padding: 2.0, ..uv::UvOptions::default() }),
-            ..cadto3d::Options::default()
-        };
+        let pad2 =
+            cadto3d::Options { uv: Some(uv::UvOptions { padding: 2.0, ..uv::UvOptions::default() }), ..base.clone() };
         let out2 = cadto3d::convert_document(&doc, &pad2, &|_| {})?;
         let faces: usize = out.report.parts.iter().map(|p| p.faces_meshed).sum();
         let charts: usize = out.report.parts.iter().filter_map(|p| p.uv.as_ref()).map(|u| u.charts).sum();

@@ -461,9 +461,12 @@ pub(crate) fn mesh_face(
         // its own folds: refinement makes folds as it goes, and counted from the first pass's few
         // they were given up while it did (occt_trj4_pm2's torus #942: 12 folds, then 114 while a
         // hundred sides a pass were split for the bounds; 26 were left folded, now 2). Near a
-        // cusp the fold splits put a few sides out of bounds themselves, hence the ratio
-        // (occt_trj8_b1 at any pass with splits for the bounds: 100 flipped triangles → 148, at
-        // REFINING 116). MAX_PASSES bounds the whole.
+        // cusp the fold splits put a few sides out of bounds themselves, hence the ratio: with
+        // any split for the bounds counting, occt_trj8_b1 went from 100 flipped triangles (the
+        // judge's rule) to 148; at REFINING it is 116, still worse than the 100 before this
+        // restart, as occt_bug33398 (44 → 51), for trj4_pm2 174 → 133 and m6 18 → 4. The count
+        // of splits for the bounds includes midpoints later left out on constraint edges.
+        // MAX_PASSES bounds the whole.
         let (mut unfold, mut fewest_folds, mut stalled) = (true, usize::MAX, 0usize);
         for _ in 0..MAX_PASSES {
             let (mut folds, mut bound_splits) = (0usize, 0usize);

@@ -22,10 +22,13 @@ const QC_TIE: f64 = 2e-3;
 /// the best candidate.
 const RECTANGLE_QC_TIE: f64 = 1e-2;
 /// A rectangle is tried only where the disk's boundary between its four corners turns by at
-/// most this much in all (Σ |π − angle sum|, radians): each side is made straight, and a
-/// boundary that turns more cannot come out within [`RECTANGLE_QC_TIE`] of the best. Seen on
-/// the fixtures: turning 0 → QC 1.000, 1.2 → 1.05, 1.6 → 1.07, 4.7 → 1.27, 12.3 → flipped; on
-/// the torus's halves (a jagged split line, 263) QC 10⁴, each a factorisation for nothing.
+/// most this much in all (Σ |π − angle sum|, radians): each side is made straight. Seen on the
+/// fixtures: turning 0 → QC 1.000, 1.2 → 1.05, 1.6 → 1.07, 4.7 → 1.27, 12.3 → flipped; on the
+/// torus's halves (a jagged split line, 263) QC 10⁴, each a Neumann factorisation for nothing.
+/// Rectangles win only within [`RECTANGLE_QC_TIE`] of the best, so the bound is loose: it
+/// skips the hopeless. The sum grows with the number of boundary vertices of a zigzag, so a
+/// finer mesh of the same cut turns more; over the corpus and fixtures, at the default and at
+/// the high quality, no winning rectangle was lost (cylindrical charts' box fill unchanged).
 const RECTANGLE_TURNING: f64 = std::f64::consts::PI;
 /// Area distortion tolerance of a tie.
 const AREA_TIE: f64 = 1e-2;
@@ -48,13 +51,18 @@ const CONE_TARGET_FRACTION: f64 = 0.5;
 /// 1.01 every sphere (1.010–1.014 with its cones) was flattened twice for the same QC, 30 % more
 /// UV time on `kcl_ball-bearing`.
 const RETRY_QC: f64 = 1.02;
-/// ... but not when it is over this: a shape that far from conformal (a rectangle on a sphere,
-/// QC 1.87) is not the triangulation's doing, and the retry cost a factorisation for nothing.
+/// ... but not when it is over this: a shape that far from conformal (before RECTANGLE_TURNING,
+/// the rectangle of a ball of kcl_ball-bearing, QC 1.87) is not the triangulation's doing, and
+/// the retry cost a factorisation for nothing.
 const RETRY_QC_MAX: f64 = 1.25;
 
 /// Where the best valid flattening's QC is over this, the least-squares conformal map of each
 /// disk is a candidate too (`lscm.rs`).
 const CONFORMAL_FROM: f64 = 1.02;
+
+/// Cones on a further disk are not tried once one disk's cones are within the area bound at a
+/// QC of at most this.
+const CONES_ENOUGH_QC: f64 = 1.02;
 
 /// Whether a flattening on the intrinsic Delaunay triangulation stands without a retry on the
 /// input's: valid and within [`RETRY_QC`], or so far off (a QC over [`RETRY_QC_MAX`], an area
@@ -220,7 +228,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
         for (cand, k) in targets {
             let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
-            // flips a 3D sliver, fails, or is over `RETRY_QC`.
+            // flips a 3D sliver, fails, or is over `RETRY_QC` (see `no_retry`).
             for delaunay in [true, false] {
                 if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
                     let (uv, q) = judge(&prep, uvv);
@@ -245,25 +253,29 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             results.push((Candidate::Native, uv, q));
         }
     }
-    // Too distorted everywhere: cones placed on each disk, cut open and flattened again.
+    // Too distorted everywhere: cones placed on the disks (best first, see below), cut open
+    // and flattened again.
     let within = |r: &(Candidate, Vec<[V2; 3]>, Quality)| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
     // The cones need only the input triangulation's factorisation, and none is needed when a
     // candidate is within the bound already: the other factors are let go.
     let cones_needed = tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within);
-    for (_, f, _) in &mut preps {
-        f.0[0] = None;
-        if !cones_needed {
+    if !cones_needed {
+        for (_, f, _) in &mut preps {
             f.0[1] = None;
         }
     }
     if cones_needed {
         let target = 1.0 + CONE_TARGET_FRACTION * (ctx.max_area_distortion - 1.0);
-        // The disks whose own flattenings did best first, and no further once one disk's cones
+        // The disks whose own flattenings had the lowest QC first (the cones mend the area
+        // distortion; the QC of the cut they open stays), and no further once one disk's cones
         // are within the bounds (on a ball of kcl_ball-bearing, cones on the cut disk came out
-        // at QC 1.0106, and on the hole-filled one, flattened too, at 1.0136).
-        preps.sort_by(|a, b| a.2.total_cmp(&b.2));
-        for (prep, flatteners, _) in &mut preps {
-            if results.iter().any(|r| r.0 == Candidate::Cones && within(r) && r.2.qc <= RETRY_QC) {
+        // at QC 1.0106, and on the hole-filled one, flattened too before, at 1.0136). The disks
+        // keep their order for the conformal maps below.
+        let mut order: Vec<usize> = (0..preps.len()).collect();
+        order.sort_by(|&a, &b| preps[a].2.total_cmp(&preps[b].2));
+        for i in order {
+            let (prep, flatteners, _) = &mut preps[i];
+            if results.iter().any(|r| r.0 == Candidate::Cones && within(r) && r.2.qc <= CONES_ENOUGH_QC) {
                 break;
             }
             // The cones' Laplacian is the input triangulation's with the boundary fixed.

@@ -29,18 +29,21 @@
 //!    paths, and (b ≥ 3) filling all loops but the two longest and cutting between those
 //!    two (a tube with cross holes). When exactly one cut joins two loops, the cut disk is
 //!    also flattened as a rectangle (π/2 prescribed at the four copies of the cut's end
-//!    points), which gives straight borders even when the cut zigzags on an irregular
-//!    mesh. A closed genus-0 chart is cut between two far-apart vertices; a chart of genus
+//!    points), which gives straight borders even when the cut zigzags a little on an
+//!    irregular mesh; a boundary that turns by more than π in all between the corners is not
+//!    tried (its straightened sides come out far off the best candidate). A closed genus-0 chart is cut between two far-apart vertices; a chart of genus
 //!    ≥ 1 has its other loops filled and its handles cut along the greedy shortest system of
 //!    loops (tree–cotree). The input's native (u,v), scaled per axis to the 3D metric, is a
 //!    candidate whenever it is given. When no candidate meets
-//!    [`UvOptions::max_area_distortion`], cones are placed on each candidate's disk where the
-//!    conformal scale factor is largest, cut open to the boundary, and the disk is flattened
+//!    [`UvOptions::max_area_distortion`], cones are placed on the candidates' disks (the one
+//!    whose flattenings had the lowest QC first, until one comes out within the bound) where
+//!    the conformal scale factor is largest, cut open to the boundary, and the disk is flattened
 //!    with those scale factors on the cut ([`Candidate::Cones`]).
 //! 3. **Flattening**: BFF with the minimal-area-distortion boundary condition (u = 0),
 //!    intrinsic mollified cotan Laplacian on the intrinsic Delaunay triangulation (edge
 //!    flips; the input triangulation's Laplacian when that flips a 3D sliver, fails or has a QC
-//!    over 1.02, the lower QC winning) factorised once per
+//!    over 1.02, the lower QC winning, unless the QC is over 1.25 or the area distortion over
+//!    the valid bound, which no triangulation mends) factorised once per
 //!    disk and triangulation (shared by its free-boundary and rectangle targets and by cone
 //!    placement, where each cone is a correction on that factorisation) with faer's sparse
 //!    Cholesky (AMD ordering) and reused for every solve, harmonic extension of the closed
