@@ -465,9 +465,14 @@ pub(crate) fn mesh_face(
         // any split for the bounds counting, occt_trj8_b1 went from 100 flipped triangles (the
         // judge's rule) to 148; at REFINING it is 116, still worse than the 100 before this
         // restart, as occt_bug33398 (44 → 51), for trj4_pm2 174 → 133 and m6 18 → 4. The count
-        // of splits for the bounds includes midpoints later left out on constraint edges.
-        // MAX_PASSES bounds the whole.
+        // of splits for the bounds includes midpoints later left out on constraint edges. A
+        // pass with fewer folds than the one before, though not the fewest yet, is not counted
+        // as stalled either (a torus of pythonocc_cylinder_block went 8, 20, 32, 29, 26, 24, 22
+        // and was given up at 22): with it, the judge's rule finds occt_bug31670_russian 40 → 10
+        // flipped triangles and occt_bug33398 51 → 19, but trj8_b1 116 → 129 and
+        // cylinder_block itself 141 → 158. MAX_PASSES bounds the whole.
         let (mut unfold, mut fewest_folds, mut stalled) = (true, usize::MAX, 0usize);
+        let mut previous_folds = usize::MAX;
         for _ in 0..MAX_PASSES {
             let (mut folds, mut bound_splits) = (0usize, 0usize);
             // Points to insert, each with a corner of the triangle it came from: spade's search
@@ -585,10 +590,13 @@ pub(crate) fn mesh_face(
                 (fewest_folds, stalled) = (usize::MAX, 0);
             } else if bound_splits > REFINING * folds || folds < fewest_folds {
                 (fewest_folds, stalled) = (folds, 0);
+            } else if folds < previous_folds {
+                // Fewer than the pass before, if not the fewest yet: still mending, not stalled.
             } else {
                 stalled += 1;
                 unfold = unfold && stalled < FOLD_PATIENCE;
             }
+            previous_folds = folds;
             if todo.is_empty() {
                 todo = across_seam;
             }
