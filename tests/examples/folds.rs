@@ -17,6 +17,7 @@ use std::collections::BTreeMap;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let chord: f64 = cadto3d_tests::take_option(&mut args, "--chord")?.unwrap_or(0.5);
+    let show_face = std::env::var("FOLD_FACE").ok();
     for path in &args {
         let read = step_parser::read(&std::fs::read(path)?)?;
         let m = &read.model;
@@ -28,6 +29,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut centroid_folds: BTreeMap<usize, usize> = BTreeMap::new();
         let mut micro: BTreeMap<usize, usize> = BTreeMap::new();
         let inv = nurbs::InversionOptions::default();
+        let kind = |f: usize| {
+            let face = &m.topology.faces[f];
+            (face.entity, face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name()))
+        };
         for part in &mesh.parts {
             for item in &part.items {
                 let sm = &item.mesh;
@@ -36,6 +41,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let n = (b - a).cross(c - a);
                     let vn = t.iter().fold(nurbs::Vec3::ZERO, |s, &i| s + sm.normals[i as usize]);
                     let face = &m.topology.faces[f.index()];
+                    let show = show_face.as_ref().is_some_and(|v| *v == face.entity.0.to_string());
                     if let (Some(s), Some(uv)) = (face.surface, sm.corner_uvs.get(ti)) {
                         let hint = ((uv[0][0] + uv[1][0] + uv[2][0]) / 3.0, (uv[0][1] + uv[1][1] + uv[2][1]) / 3.0);
                         let centroid = (a + b + c) / 3.0;
@@ -45,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 let nf = if nf.dot(vn) < 0.0 { -nf } else { nf };
                                 if n.dot(nf) < 0.0 {
                                     *centroid_folds.entry(f.index()).or_default() += 1;
-                                    if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
+                                    if show {
                                         println!(
                                             "    centroid fold {:?} n {:?} foot n {:?} uv {:?}",
                                             [a, b, c],
@@ -62,7 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         < 4e-7 * a.length().max(b.length()).max(c.length())
                     {
                         *micro.entry(f.index()).or_default() += 1;
-                        if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
+                        if show {
                             println!(
                                 "    micro {:?} welded {:?} uv {:?}",
                                 [a, b, c],
@@ -79,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     if n.dot(vn) < 0.0 && longest > 1e-3 * chord * mm {
                         e.0 += 1;
                         folds += 1;
-                        if std::env::var("FOLD_FACE").is_ok_and(|v| v == face.entity.0.to_string()) {
+                        if show {
                             let uv = sm.corner_uvs.get(ti);
                             println!(
                                 "    fold {:?} n {:?} vn {:?} uv {:?}",
@@ -103,9 +109,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .iter()
                 .take(6)
                 .map(|(f, k)| {
-                    let face = &m.topology.faces[*f];
-                    let kind = face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name());
-                    format!("{} ({kind}) {k}", face.entity)
+                    let (entity, kind) = kind(*f);
+                    format!("{entity} ({kind}) {k}")
                 })
                 .collect();
             println!("  triangles with a side under 4 f32 ulps: {za}: {}", list.join(", "));
@@ -113,16 +118,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut worst_c: Vec<_> = centroid_folds.into_iter().collect();
         worst_c.sort_by_key(|w| std::cmp::Reverse(w.1));
         for (f, k) in worst_c.into_iter().take(6) {
-            let face = &m.topology.faces[f];
-            let kind = face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name());
-            println!("  centroid folds: face {} [{f}] ({kind}): {k}", face.entity);
+            let (entity, kind) = kind(f);
+            println!("  centroid folds: face {entity} [{f}] ({kind}): {k}");
         }
         let mut worst: Vec<_> = per_face.into_iter().filter(|(_, (f, _))| *f > 0).collect();
         worst.sort_by_key(|w| std::cmp::Reverse(w.1 .0));
         for (f, (k, n)) in worst.into_iter().take(12) {
-            let face = &m.topology.faces[f];
-            let kind = face.surface.map_or("faceted", |s| m.geometry.surfaces[s.index()].type_name());
-            println!("  face {} ({kind}): {k} of {n}", face.entity);
+            let (entity, kind) = kind(f);
+            println!("  face {entity} ({kind}): {k} of {n}");
         }
     }
     Ok(())

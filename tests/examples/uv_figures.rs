@@ -22,16 +22,10 @@ fn median(v: &[f64]) -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let quality = match cadto3d_tests::take_option::<String>(&mut args, "--quality")?.as_deref() {
-        None => None,
-        Some("low") => Some(mesher::Quality::Low),
-        Some("medium") => Some(mesher::Quality::Medium),
-        Some("high") => Some(mesher::Quality::High),
-        Some("max") => Some(mesher::Quality::Max),
-        Some(q) => return Err(format!("--quality {q}: use low, medium, high or max").into()),
-    };
     let mut base = cadto3d::Options::default();
-    base.settings.defaults.quality = quality;
+    if let Some(q) = cadto3d_tests::take_option::<String>(&mut args, "--quality")? {
+        base.settings.defaults = cadto3d::PartSettings::parse_list(&format!("quality:{q}"))?;
+    }
     let mut files = Vec::new();
     for a in args {
         let p = std::path::PathBuf::from(a);

@@ -13,7 +13,7 @@
 use std::f64::consts::PI;
 
 use crate::error::UvError;
-use crate::geom::{cross3, dot3, norm3, sub3, V2, V3};
+use crate::geom::{V2, V3};
 use crate::laplacian::{InteriorSolver, Intrinsic};
 
 /// A disk mesh ready to flatten.
@@ -35,14 +35,7 @@ impl DiskMesh {
     /// Σ |π − θ_v| over the boundary vertices v not in `except` (θ_v their 3D angle sums): how far
     /// the boundary is from straight between those vertices, in radians.
     pub(crate) fn boundary_turning(&self, except: &[usize]) -> f64 {
-        let mut sums = vec![0.0; self.positions.len()];
-        for t in &self.triangles {
-            let p = t.map(|v| self.positions[v as usize]);
-            for k in 0..3 {
-                let (a, b) = (sub3(p[(k + 1) % 3], p[k]), sub3(p[(k + 2) % 3], p[k]));
-                sums[t[k] as usize] += norm3(cross3(a, b)).atan2(dot3(a, b));
-            }
-        }
+        let sums = Intrinsic::new(&self.positions, &self.triangles).angle_sums(&self.triangles, self.positions.len());
         (0..self.boundary.len())
             .filter(|i| !except.contains(i))
             .map(|i| (PI - sums[self.boundary_vertex(i) as usize]).abs())
