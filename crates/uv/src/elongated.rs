@@ -13,7 +13,11 @@
 //! as long as the square's side give that, where half the side (the first choice) gave twice
 //! as many charts for the same fill (`occt_bug29715`, a single 10 : 1 strip: 7 charts and 0.48
 //! of the square, against 4 charts and 0.61). Cutting from 4 : 1 instead of 10 : 1 raised the
-//! median utilisation over the corpus from 0.632 to 0.640 (`sparkfun_standoff` 0.44 → 0.66).
+//! median utilisation over the corpus from 0.632 to 0.640 (`sparkfun_standoff` 0.44 → 0.66);
+//! from 1.5 : 1 instead of 4 : 1, from 0.656 to 0.673, for 1.050 charts per face instead of
+//! 1.043: a sphere cut open at cones flattens to a ragged 2 : 1 shape (0.30 of the square,
+//! 0.38 in two pieces), a lone cylinder to a 2.4 : 1 rectangle (0.63 → 0.69); at 2 : 1 the
+//! sphere stays whole.
 
 use crate::candidates::FlatChart;
 use crate::chart_quality::Quality;
@@ -21,7 +25,7 @@ use crate::geom::{area3, signed_area2, V2, V3};
 use crate::pack::obb;
 
 /// Charts longer than this (box length over width) may be cut.
-const MAX_ASPECT: f64 = 4.0;
+const MAX_ASPECT: f64 = 1.5;
 /// ... when their length exceeds this fraction of the side of the square holding all boxes.
 const MAX_SHARE: f64 = 0.5;
 /// Most pieces per chart.
@@ -133,14 +137,13 @@ mod tests {
         assert!(out.iter().all(|c| c.triangles.len() == 4));
     }
 
-    /// A 3 × 1 strip is under the aspect bound: left whole.
+    /// A 1.4 × 1 rectangle is under the aspect bound: left whole.
     #[test]
     fn a_short_strip_is_not_cut() {
-        let uv: Vec<[V2; 3]> =
-            (0..3).map(|i| [[i as f64, 0.0], [i as f64 + 1.0, 0.0], [i as f64 + 1.0, 1.0]]).collect();
-        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.5, area_uv: 1.5 };
+        let uv: Vec<[V2; 3]> = vec![[[0.0, 0.0], [1.4, 0.0], [1.4, 1.0]], [[0.0, 0.0], [1.4, 1.0], [0.0, 1.0]]];
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
         let chart = FlatChart {
-            triangles: vec![0, 1, 2],
+            triangles: vec![0, 1],
             uv: uv.clone(),
             candidate: crate::Candidate::Disk,
             quality: q,
