@@ -64,13 +64,16 @@
 //!    regions of two far-apart seeds) and each half is unwrapped again, down to single
 //!    triangles.
 //! 5. **Packing**: one texel density for all charts, rotation to the minimum-area oriented
-//!    box (rotating calipers; a chart whose box is over 4 times longer than wide and longer
-//!    than half the side of a square holding all boxes, a thread's band, is also packed cut
-//!    across its length into pieces no longer than that side, each keeping its (u,v), and the
-//!    tighter packing wins), skyline bottom-left and (up to 400 charts) MaxRects
-//!    best-short-side-fit packing in four sort orders with both orientations per chart,
-//!    largest global scale by bisection (later orders only when they beat the best so far), [`UvOptions::padding`] texels between
-//!    charts. Charts (and split parts) flatten in parallel with rayon; the output does not
+//!    box (rotating calipers; a chart whose box is over 1.5 times longer than wide and longer
+//!    than half the side of a square holding all boxes, a thread's band or a sphere cut at
+//!    cones, is also packed cut across its length into pieces no longer than that side, each
+//!    keeping its (u,v), and the tighter packing wins), skyline bottom-left and (up to 400
+//!    charts) MaxRects best-short-side-fit packing in four sort orders with both orientations
+//!    per chart, largest global scale by bisection (later orders only when they beat the best
+//!    so far), [`UvOptions::padding`] texels between charts. Where the boxes use less than
+//!    60 % of the square (up to 300 charts), the charts' outlines are packed on a grid of
+//!    cells too (a ring's hole takes small charts, discs share their boxes' corners), kept
+//!    when that packs them larger. Charts (and split parts) flatten in parallel with rayon; the output does not
 //!    depend on the thread count (faer runs sequentially inside a chart).
 //! 6. **Rounding**: no triangle is clockwise in the atlas, in f64 or once the corners are
 //!    narrowed to f32. A one-triangle chart is written f32-exact, its apex pushed off the
@@ -117,6 +120,7 @@ mod native;
 mod options;
 mod pack;
 mod paths;
+mod raster_pack;
 mod segments;
 mod split;
 mod union_find;
@@ -243,6 +247,14 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
             flat = cut;
             placements = cut_placements;
         }
+    }
+    // Where the boxes leave much of the square empty, the outlines may pack larger.
+    let items: Vec<pack::PackItem> = flat
+        .iter()
+        .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
+        .collect();
+    if let Some(by_outline) = pack::pack_outlines(&items, gap, &placements) {
+        placements = by_outline;
     }
     let nt = input.triangles.len();
     let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];

@@ -6,10 +6,13 @@
 //! per chart. For the first packer and order the global scale is the largest that fits, found
 //! by bisection; every later one is searched only when it packs just above the best so far,
 //! and the largest scale wins. Padding: every chart rectangle is inflated by the gap, so two charts are at
-//! least `gap` apart and at least `gap / 2` from the square's border.
+//! least `gap` apart and at least `gap / 2` from the square's border. Where the boxes leave
+//! much of the square empty, [`pack_outlines`] packs the charts' outlines on a grid instead
+//! (`raster_pack`).
 
 use crate::error::UvError;
 use crate::geom::{orient2, V2};
+use crate::raster_pack;
 
 /// Most bisection steps on the global scale (relative precision 2⁻³⁰).
 const BISECTION_STEPS: usize = 30;
@@ -200,6 +203,12 @@ fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
     Some(out)
 }
 
+/// Largest chart count for which the outlines are packed on a grid too (`raster_pack`) ...
+const RASTER_MAX_CHARTS: usize = 300;
+/// ... when the boxes used less than this fraction of the square. Over the corpus at 0.6:
+/// median utilisation 0.673 → 0.686, for a fifth more UV time (at 0.7: 0.692, a quarter).
+const RASTER_BELOW: f64 = 0.6;
+
 /// Largest chart count for which [`maxrects`] is tried (its cost grows about
 /// quadratically with the number of free rectangles).
 const MAXRECTS_MAX_CHARTS: usize = 400;
@@ -352,13 +361,51 @@ fn best_scale(
     Some((lo, best))
 }
 
+/// The gap with the safety margin for rounding.
+fn inflated(gap: f64) -> f64 {
+    gap * (1.0 + GAP_SAFETY) + GAP_SAFETY_ABS
+}
+
+/// The scale that brings a chart's (u,v) to its 3D size (1 for a degenerate chart).
+fn density(it: &PackItem) -> f64 {
+    if it.area_3d > 0.0 && it.area_uv > 0.0 {
+        (it.area_3d / it.area_uv).sqrt()
+    } else {
+        1.0
+    }
+}
+
+/// Packs the charts by outline (`raster_pack`) where their boxes, as `boxes` placed them,
+/// used less than [`RASTER_BELOW`] of the square; `None` where that is not tried or packs
+/// them no larger. `gap` as for [`pack`].
+pub(crate) fn pack_outlines(items: &[PackItem], gap: f64, boxes: &[Placement]) -> Option<Vec<Placement>> {
+    if !(2..=RASTER_MAX_CHARTS).contains(&items.len()) || boxes.len() != items.len() {
+        return None;
+    }
+    let densities: Vec<f64> = items.iter().map(density).collect();
+    let area: f64 = items.iter().zip(&densities).map(|(it, s)| s * s * it.area_uv.abs()).sum();
+    let scale = boxes[0].scale / densities[0];
+    if !(area > 0.0 && scale > 0.0) || scale * scale * area >= RASTER_BELOW {
+        return None;
+    }
+    // Each chart starts in the rotation its box was packed in (its minimum-area box's, or
+    // a quarter turn of it).
+    let outlines: Vec<raster_pack::Outline> = items
+        .iter()
+        .zip(&densities)
+        .zip(boxes)
+        .map(|((it, &s), b)| raster_pack::Outline::new(it.uv, s, (b.cos, b.sin)))
+        .collect();
+    raster_pack::pack(&outlines, inflated(gap), scale, 1.0 / area.sqrt()).map(|p| p.1)
+}
+
 /// Packs the charts; `gap` is in UV units of the unit square.
 pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvError> {
-    let gap = gap * (1.0 + GAP_SAFETY) + GAP_SAFETY_ABS;
+    let gap = inflated(gap);
     // Per chart: density scale, rotation, and extents of the rotated, scaled chart.
     let mut frames: Vec<Frame> = Vec::with_capacity(items.len());
     for it in items {
-        let s = if it.area_3d > 0.0 && it.area_uv > 0.0 { (it.area_3d / it.area_uv).sqrt() } else { 1.0 };
+        let s = density(it);
         let pts: Vec<V2> = it.uv.iter().flatten().map(|p| [s * p[0], s * p[1]]).collect();
         let (c, sn, lo, extents) = obb(&pts);
         frames.push((s, c, sn, lo, extents));

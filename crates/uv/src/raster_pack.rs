@@ -1,0 +1,477 @@
+//! Packing by outline on a grid of cells, for atlases whose boxes leave the square poorly
+//! used. A ring's box packs its empty middle, two discs' boxes cannot share a corner, and a
+//! sphere's two halves cut at cones are ragged: packed as boxes, such atlases used 22–47 %
+//! of the square. Here every chart is rasterised conservatively (the cells its outline
+//! touches and those inside it) in the rotation its box was packed in and a quarter turn of
+//! it, and placed, largest box first, where its top is lowest and then leftmost among the
+//! positions whose cells keep one free cell from every chart placed before (a ring's hole
+//! takes the small charts). A cell is at least the
+//! gap wide, so one free cell keeps the gap; the grid starts half a gap inside the square.
+//! The global scale is searched by bisection above the box packer's, and the grid's result
+//! is kept only when it packs larger.
+
+use crate::geom::{signed_area2, V2};
+use crate::pack::Placement;
+use rustc_hash::FxHashMap;
+
+/// Most bisection steps on the scale between the box packer's and the bound of a full square.
+const BISECTION_STEPS: usize = 6;
+/// The first scale tried is this much above the box packer's.
+const FIRST_STEP: f64 = 0.01;
+/// Cells across the square: about this many per √(chart count) ...
+const CELLS_PER_SQRT_CHART: f64 = 32.0;
+/// ... within these bounds (a cell is never narrower than the gap).
+const MIN_CELLS: f64 = 64.0;
+const MAX_CELLS: f64 = 256.0;
+/// A triangle whose box spans at most this many cells marks them all untested.
+const SMALL_BOX_CELLS: usize = 4;
+/// A cell is tested against a triangle inflated by this fraction of a cell, so that rounding
+/// of the corners never leaves a touched cell unmarked.
+const CELL_EPS: f64 = 1e-6;
+
+/// One chart to pack: its triangles' (u,v), the scale that brings them to their 3D size,
+/// and the rotation (cos, sin) it starts in.
+pub(crate) struct Outline<'a> {
+    pub uv: &'a [[V2; 3]],
+    pub density: f64,
+    pub rotation: (f64, f64),
+    /// The chart's outline, found once ([`outline_of`]).
+    outline: Option<Vec<[V2; 2]>>,
+}
+
+impl<'a> Outline<'a> {
+    pub(crate) fn new(uv: &'a [[V2; 3]], density: f64, rotation: (f64, f64)) -> Self {
+        Outline { uv, density, rotation, outline: outline_of(uv) }
+    }
+}
+
+/// A chart rasterised in one orientation: `w` × `h` cells, `rows` bitsets of `words` words
+/// each, and the same cells grown by one in every direction (`grown`, (w + 2) × (h + 2),
+/// `grown_words` per row), which is what a placed chart blocks.
+struct Mask {
+    w: usize,
+    h: usize,
+    words: usize,
+    rows: Vec<u64>,
+    grown_words: usize,
+    grown: Vec<u64>,
+    /// The rotation (cos, sin) and the low corner of the rotated, scaled chart in cells.
+    cos: f64,
+    sin: f64,
+    low: V2,
+    /// Per row, the longest run of touched cells: a grid row with no free run as long cannot
+    /// take that row.
+    need: Vec<u16>,
+}
+
+fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
+    bits[y * words + x / 64] |= 1u64 << (x % 64);
+}
+
+/// The outline of a chart: its edges that no other of its triangles uses (reversed), or
+/// `None` when a triangle turns clockwise (a fold the finish step flattens later), where the
+/// inside is not the region the outline bounds.
+fn outline_of(uv: &[[V2; 3]]) -> Option<Vec<[V2; 2]>> {
+    if uv.iter().any(|q| signed_area2(q[0], q[1], q[2]) < 0.0) {
+        return None;
+    }
+    let key = |a: V2, b: V2| [a[0].to_bits(), a[1].to_bits(), b[0].to_bits(), b[1].to_bits()];
+    let mut open: FxHashMap<[u64; 4], [V2; 2]> = FxHashMap::default();
+    for q in uv {
+        for e in 0..3 {
+            let (a, b) = (q[e], q[(e + 1) % 3]);
+            if open.remove(&key(b, a)).is_none() {
+                open.insert(key(a, b), [a, b]);
+            }
+        }
+    }
+    let mut edges: Vec<([u64; 4], [V2; 2])> = open.into_iter().collect();
+    edges.sort_unstable_by_key(|e| e.0);
+    Some(edges.into_iter().map(|e| e.1).collect())
+}
+
+/// Conservative rasterisation of the chart at `scale` (global) in the rotation (cos, sin)
+/// into cells of `cell` UV units (nothing when it spans more than `max_cells`): the cells its outline touches and those whose centre is
+/// inside it (a cell the outline misses is wholly in or out), else those its triangles touch.
+fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: usize) -> Mask {
+    let k = scale * o.density / cell;
+    let rot = |p: V2| [k * (cos * p[0] - sin * p[1]), k * (sin * p[0] + cos * p[1])];
+    let mut low = [f64::INFINITY; 2];
+    let mut high = [f64::NEG_INFINITY; 2];
+    let points: Box<dyn Iterator<Item = &V2>> = match &o.outline {
+        Some(edges) => Box::new(edges.iter().flatten()),
+        None => Box::new(o.uv.iter().flatten()),
+    };
+    for q in points {
+        let r = rot(*q);
+        for d in 0..2 {
+            low[d] = low[d].min(r[d]);
+            high[d] = high[d].max(r[d]);
+        }
+    }
+    if !low[0].is_finite() {
+        low = [0.0; 2];
+        high = [0.0; 2];
+    }
+    let w = ((high[0] - low[0] + 2.0 * CELL_EPS).ceil() as usize).max(1);
+    let h = ((high[1] - low[1] + 2.0 * CELL_EPS).ceil() as usize).max(1);
+    if w > max_cells || h > max_cells {
+        // Larger than the grid: nothing to rasterise, it fits nowhere.
+        let need = Vec::new();
+        return Mask { w, h, words: 0, rows: Vec::new(), grown_words: 0, grown: Vec::new(), cos, sin, low, need };
+    }
+    // Corners in cells, shifted so the chart's low corner sits CELL_EPS inside cell 0.
+    let to_cells = |p: V2| {
+        let r = rot(p);
+        [r[0] - low[0] + CELL_EPS, r[1] - low[1] + CELL_EPS]
+    };
+    let mut hit = vec![false; w * h];
+    let filled = o.outline.as_ref().is_some_and(|edges| {
+        let edges: Vec<[V2; 2]> = edges.iter().map(|e| e.map(to_cells)).collect();
+        for e in &edges {
+            mark_triangle(&[e[0], e[1], e[1]], w, h, &mut hit);
+        }
+        fill_inside(&edges, w, h, &mut hit)
+    });
+    if !filled {
+        hit.fill(false);
+        for q in o.uv {
+            mark_triangle(&q.map(to_cells), w, h, &mut hit);
+        }
+    }
+    let words = w.div_ceil(64);
+    let mut rows = vec![0u64; words * h];
+    let (gw, gh) = (w + 2, h + 2);
+    let grown_words = gw.div_ceil(64);
+    let mut grown = vec![0u64; grown_words * gh];
+    let mut need = vec![0u16; h];
+    for y in 0..h {
+        let mut run = 0u16;
+        for x in 0..w {
+            run = if hit[y * w + x] { run + 1 } else { 0 };
+            need[y] = need[y].max(run);
+            if hit[y * w + x] {
+                set(&mut rows, words, x, y);
+                for gy in y..y + 3 {
+                    for gx in x..x + 3 {
+                        set(&mut grown, grown_words, gx, gy);
+                    }
+                }
+            }
+        }
+    }
+    Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need }
+}
+
+/// Marks the cells of the `w` × `h` grid whose centre the closed outline `edges` (in cells)
+/// encloses, by the parity of its crossings on each row of centres; `false` when a row has
+/// an odd count (an outline that does not close).
+fn fill_inside(edges: &[[V2; 2]], w: usize, h: usize, hit: &mut [bool]) -> bool {
+    let mut crossings: Vec<Vec<f64>> = vec![Vec::new(); h];
+    for &[a, b] in edges {
+        let (p, q) = if a[1] <= b[1] { (a, b) } else { (b, a) };
+        if p[1] == q[1] {
+            continue;
+        }
+        // Rows whose centre j + ½ lies in [p.y, q.y).
+        let first = (p[1] - 0.5).ceil().max(0.0) as usize;
+        let end = ((q[1] - 0.5).ceil().max(0.0) as usize).min(h);
+        for (j, row) in crossings.iter_mut().enumerate().take(end).skip(first) {
+            let y = j as f64 + 0.5;
+            row.push(p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1]));
+        }
+    }
+    for (j, row) in crossings.iter_mut().enumerate() {
+        if row.len() % 2 == 1 {
+            return false;
+        }
+        row.sort_by(f64::total_cmp);
+        for pair in row.chunks(2) {
+            let first = (pair[0] - 0.5).ceil().max(0.0) as usize;
+            let end = ((pair[1] - 0.5).ceil().max(0.0) as usize).min(w);
+            if first < end {
+                hit[j * w + first..j * w + end].fill(true);
+            }
+        }
+    }
+    true
+}
+
+/// Marks every cell of the `w` × `h` grid that the triangle `t` (in cells) touches, by the
+/// separating-axis test on the cell's box inflated by [`CELL_EPS`].
+fn mark_triangle(t: &[V2; 3], w: usize, h: usize, hit: &mut [bool]) {
+    let lo_x = t.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - CELL_EPS;
+    let hi_x = t.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + CELL_EPS;
+    let lo_y = t.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min) - CELL_EPS;
+    let hi_y = t.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max) + CELL_EPS;
+    if !(lo_x.is_finite() && hi_x.is_finite() && lo_y.is_finite() && hi_y.is_finite()) {
+        return;
+    }
+    let cx = |v: f64| (v.floor().max(0.0) as usize).min(w - 1);
+    let cy = |v: f64| (v.floor().max(0.0) as usize).min(h - 1);
+    let (x0, x1, y0, y1) = (cx(lo_x), cx(hi_x), cy(lo_y), cy(hi_y));
+    if (x1 - x0 + 1) * (y1 - y0 + 1) <= SMALL_BOX_CELLS {
+        // A small triangle: its box's cells are marked without testing (conservative, and
+        // its neighbours touch them anyway).
+        for y in y0..=y1 {
+            hit[y * w + x0..=y * w + x1].fill(true);
+        }
+        return;
+    }
+    let twice_area = (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[1][1] - t[0][1]) * (t[2][0] - t[0][0]);
+    let sense = twice_area.signum();
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let (a0, a1) = (x as f64 - CELL_EPS, x as f64 + 1.0 + CELL_EPS);
+            let (b0, b1) = (y as f64 - CELL_EPS, y as f64 + 1.0 + CELL_EPS);
+            let corners = [[a0, b0], [a1, b0], [a0, b1], [a1, b1]];
+            let separated = (0..3).any(|e| {
+                let (p, q) = (t[e], t[(e + 1) % 3]);
+                let side = |c: &V2| (q[0] - p[0]) * (c[1] - p[1]) - (q[1] - p[1]) * (c[0] - p[0]);
+                if sense == 0.0 {
+                    // A degenerate triangle: the box is off its line when all corners are on one side.
+                    corners.iter().all(|c| side(c) > 0.0) || corners.iter().all(|c| side(c) < 0.0)
+                } else {
+                    corners.iter().all(|c| sense * side(c) < 0.0)
+                }
+            });
+            if !separated {
+                hit[y * w + x] = true;
+            }
+        }
+    }
+}
+
+/// Whether `row` (a bitset) has any of `mask`'s bits set once shifted left by `shift` bits.
+fn collides(row: &[u64], mask: &[u64], shift: usize) -> bool {
+    let (w0, sh) = (shift / 64, shift % 64);
+    for (k, &m) in mask.iter().enumerate() {
+        if m == 0 {
+            continue;
+        }
+        if row[w0 + k] & (m << sh) != 0 {
+            return true;
+        }
+        if sh > 0 && row[w0 + k + 1] & (m >> (64 - sh)) != 0 {
+            return true;
+        }
+    }
+    false
+}
+
+/// ORs `mask` shifted left by `shift` bits into `row`.
+fn stamp(row: &mut [u64], mask: &[u64], shift: usize) {
+    let (w0, sh) = (shift / 64, shift % 64);
+    for (k, &m) in mask.iter().enumerate() {
+        row[w0 + k] |= m << sh;
+        if sh > 0 {
+            row[w0 + k + 1] |= m >> (64 - sh);
+        }
+    }
+}
+
+/// The grid: `n` × `n` cells of `cell` UV units from (origin, origin); `blocked` has a border
+/// of one cell (index = cell + 1) and `words` words per row, two spare.
+struct Grid {
+    n: usize,
+    words: usize,
+    blocked: Vec<u64>,
+    /// Per row of `blocked`, the longest run of free cells inside the grid.
+    free_run: Vec<u16>,
+}
+
+impl Grid {
+    fn new(n: usize) -> Self {
+        let words = (n + 2).div_ceil(64) + 2;
+        Grid { n, words, blocked: vec![0; words * (n + 2)], free_run: vec![n as u16; n + 2] }
+    }
+
+    fn update_free_run(&mut self, row: usize) {
+        let bits = &self.blocked[row * self.words..(row + 1) * self.words];
+        let (mut run, mut longest) = (0u16, 0u16);
+        for x in 1..=self.n {
+            run = if bits[x / 64] >> (x % 64) & 1 == 0 { run + 1 } else { 0 };
+            longest = longest.max(run);
+        }
+        self.free_run[row] = longest;
+    }
+
+    fn fits(&self, m: &Mask, x: usize, y: usize, first: &mut usize) -> bool {
+        // The row that collided last is tried first: neighbouring positions collide alike.
+        let row = |r: usize| &self.blocked[(y + r + 1) * self.words..(y + r + 2) * self.words];
+        let mrow = |r: usize| &m.rows[r * m.words..(r + 1) * m.words];
+        if *first < m.h && collides(row(*first), mrow(*first), x + 1) {
+            return false;
+        }
+        for r in 0..m.h {
+            if r != *first && collides(row(r), mrow(r), x + 1) {
+                *first = r;
+                return false;
+            }
+        }
+        true
+    }
+
+    fn place(&mut self, m: &Mask, x: usize, y: usize) {
+        for r in 0..m.h + 2 {
+            let row = &mut self.blocked[(y + r) * self.words..(y + r + 1) * self.words];
+            stamp(row, &m.grown[r * m.grown_words..(r + 1) * m.grown_words], x);
+            self.update_free_run(y + r);
+        }
+    }
+
+    /// Lowest top, then leftmost, position of any of `masks` (the orientations of one chart):
+    /// (orientation, x, y), or `None` when none fits.
+    fn find(&self, masks: &[Mask]) -> Option<(usize, usize, usize)> {
+        let mut best: Option<(usize, usize, usize, usize)> = None; // top, x, orientation, y
+        for (o, m) in masks.iter().enumerate() {
+            if m.w > self.n || m.h > self.n {
+                continue;
+            }
+            let mut first = 0;
+            'rows: for y in 0..=self.n - m.h {
+                if best.is_some_and(|b| y + m.h > b.0) {
+                    break;
+                }
+                if (0..m.h).any(|r| self.free_run[y + r + 1] < m.need[r]) {
+                    continue;
+                }
+                for x in 0..=self.n - m.w {
+                    if self.fits(m, x, y, &mut first) {
+                        let key = (y + m.h, x);
+                        if best.is_none_or(|b| key < (b.0, b.1)) {
+                            best = Some((key.0, key.1, o, y));
+                        }
+                        break 'rows;
+                    }
+                }
+            }
+        }
+        best.map(|b| (b.2, b.1, b.3))
+    }
+}
+
+/// Packs the charts at global `scale` on the grid; `None` when one does not fit.
+fn pack_at(outlines: &[Outline], scale: f64, gap: f64) -> Option<Vec<Placement>> {
+    let cells_across = (CELLS_PER_SQRT_CHART * (outlines.len() as f64).sqrt()).clamp(MIN_CELLS, MAX_CELLS);
+    let cell = ((1.0 - gap) / cells_across).max(gap);
+    let n = ((1.0 - gap) / cell).floor() as usize;
+    let origin = 0.5 * gap;
+    let masks: Vec<[Mask; 2]> = outlines
+        .iter()
+        .map(|o| {
+            let (c, s) = o.rotation;
+            // Quarter turns of the box's rotation.
+            // The box's rotation and its quarter turn (the half turns packed no better over
+            // the corpus, for twice the time).
+            [(c, s), (-s, c)].map(|(cc, ss)| rasterise(o, scale, cc, ss, cell, n))
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..outlines.len()).collect();
+    let box_cells = |i: usize| masks[i][0].w.saturating_mul(masks[i][0].h);
+    order.sort_by(|&a, &b| box_cells(b).cmp(&box_cells(a)).then(a.cmp(&b)));
+    let mut grid = Grid::new(n);
+    let mut out = vec![Placement { scale: 0.0, cos: 1.0, sin: 0.0, offset: [0.0; 2] }; outlines.len()];
+    for i in order {
+        let (o, x, y) = grid.find(&masks[i])?;
+        let m = &masks[i][o];
+        grid.place(m, x, y);
+        let k = scale * outlines[i].density;
+        // The rotated chart's low corner (in cells, CELL_EPS inside) goes to cell (x, y).
+        out[i] = Placement {
+            scale: k,
+            cos: m.cos,
+            sin: m.sin,
+            offset: [
+                origin + cell * (x as f64 + CELL_EPS - m.low[0]),
+                origin + cell * (y as f64 + CELL_EPS - m.low[1]),
+            ],
+        };
+    }
+    Some(out)
+}
+
+/// The largest scale above `floor` (the box packer's) at which the grid packs every chart,
+/// with its placements; `None` when it packs none above `floor`. `bound` is the scale at
+/// which the charts' area would fill the square.
+pub(crate) fn pack(outlines: &[Outline], gap: f64, floor: f64, bound: f64) -> Option<(f64, Vec<Placement>)> {
+    let (mut lo, mut hi) = (floor, bound);
+    let mut best = None;
+    for step in 0..BISECTION_STEPS {
+        if hi <= lo {
+            break;
+        }
+        // First just above the boxes' scale: most atlases that the grid does not improve fail
+        // there, on one packing.
+        let mid = if step == 0 { (floor * (1.0 + FIRST_STEP)).min(hi) } else { 0.5 * (lo + hi) };
+        match pack_at(outlines, mid, gap) {
+            Some(p) => {
+                lo = mid;
+                best = Some((mid, p));
+            }
+            None if step == 0 => return None,
+            None => hi = mid,
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::{min_gap_texels, overlap_texels};
+
+    /// A ring (annulus) of `n` segments between radii `r` and `big`, centred at (cx, cy).
+    fn ring(n: usize, r: f64, big: f64) -> Vec<[V2; 3]> {
+        let at = |rad: f64, i: usize| {
+            let a = std::f64::consts::TAU * (i % n) as f64 / n as f64;
+            [rad * a.cos(), rad * a.sin()]
+        };
+        (0..n)
+            .flat_map(|i| [[at(r, i), at(big, i), at(big, i + 1)], [at(r, i), at(big, i + 1), at(r, i + 1)]])
+            .collect()
+    }
+
+    fn square(side: f64) -> Vec<[V2; 3]> {
+        vec![[[0.0, 0.0], [side, 0.0], [side, side]], [[0.0, 0.0], [side, side], [0.0, side]]]
+    }
+
+    /// The outline of a ring is its two circles; its hole is left empty on the grid.
+    #[test]
+    fn a_rings_hole_stays_free() {
+        let uv = ring(48, 0.6, 1.0);
+        let outline = Outline::new(&uv, 1.0, (1.0, 0.0));
+        assert_eq!(outline.outline.as_ref().map(Vec::len), Some(96));
+        let m = rasterise(&outline, 1.0, 1.0, 0.0, 0.05, 64);
+        // 2 / 0.05 = 40 cells, plus the margin of rounding.
+        assert!(m.w == m.h && (40..=41).contains(&m.w), "{} × {}", m.w, m.h);
+        let bit = |x: usize, y: usize| m.rows[y * m.words + x / 64] >> (x % 64) & 1 == 1;
+        assert!(!bit(20, 20), "the centre is free");
+        assert!(bit(20, 3) && bit(3, 20), "the ring is marked");
+        assert!(!bit(0, 0), "the box's corner is free");
+    }
+
+    /// A small square goes into a ring's hole: the outlines pack at a larger scale than the
+    /// boxes can (the square beside the ring), with no overlap and the gap kept.
+    #[test]
+    fn a_small_chart_nests_in_a_ring() {
+        let charts = [ring(64, 0.6, 1.0), square(0.7)];
+        let outlines: Vec<Outline> = charts.iter().map(|c| Outline::new(c, 1.0, (1.0, 0.0))).collect();
+        let gap = 4.0 / 1024.0;
+        // The boxes side by side: 2 + 0.7 wide, so at most 1 / 2.7 of the scale.
+        let floor = 1.0 / 2.7;
+        let (scale, placed) = pack(&outlines, gap, floor, 0.6).expect("packs above the boxes' scale");
+        assert!(scale > 0.45, "scale {scale}");
+        let mut corner_uvs = Vec::new();
+        let mut chart_of = Vec::new();
+        for (ci, (c, p)) in charts.iter().zip(&placed).enumerate() {
+            for q in c {
+                corner_uvs.push(q.map(|v| p.apply(v)));
+                chart_of.push(ci as u32);
+            }
+        }
+        assert!(corner_uvs.iter().flatten().all(|p| p.iter().all(|&x| (0.5 * gap..=1.0 - 0.5 * gap).contains(&x))));
+        assert_eq!(overlap_texels(&corner_uvs, 1024), 0);
+        assert!(min_gap_texels(&corner_uvs, &chart_of, 1024, 8.0) >= 4.0);
+    }
+}
