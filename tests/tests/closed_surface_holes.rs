@@ -62,8 +62,10 @@ fn a_loop_on_a_sphere_bounds_the_cap_or_the_rest() -> Result<(), Box<dyn std::er
 }
 
 /// OpenCascade's `bug28414`: one torus face (R 19, r 5) minus a disk, alone in its shell. It
-/// meshes to the torus's area less the disk's (it used to be the disk), and its UVs take two
-/// charts (splitting for distortion into as many parts as the excess asked gave ten).
+/// meshes to the torus's area less the disk's (it used to be the disk), and its UVs are split
+/// for distortion in two (splitting into as many parts as the excess asked gave ten); the
+/// packing may cut one of the two, a band over 1.5 times longer than wide, into two pieces
+/// (0.38 of the square whole, 0.45 cut).
 #[test]
 fn a_torus_minus_a_disk_is_the_rest_of_the_torus_in_two_charts() -> Result<(), Box<dyn std::error::Error>> {
     let Some(path) = cadto3d_tests::corpus_file("occt_bug28414_bug_toroidal_surface.stp") else { return Ok(()) };
@@ -85,6 +87,6 @@ fn a_torus_minus_a_disk_is_the_rest_of_the_torus_in_two_charts() -> Result<(), B
         .sum();
     assert!((area - 3593.3).abs() < 0.01 * 3593.3, "area {area}");
     let uv = part.uv.as_ref().ok_or("no UV report")?;
-    assert!(uv.charts <= 2, "{} charts", uv.charts);
+    assert!(uv.charts <= 3, "{} charts", uv.charts);
     Ok(())
 }

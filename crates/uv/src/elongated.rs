@@ -22,7 +22,7 @@
 use crate::candidates::FlatChart;
 use crate::chart_quality::Quality;
 use crate::geom::{area3, signed_area2, V2, V3};
-use crate::pack::obb;
+use crate::pack::{density, obb};
 
 /// Charts longer than this (box length over width) may be cut.
 const MAX_ASPECT: f64 = 1.5;
@@ -45,14 +45,7 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
 pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Option<Vec<FlatChart>> {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
-    let density = |c: &FlatChart| {
-        let q = &c.quality;
-        if q.area_3d > 0.0 && q.area_uv > 0.0 {
-            (q.area_3d / q.area_uv).sqrt()
-        } else {
-            1.0
-        }
-    };
+    let density = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
     let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density(c).powi(2) * f.2[0] * f.2[1]).sum();
     let side = boxes.sqrt();
     let mut out = Vec::with_capacity(charts.len());
@@ -129,7 +122,7 @@ mod tests {
         }
     }
 
-    /// A 6 × 1 strip is past the 4 : 1 aspect: 3 pieces of 2 × 1 (side √6 ≈ 2.45).
+    /// A 6 × 1 strip is past the 1.5 : 1 aspect: 3 pieces of 2 × 1 (side √6 ≈ 2.45).
     #[test]
     fn a_six_to_one_strip_is_cut_in_three() {
         let out = cut_strip(6);

@@ -71,7 +71,7 @@
 //!    charts) MaxRects best-short-side-fit packing in four sort orders with both orientations
 //!    per chart, largest global scale by bisection (later orders only when they beat the best
 //!    so far), [`UvOptions::padding`] texels between charts. Where the boxes use less than
-//!    60 % of the square (up to 300 charts), the charts' outlines are packed on a grid of
+//!    60 % of the square (up to 2000 charts), the charts' outlines are packed on a grid of
 //!    cells too (a ring's hole takes small charts, discs share their boxes' corners), kept
 //!    when that packs them larger. Charts (and split parts) flatten in parallel with rayon; the output does not
 //!    depend on the thread count (faer runs sequentially inside a chart).
@@ -201,6 +201,14 @@ pub struct Atlas {
     pub charts: Vec<ChartInfo>,
 }
 
+/// What the packer needs of each chart.
+fn pack_items(charts: &[candidates::FlatChart]) -> Vec<pack::PackItem<'_>> {
+    charts
+        .iter()
+        .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
+        .collect()
+}
+
 /// Computes a UV atlas of the mesh. Errors only on invalid input or options, or when the
 /// charts cannot fit the square at the requested padding.
 pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
@@ -225,10 +233,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     let gap = options.padding / options.resolution as f64;
     // Packs charts; also gives the fraction of the square they cover.
     let pack_all = |charts: &[candidates::FlatChart]| -> Result<(Vec<pack::Placement>, f64), UvError> {
-        let items: Vec<pack::PackItem> = charts
-            .iter()
-            .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
-            .collect();
+        let items = pack_items(charts);
         let placements = pack::pack(&items, gap).map_err(|e| match e {
             UvError::AtlasFull { num_charts, .. } => {
                 UvError::AtlasFull { num_charts, resolution: options.resolution, padding: options.padding }
@@ -249,11 +254,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         }
     }
     // Where the boxes leave much of the square empty, the outlines may pack larger.
-    let items: Vec<pack::PackItem> = flat
-        .iter()
-        .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
-        .collect();
-    if let Some(by_outline) = pack::pack_outlines(&items, gap, &placements) {
+    if let Some(by_outline) = pack::pack_outlines(&pack_items(&flat), gap, &placements) {
         placements = by_outline;
     }
     let nt = input.triangles.len();

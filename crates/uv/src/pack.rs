@@ -7,8 +7,8 @@
 //! by bisection; every later one is searched only when it packs just above the best so far,
 //! and the largest scale wins. Padding: every chart rectangle is inflated by the gap, so two charts are at
 //! least `gap` apart and at least `gap / 2` from the square's border. Where the boxes leave
-//! much of the square empty, [`pack_outlines`] packs the charts' outlines on a grid instead
-//! (`raster_pack`).
+//! much of the square empty, [`pack_outlines`] also packs the charts' outlines on a grid
+//! (`raster_pack`), kept when that packs them larger.
 
 use crate::error::UvError;
 use crate::geom::{orient2, V2};
@@ -204,9 +204,10 @@ fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
 }
 
 /// Largest chart count for which the outlines are packed on a grid too (`raster_pack`) ...
-const RASTER_MAX_CHARTS: usize = 300;
+/// (`pythonocc_cylinder_block`'s 954 charts, rings and flanges: 0.46 → 0.54 of the square).
+const RASTER_MAX_CHARTS: usize = 2000;
 /// ... when the boxes used less than this fraction of the square. Over the corpus at 0.6:
-/// median utilisation 0.673 → 0.686, for a fifth more UV time (at 0.7: 0.692, a quarter).
+/// median utilisation 0.673 → 0.686 (at 0.7: 0.692, for about twice the packing time).
 const RASTER_BELOW: f64 = 0.6;
 
 /// Largest chart count for which [`maxrects`] is tried (its cost grows about
@@ -366,10 +367,10 @@ fn inflated(gap: f64) -> f64 {
     gap * (1.0 + GAP_SAFETY) + GAP_SAFETY_ABS
 }
 
-/// The scale that brings a chart's (u,v) to its 3D size (1 for a degenerate chart).
-fn density(it: &PackItem) -> f64 {
-    if it.area_3d > 0.0 && it.area_uv > 0.0 {
-        (it.area_3d / it.area_uv).sqrt()
+/// The scale that brings a chart's (u,v) area to its 3D area (1 for a degenerate chart).
+pub(crate) fn density(area_3d: f64, area_uv: f64) -> f64 {
+    if area_3d > 0.0 && area_uv > 0.0 {
+        (area_3d / area_uv).sqrt()
     } else {
         1.0
     }
@@ -382,14 +383,14 @@ pub(crate) fn pack_outlines(items: &[PackItem], gap: f64, boxes: &[Placement]) -
     if !(2..=RASTER_MAX_CHARTS).contains(&items.len()) || boxes.len() != items.len() {
         return None;
     }
-    let densities: Vec<f64> = items.iter().map(density).collect();
+    let densities: Vec<f64> = items.iter().map(|it| density(it.area_3d, it.area_uv)).collect();
     let area: f64 = items.iter().zip(&densities).map(|(it, s)| s * s * it.area_uv.abs()).sum();
     let scale = boxes[0].scale / densities[0];
     if !(area > 0.0 && scale > 0.0) || scale * scale * area >= RASTER_BELOW {
         return None;
     }
     // Each chart starts in the rotation its box was packed in (its minimum-area box's, or
-    // a quarter turn of it).
+    // a quarter or half turn of it).
     let outlines: Vec<raster_pack::Outline> = items
         .iter()
         .zip(&densities)
@@ -405,7 +406,7 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
     // Per chart: density scale, rotation, and extents of the rotated, scaled chart.
     let mut frames: Vec<Frame> = Vec::with_capacity(items.len());
     for it in items {
-        let s = density(it);
+        let s = density(it.area_3d, it.area_uv);
         let pts: Vec<V2> = it.uv.iter().flatten().map(|p| [s * p[0], s * p[1]]).collect();
         let (c, sn, lo, extents) = obb(&pts);
         frames.push((s, c, sn, lo, extents));

@@ -5,7 +5,8 @@
 //! touches and those inside it) in the rotation its box was packed in and a quarter turn of
 //! it, and placed, largest box first, where its top is lowest and then leftmost among the
 //! positions whose cells keep one free cell from every chart placed before (a ring's hole
-//! takes the small charts). A cell is at least the
+//! takes the small charts; a grid row is searched at once for where a few of the chart's
+//! rows fit, and only those places are tested whole). A cell is at least the
 //! gap wide, so one free cell keeps the gap; the grid starts half a gap inside the square.
 //! The global scale is searched by bisection above the box packer's, and the grid's result
 //! is kept only when it packs larger.
@@ -20,8 +21,10 @@ const BISECTION_STEPS: usize = 6;
 const FIRST_STEP: f64 = 0.01;
 /// Cells across the square: about this many per √(chart count) ...
 const CELLS_PER_SQRT_CHART: f64 = 32.0;
-/// ... within these bounds (a cell is never narrower than the gap).
-const MIN_CELLS: f64 = 64.0;
+/// ... within these bounds (a cell is never narrower than the gap). At 64 a lone sphere's two
+/// pieces had cells of 16 texels at 1024² and used 0.383 of the square; at 128, 0.399
+/// (`occt_bug24283_spheres` 0.496 → 0.530), for a few percent more UV time.
+const MIN_CELLS: f64 = 128.0;
 const MAX_CELLS: f64 = 256.0;
 /// A triangle whose box spans at most this many cells marks them all untested.
 const SMALL_BOX_CELLS: usize = 4;
@@ -62,6 +65,9 @@ struct Mask {
     /// Per row, the longest run of touched cells: a grid row with no free run as long cannot
     /// take that row.
     need: Vec<u16>,
+    /// A few rows (the first, the last, the middle and the widest) as runs (row, start,
+    /// length) of touched cells: where they fit is found for a whole grid row at once.
+    probe: Vec<(usize, usize, usize)>,
 }
 
 fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
@@ -70,7 +76,8 @@ fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
 
 /// The outline of a chart: its edges that no other of its triangles uses (reversed), or
 /// `None` when a triangle turns clockwise (a fold the finish step flattens later), where the
-/// inside is not the region the outline bounds.
+/// inside is not the region the outline bounds. Unlike `metrics::uv_boundary_segments` it
+/// matches directed edges by their exact corners, so that the outline's crossings pair up.
 fn outline_of(uv: &[[V2; 3]]) -> Option<Vec<[V2; 2]>> {
     if uv.iter().any(|q| signed_area2(q[0], q[1], q[2]) < 0.0) {
         return None;
@@ -117,8 +124,20 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
     let h = ((high[1] - low[1] + 2.0 * CELL_EPS).ceil() as usize).max(1);
     if w > max_cells || h > max_cells {
         // Larger than the grid: nothing to rasterise, it fits nowhere.
-        let need = Vec::new();
-        return Mask { w, h, words: 0, rows: Vec::new(), grown_words: 0, grown: Vec::new(), cos, sin, low, need };
+        let (need, probe) = (Vec::new(), Vec::new());
+        return Mask {
+            w,
+            h,
+            words: 0,
+            rows: Vec::new(),
+            grown_words: 0,
+            grown: Vec::new(),
+            cos,
+            sin,
+            low,
+            need,
+            probe,
+        };
     }
     // Corners in cells, shifted so the chart's low corner sits CELL_EPS inside cell 0.
     let to_cells = |p: V2| {
@@ -126,12 +145,13 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
         [r[0] - low[0] + CELL_EPS, r[1] - low[1] + CELL_EPS]
     };
     let mut hit = vec![false; w * h];
+    // An outline that marks nothing (none, or not finite) leaves it to the triangles.
     let filled = o.outline.as_ref().is_some_and(|edges| {
         let edges: Vec<[V2; 2]> = edges.iter().map(|e| e.map(to_cells)).collect();
         for e in &edges {
             mark_triangle(&[e[0], e[1], e[1]], w, h, &mut hit);
         }
-        fill_inside(&edges, w, h, &mut hit)
+        fill_inside(&edges, w, h, &mut hit) && hit.contains(&true)
     });
     if !filled {
         hit.fill(false);
@@ -160,7 +180,26 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
             }
         }
     }
-    Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need }
+    let widest = (0..h).max_by_key(|&y| (need[y], std::cmp::Reverse(y))).unwrap_or(0);
+    let mut probe_rows = vec![0, h - 1, h / 2, widest];
+    probe_rows.sort_unstable();
+    probe_rows.dedup();
+    let mut probe = Vec::new();
+    for y in probe_rows {
+        let mut x = 0;
+        while x < w {
+            if hit[y * w + x] {
+                let start = x;
+                while x < w && hit[y * w + x] {
+                    x += 1;
+                }
+                probe.push((y, start, x - start));
+            } else {
+                x += 1;
+            }
+        }
+    }
+    Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need, probe }
 }
 
 /// Marks the cells of the `w` × `h` grid whose centre the closed outline `edges` (in cells)
@@ -270,6 +309,32 @@ fn stamp(row: &mut [u64], mask: &[u64], shift: usize) {
     }
 }
 
+/// `dst` = `src` shifted towards bit 0 by `k` bits (bits shifted in from beyond are 0).
+fn shift_down(src: &[u64], k: usize, dst: &mut [u64]) {
+    let (q, sh) = (k / 64, k % 64);
+    for (i, d) in dst.iter_mut().enumerate() {
+        let lo = src.get(i + q).copied().unwrap_or(0);
+        let hi = src.get(i + q + 1).copied().unwrap_or(0);
+        *d = if sh == 0 { lo } else { (lo >> sh) | (hi << (64 - sh)) };
+    }
+}
+
+/// `v` = OR of `v` shifted down by 0 ..= `len` − 1 bits (by doubling: about log₂ len shifts).
+fn spread_down(v: &mut [u64], len: usize) {
+    let mut covered = 1;
+    while covered < len {
+        let k = covered.min(len - covered);
+        let (q, sh) = (k / 64, k % 64);
+        // Ascending: word i reads only words ≥ i, not yet changed.
+        for i in 0..v.len() {
+            let lo = v.get(i + q).copied().unwrap_or(0);
+            let hi = v.get(i + q + 1).copied().unwrap_or(0);
+            v[i] |= if sh == 0 { lo } else { (lo >> sh) | (hi << (64 - sh)) };
+        }
+        covered += k;
+    }
+}
+
 /// The grid: `n` × `n` cells of `cell` UV units from (origin, origin); `blocked` has a border
 /// of one cell (index = cell + 1) and `words` words per row, two spare.
 struct Grid {
@@ -329,6 +394,8 @@ impl Grid {
                 continue;
             }
             let mut first = 0;
+            let last_x = self.n - m.w;
+            let (mut blocked_x, mut run) = (vec![0u64; self.words], vec![0u64; self.words]);
             'rows: for y in 0..=self.n - m.h {
                 if best.is_some_and(|b| y + m.h > b.0) {
                     break;
@@ -336,13 +403,31 @@ impl Grid {
                 if (0..m.h).any(|r| self.free_run[y + r + 1] < m.need[r]) {
                     continue;
                 }
-                for x in 0..=self.n - m.w {
-                    if self.fits(m, x, y, &mut first) {
-                        let key = (y + m.h, x);
-                        if best.is_none_or(|b| key < (b.0, b.1)) {
-                            best = Some((key.0, key.1, o, y));
+                // Bit x of `blocked_x`: a probe row collides at (x, y).
+                blocked_x.fill(0);
+                for &(r, start, len) in &m.probe {
+                    let row = &self.blocked[(y + r + 1) * self.words..(y + r + 2) * self.words];
+                    shift_down(row, 1 + start, &mut run);
+                    spread_down(&mut run, len);
+                    for (b, r) in blocked_x.iter_mut().zip(&run) {
+                        *b |= r;
+                    }
+                }
+                for (k, &word) in blocked_x.iter().enumerate() {
+                    let mut open = !word;
+                    while open != 0 {
+                        let x = 64 * k + open.trailing_zeros() as usize;
+                        if x > last_x {
+                            continue 'rows;
                         }
-                        break 'rows;
+                        open &= open - 1;
+                        if self.fits(m, x, y, &mut first) {
+                            let key = (y + m.h, x);
+                            if best.is_none_or(|b| key < (b.0, b.1)) {
+                                best = Some((key.0, key.1, o, y));
+                            }
+                            break 'rows;
+                        }
                     }
                 }
             }
@@ -361,7 +446,6 @@ fn pack_at(outlines: &[Outline], scale: f64, gap: f64) -> Option<Vec<Placement>>
         .iter()
         .map(|o| {
             let (c, s) = o.rotation;
-            // Quarter turns of the box's rotation.
             // The box's rotation and its quarter turn (the half turns packed no better over
             // the corpus, for twice the time).
             [(c, s), (-s, c)].map(|(cc, ss)| rasterise(o, scale, cc, ss, cell, n))
@@ -434,6 +518,22 @@ mod tests {
 
     fn square(side: f64) -> Vec<[V2; 3]> {
         vec![[[0.0, 0.0], [side, 0.0], [side, side]], [[0.0, 0.0], [side, side], [0.0, side]]]
+    }
+
+    /// Shifting and spreading across words: bit x of the result is set where any of bits
+    /// x + k ..= x + k + len − 1 of the source is.
+    #[test]
+    fn a_row_is_shifted_and_spread_across_words() {
+        let src = [1u64 << 3, 1u64 << 5, 0];
+        for (k, len) in [(0, 1), (2, 1), (1, 7), (60, 9), (3, 70)] {
+            let mut v = [0u64; 3];
+            shift_down(&src, k, &mut v);
+            spread_down(&mut v, len);
+            for x in 0..192 {
+                let any = (x + k..x + k + len).any(|b| b < 192 && src[b / 64] >> (b % 64) & 1 == 1);
+                assert_eq!(v[x / 64] >> (x % 64) & 1 == 1, any, "k {k} len {len} x {x}");
+            }
+        }
     }
 
     /// The outline of a ring is its two circles; its hole is left empty on the grid.
