@@ -41,20 +41,23 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
 }
 
 /// Cuts the long charts of `charts` that would set the atlas's scale; `p3(t)` gives a
-/// triangle's 3D corners. `None` when no chart is cut.
-pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Option<Vec<FlatChart>> {
+/// triangle's 3D corners. The charts, and for each the index in `charts` of the one it
+/// comes from; `None` when no chart is cut.
+pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Option<(Vec<FlatChart>, Vec<u32>)> {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
     let density = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
     let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density(c).powi(2) * f.2[0] * f.2[1]).sum();
     let side = boxes.sqrt();
     let mut out = Vec::with_capacity(charts.len());
+    let mut origin = Vec::with_capacity(charts.len());
     let mut cut_any = false;
-    for (c, ((cos, sin), lo, e)) in charts.iter().zip(frames) {
+    for (ci, (c, ((cos, sin), lo, e))) in charts.iter().zip(frames).enumerate() {
         let (axis, long, short) = if e[0] >= e[1] { (0, e[0], e[1]) } else { (1, e[1], e[0]) };
         let limit = MAX_SHARE * side / density(c);
         if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= MAX_ASPECT * short || long <= limit {
             out.push(c.clone());
+            origin.push(ci as u32);
             continue;
         }
         cut_any = true;
@@ -72,9 +75,10 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
             let area_uv: f64 = uv.iter().map(|q| signed_area2(q[0], q[1], q[2])).sum();
             let quality = Quality { area_3d, area_uv, ..c.quality };
             out.push(FlatChart { triangles, uv, candidate: c.candidate, quality, split_level: c.split_level });
+            origin.push(ci as u32);
         }
     }
-    cut_any.then_some(out)
+    cut_any.then_some((out, origin))
 }
 
 #[cfg(test)]
@@ -98,7 +102,8 @@ mod tests {
         let chart =
             FlatChart { triangles, uv: uv.clone(), candidate: crate::Candidate::Disk, quality: q, split_level: 0 };
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let out = cut_elongated(&[chart], &p3).expect("the strip is cut");
+        let (out, origin) = cut_elongated(&[chart], &p3).expect("the strip is cut");
+        assert!(origin.iter().all(|&o| o == 0));
         assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
             assert!((c.quality.area_3d - c.quality.area_uv).abs() < 1e-9);

@@ -187,6 +187,17 @@ pub struct ChartInfo {
     pub area_uv: f64,
     /// How many times the input chart was split in two to get this one (0: not split).
     pub split_level: u32,
+    /// Which flattened chart this is or is a piece of: a long chart cut across its length for
+    /// packing gives pieces with the same number (numbered from 0, in chart order).
+    pub flattened: u32,
+}
+
+impl Atlas {
+    /// How many charts were flattened, counting the pieces a long chart was cut into for
+    /// packing as one.
+    pub fn flattened_charts(&self) -> usize {
+        self.charts.iter().map(|c| c.flattened as usize + 1).max().unwrap_or(0)
+    }
 }
 
 /// The result of [`unwrap`].
@@ -200,6 +211,9 @@ pub struct Atlas {
     /// Per chart figures.
     pub charts: Vec<ChartInfo>,
 }
+
+/// Long charts' pieces are kept when they use this much more of the square than the whole.
+const CUT_GAIN: f64 = 1.02;
 
 /// What the packer needs of each chart.
 fn pack_items(charts: &[candidates::FlatChart]) -> Vec<pack::PackItem<'_>> {
@@ -246,10 +260,15 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     let (mut placements, used) = pack_all(&flat)?;
     // Long charts cut into pieces, kept when that packs tighter.
     let mut flat = flat;
-    if let Some(cut) = elongated::cut_elongated(&flat, &p3) {
-        // More pieces mean more gutters: a cut that does not fit leaves the whole charts.
-        if let Some((cut_placements, _)) = pack_all(&cut).ok().filter(|c| c.1 > used) {
+    let mut flattened: Vec<u32> = (0..flat.len() as u32).collect();
+    if let Some((cut, origin)) = elongated::cut_elongated(&flat, &p3) {
+        // More pieces mean more gutters: a cut that does not fit leaves the whole charts, and
+        // so does one that packs no more than CUT_GAIN tighter (pieces whose triangles all run
+        // the chart's length interleave, each as long as the whole: the same packing up to the
+        // bisection's precision, for worse boxes).
+        if let Some((cut_placements, _)) = pack_all(&cut).ok().filter(|c| c.1 > CUT_GAIN * used) {
             flat = cut;
+            flattened = origin;
             placements = cut_placements;
         }
     }
@@ -281,6 +300,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
             area_3d: c.quality.area_3d,
             area_uv,
             split_level: c.split_level,
+            flattened: flattened[ci],
         });
     }
     if chart_of_triangle.contains(&u32::MAX) {

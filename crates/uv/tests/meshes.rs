@@ -16,7 +16,7 @@ fn planar_disk_irregular() -> Result<(), UvError> {
     let m = planar_disk(24, 7);
     let (atlas, r) = check_gates("planar disk", &m, &opts())?;
     println!("{}", describe("planar disk", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert_eq!(atlas.charts[0].candidate, Candidate::Disk);
     assert!(r.qc_mean <= 1.0 + 1e-6, "qc {}", r.qc_mean);
     assert!(r.area_distortion <= 1.0 + 1e-6, "area {}", r.area_distortion);
@@ -39,7 +39,7 @@ fn cylinder_tube() -> Result<(), UvError> {
     m.native_uv = None;
     let (atlas, r) = check_gates("cylinder", &m, &opts())?;
     println!("{}", describe("cylinder", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert!(matches!(atlas.charts[0].candidate, Candidate::Cut | Candidate::Rectangle));
     assert!(r.qc_mean <= 1.05, "qc {}", r.qc_mean);
     let fill = chart_obb_fill(&atlas, 0);
@@ -54,7 +54,7 @@ fn cylinder_anisotropic() -> Result<(), UvError> {
     m.native_uv = None;
     let (atlas, r) = check_gates("cylinder anisotropic", &m, &opts())?;
     println!("{}", describe("cylinder anisotropic", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert!(r.qc_mean <= 1.05, "qc {}", r.qc_mean);
     let fill = chart_obb_fill(&atlas, 0);
     assert!(fill >= 0.95, "obb fill {fill}");
@@ -74,7 +74,7 @@ fn cylinder_irregular() -> Result<(), UvError> {
     }
     let (atlas, r) = check_gates("cylinder irregular", &m, &opts())?;
     println!("{}", describe("cylinder irregular", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert!(r.qc_mean <= 1.05, "qc {}", r.qc_mean);
     let fill = chart_obb_fill(&atlas, 0);
     assert!(fill >= 0.95, "obb fill {fill}");
@@ -133,7 +133,7 @@ fn cone_frustum_flattens() -> Result<(), UvError> {
     m.native_uv = None;
     let (atlas, r) = check_gates("cone frustum", &m, &opts())?;
     println!("{}", describe("cone frustum", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert!(r.qc_mean <= 1.05, "qc {}", r.qc_mean);
     Ok(())
 }
@@ -163,7 +163,7 @@ fn closed_sphere() -> Result<(), UvError> {
     let (atlas, r) = check_gates("sphere", &m, &opts())?;
     println!("{}", describe("sphere", &atlas, &r));
     // One chart: cut open, with cones placed for area distortion.
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert_eq!(atlas.charts[0].candidate, Candidate::Cones);
     assert!(r.area_distortion <= 1.2, "area {}", r.area_distortion);
     assert!(r.qc_mean <= 1.05, "qc {}", r.qc_mean);
@@ -188,7 +188,7 @@ fn plane_with_holes() -> Result<(), UvError> {
     });
     let (atlas, r) = check_gates("plane with holes", &m, &opts())?;
     println!("{}", describe("plane with holes", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert!(r.qc_mean <= 1.0 + 1e-6, "qc {}", r.qc_mean);
     Ok(())
 }
@@ -199,7 +199,7 @@ fn planar_annulus() -> Result<(), UvError> {
     m.native_uv = None;
     let (atlas, r) = check_gates("annulus", &m, &opts())?;
     println!("{}", describe("annulus", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 1);
+    assert_eq!(atlas.flattened_charts(), 1);
     assert!(r.qc_mean <= 1.0 + 1e-6, "qc {}", r.qc_mean);
     Ok(())
 }
@@ -209,7 +209,7 @@ fn fillet_chain_groups() -> Result<(), UvError> {
     let m = fillet_chain(6, 8, 10);
     let (atlas, r) = check_gates("fillet chain", &m, &opts())?;
     println!("{}", describe("fillet chain", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 5);
+    assert_eq!(atlas.flattened_charts(), 5);
     assert!(r.qc_mean <= 1.01, "qc {}", r.qc_mean);
     for c in 0..5 {
         let fill = chart_obb_fill(&atlas, c);
@@ -223,7 +223,7 @@ fn box_with_groups() -> Result<(), UvError> {
     let m = boxed(6, [1.0, 2.0, 0.5]);
     let (atlas, r) = check_gates("box groups", &m, &opts())?;
     println!("{}", describe("box groups", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 6);
+    assert_eq!(atlas.flattened_charts(), 6);
     assert!(r.utilisation >= 0.6, "utilisation {}", r.utilisation);
     Ok(())
 }
@@ -234,7 +234,7 @@ fn box_without_groups_splits_at_creases() -> Result<(), UvError> {
     m.groups = None;
     let (atlas, r) = check_gates("box creases", &m, &opts())?;
     println!("{}", describe("box creases", &atlas, &r));
-    assert_eq!(atlas.charts.len(), 6);
+    assert_eq!(atlas.flattened_charts(), 6);
     Ok(())
 }
 
@@ -297,7 +297,7 @@ fn cad_like_assembly_packs_tightly() -> Result<(), UvError> {
     // The coarse spheres (576 triangles) are one chart each with cones, whose rings carry most
     // of the conformal error.
     assert!(r.qc_mean <= 1.03, "qc {}", r.qc_mean);
-    assert_eq!(atlas.charts.len(), 39);
+    assert_eq!(atlas.flattened_charts(), 39);
     // With 2 texels of padding, as the utilisation target is stated.
     let two = UvOptions { padding: 2.0, ..opts() };
     let atlas2 = uv::unwrap(&m.input(), &two)?;
