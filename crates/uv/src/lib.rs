@@ -67,14 +67,15 @@
 //!    box (rotating calipers; a chart whose box is over 1.5 times longer than wide and longer
 //!    than half the side of a square holding all boxes, a thread's band or a sphere cut at
 //!    cones, is also packed cut across its length into pieces no longer than that side, each
-//!    keeping its (u,v), and the tighter packing wins), skyline bottom-left and (up to 400
-//!    charts) MaxRects best-short-side-fit packing in four sort orders with both orientations
-//!    per chart, largest global scale by bisection (later orders only when they beat the best
-//!    so far), [`UvOptions::padding`] texels between charts. Where the boxes use less than
-//!    60 % of the square (up to 2000 charts), the charts' outlines are packed on a grid of
-//!    cells too (a ring's hole takes small charts, discs share their boxes' corners), kept
-//!    when that packs them larger. Charts (and split parts) flatten in parallel with rayon; the output does not
-//!    depend on the thread count (faer runs sequentially inside a chart).
+//!    keeping its (u,v), kept when that packs 2 % tighter), skyline bottom-left and (up to
+//!    400 charts) MaxRects best-short-side-fit packing in four sort orders with both
+//!    orientations per chart, largest global scale by bisection (later orders only when they
+//!    beat the best so far), [`UvOptions::padding`] texels between charts. Where the boxes use
+//!    less than 60 % of the square (up to 2000 charts), the charts' outlines are packed on a
+//!    grid of cells too (a ring's hole takes small charts, discs share their boxes' corners),
+//!    kept when that packs them larger. Charts (and split parts) flatten in parallel with
+//!    rayon; the output does not depend on the thread count (faer runs sequentially inside a
+//!    chart).
 //! 6. **Rounding**: no triangle is clockwise in the atlas, in f64 or once the corners are
 //!    narrowed to f32. A one-triangle chart is written f32-exact, its apex pushed off the
 //!    longest edge by f32 ulps if rounding left it clockwise; a triangle of a larger chart
