@@ -46,22 +46,22 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
 pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Option<(Vec<FlatChart>, Vec<u32>)> {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
-    let density = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
-    let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density(c).powi(2) * f.2[0] * f.2[1]).sum();
+    let density_of = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
+    let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density_of(c).powi(2) * f.2[0] * f.2[1]).sum();
     let side = boxes.sqrt();
     let mut out = Vec::with_capacity(charts.len());
     let mut origin = Vec::with_capacity(charts.len());
     let mut cut_any = false;
     for (ci, (c, ((cos, sin), lo, e))) in charts.iter().zip(frames).enumerate() {
         let (axis, long, short) = if e[0] >= e[1] { (0, e[0], e[1]) } else { (1, e[1], e[0]) };
-        let limit = MAX_SHARE * side / density(c);
+        let limit = MAX_SHARE * side / density_of(c);
         if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= MAX_ASPECT * short || long <= limit {
             out.push(c.clone());
             origin.push(ci as u32);
             continue;
         }
         cut_any = true;
-        let k = ((long / (PIECE_SHARE * side / density(c))).ceil() as usize).clamp(2, MAX_PIECES);
+        let k = ((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES);
         let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
         let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
         for (&t, q) in c.triangles.iter().zip(&c.uv) {

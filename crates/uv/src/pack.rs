@@ -123,8 +123,9 @@ pub(crate) fn obb(points: &[V2]) -> (f64, f64, V2, V2) {
     (c, sn, lo, [hi[0] - lo[0], hi[1] - lo[1]])
 }
 
-/// Low and high corners of the axis-aligned box of `points` rotated by (cos, sin).
-fn rotated_bounds(points: &[V2], c: f64, sn: f64) -> (V2, V2) {
+/// Low and high corners of the axis-aligned box of `points` rotated by (cos, sin)
+/// (infinite for no points).
+pub(crate) fn rotated_bounds<'a>(points: impl IntoIterator<Item = &'a V2>, c: f64, sn: f64) -> (V2, V2) {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for q in points {
         let r = [c * q[0] - sn * q[1], sn * q[0] + c * q[1]];

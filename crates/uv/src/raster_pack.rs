@@ -12,7 +12,7 @@
 //! is kept only when it packs larger.
 
 use crate::geom::{signed_area2, V2};
-use crate::pack::Placement;
+use crate::pack::{rotated_bounds, Placement};
 use rustc_hash::FxHashMap;
 
 /// Most bisection steps on the scale between the box packer's and the bound of a full square.
@@ -35,9 +35,9 @@ const CELL_EPS: f64 = 1e-6;
 /// One chart to pack: its triangles' (u,v), the scale that brings them to their 3D size,
 /// and the rotation (cos, sin) it starts in.
 pub(crate) struct Outline<'a> {
-    pub uv: &'a [[V2; 3]],
-    pub density: f64,
-    pub rotation: (f64, f64),
+    uv: &'a [[V2; 3]],
+    density: f64,
+    rotation: (f64, f64),
     /// The chart's outline, found once ([`outline_of`]).
     outline: Option<Vec<[V2; 2]>>,
 }
@@ -103,19 +103,13 @@ fn outline_of(uv: &[[V2; 3]]) -> Option<Vec<[V2; 2]>> {
 fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: usize) -> Mask {
     let k = scale * o.density / cell;
     let rot = |p: V2| [k * (cos * p[0] - sin * p[1]), k * (sin * p[0] + cos * p[1])];
-    let mut low = [f64::INFINITY; 2];
-    let mut high = [f64::NEG_INFINITY; 2];
-    let points: Box<dyn Iterator<Item = &V2>> = match &o.outline {
-        Some(edges) => Box::new(edges.iter().flatten()),
-        None => Box::new(o.uv.iter().flatten()),
+    // The extremes of the outline (else of every corner), rotated; scaling by k > 0 keeps
+    // them the extremes of `rot`, to the bit.
+    let (low, high) = match &o.outline {
+        Some(edges) => rotated_bounds(edges.iter().flatten(), cos, sin),
+        None => rotated_bounds(o.uv.iter().flatten(), cos, sin),
     };
-    for q in points {
-        let r = rot(*q);
-        for d in 0..2 {
-            low[d] = low[d].min(r[d]);
-            high[d] = high[d].max(r[d]);
-        }
-    }
+    let (mut low, mut high) = (low.map(|v| k * v), high.map(|v| k * v));
     if !low[0].is_finite() {
         low = [0.0; 2];
         high = [0.0; 2];
@@ -309,13 +303,22 @@ fn stamp(row: &mut [u64], mask: &[u64], shift: usize) {
     }
 }
 
-/// `dst` = `src` shifted towards bit 0 by `k` bits (bits shifted in from beyond are 0).
-fn shift_down(src: &[u64], k: usize, dst: &mut [u64]) {
+/// Word `i` of the bitset `v` shifted towards bit 0 by `k` bits (bits from beyond are 0).
+fn word_down(v: &[u64], i: usize, k: usize) -> u64 {
     let (q, sh) = (k / 64, k % 64);
+    let lo = v.get(i + q).copied().unwrap_or(0);
+    let hi = v.get(i + q + 1).copied().unwrap_or(0);
+    if sh == 0 {
+        lo
+    } else {
+        (lo >> sh) | (hi << (64 - sh))
+    }
+}
+
+/// `dst` = `src` shifted towards bit 0 by `k` bits.
+fn shift_down(src: &[u64], k: usize, dst: &mut [u64]) {
     for (i, d) in dst.iter_mut().enumerate() {
-        let lo = src.get(i + q).copied().unwrap_or(0);
-        let hi = src.get(i + q + 1).copied().unwrap_or(0);
-        *d = if sh == 0 { lo } else { (lo >> sh) | (hi << (64 - sh)) };
+        *d = word_down(src, i, k);
     }
 }
 
@@ -324,12 +327,9 @@ fn spread_down(v: &mut [u64], len: usize) {
     let mut covered = 1;
     while covered < len {
         let k = covered.min(len - covered);
-        let (q, sh) = (k / 64, k % 64);
         // Ascending: word i reads only words ≥ i, not yet changed.
         for i in 0..v.len() {
-            let lo = v.get(i + q).copied().unwrap_or(0);
-            let hi = v.get(i + q + 1).copied().unwrap_or(0);
-            v[i] |= if sh == 0 { lo } else { (lo >> sh) | (hi << (64 - sh)) };
+            v[i] |= word_down(v, i, k);
         }
         covered += k;
     }
