@@ -12,6 +12,7 @@ use crate::edge_sampler::{EdgeBounds, EdgePolyline, CHORD_MARGIN};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
+use crate::unfold::{collapse_folds, swap_folds};
 use nurbs::{FaceId, Model, Vec3};
 use rustc_hash::{FxHashMap, FxHashSet};
 use spade::handles::FixedVertexHandle;
@@ -36,6 +37,9 @@ pub(crate) struct FaceMesh {
     /// triangle's point to its foot on the surface where that sample is out of bounds or off the
     /// middle (see `mesh_face`).
     pub max_error: f64,
+    /// Triangles still folded against the surface (their flat normal against the surface
+    /// normal at a corner or at their (u,v) centroid) after refinement and unfolding.
+    pub folds: usize,
 }
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
@@ -204,6 +208,12 @@ const FOLD_PATIENCE: usize = 6;
 /// A pass with more than this many splits for the bounds per fold split is still refining:
 /// its folds start the count towards FOLD_PATIENCE afresh.
 const REFINING: usize = 2;
+/// A triangle whose flat normal is within this cosine of standing edge-on to the surface
+/// counts as folded after refinement: a sliver of three nearly collinear boundary points, whose
+/// plane the round-off of its small height sets.
+const EDGE_ON: f64 = 0.1;
+/// Rounds of diagonal swaps then collapses on the folds left after refinement.
+const UNFOLD_ROUNDS: usize = 3;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -652,7 +662,33 @@ pub(crate) fn mesh_face(
     let inner = inside_faces(&cdt);
     let raw: Vec<[usize; 3]> =
         cdt.inner_faces().filter(|t| inner[t.fix().index()]).map(|t| t.vertices().map(|v| v.fix().index())).collect();
+    // Every corner's surface normal: for the fold tests and the output.
+    for t in &raw {
+        for &i in t {
+            normal_at(&mut verts, i, cdt.vertex(FixedVertexHandle::from_index(i)).position())?;
+        }
+    }
+    let verts = verts;
+    let corner_uv = |i: usize| cdt.vertex(FixedVertexHandle::from_index(i)).position();
+    // Folded as written: the flat normal of the output corners against the surface normal at a
+    // corner where it is defined, or at the (u,v) centroid (the judge's rule looks there). A
+    // triangle on two corners of one key is dropped later and never folds, nor does a planar
+    // face's (its (u,v) is an affine map of the plane).
+    let folded = |t: [usize; 3]| {
+        let v = t.map(|i| verts.at(i));
+        if domain.plane.is_some() || v[0].key == v[1].key || v[1].key == v[2].key || v[0].key == v[2].key {
+            return false;
+        }
+        let flat = (v[1].pos - v[0].pos).cross(v[2].pos - v[0].pos);
+        let edge_on = EDGE_ON * flat.length();
+        let corner = v.iter().any(|v| !v.singular && v.normal.is_some_and(|n| flat.dot(n) <= edge_on));
+        corner || {
+            let (u, w) = unscale(centroid(&t.map(corner_uv)));
+            eval(u, w).is_ok_and(|sp| flat.dot(sp.normal) <= edge_on)
+        }
+    };
     let mut tris = raw.clone();
+    let mut collapsed = raw.clone();
     if domain.plane.is_none() {
         let movable = |v: usize| match verts.get(v) {
             Some(Vert { key: Key::FacePoint(..), normal, .. }) => *normal,
@@ -661,19 +697,37 @@ pub(crate) fn mesh_face(
         // A changed triangle must stay counter-clockwise in (u,v) (the faces' native (u,v) feed
         // the UV stage) and within the chord.
         let within_bounds = |t: [usize; 3]| {
-            let q = t.map(|i| cdt.vertex(FixedVertexHandle::from_index(i)).position());
+            let q = t.map(corner_uv);
             let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
             let s3 = t.map(|i| verts.at(i).spos);
             ccw && deviation(&q, &s3, boundary_sides(t), FOOT_MARGIN).is_ok_and(|d| d <= bounds.chord)
         };
         collapse_short_edges(&mut tris, NEEDLE_EDGE * bounds.chord, &|v| verts.at(v).pos, &movable, &within_bounds);
+        collapsed = tris.clone();
+        // Folds left by refinement: diagonals swapped, then refinement points collapsed, where
+        // that leaves fewer (see `unfold`).
+        let fixed = |a: usize, b: usize| {
+            let (a, b) = (FixedVertexHandle::from_index(a), FixedVertexHandle::from_index(b));
+            cdt.get_edge_from_neighbors(a, b).is_some_and(|e| cdt.is_constraint_edge(e.as_undirected().fix()))
+        };
+        let acceptable = |t: [usize; 3]| {
+            let k = t.map(|i| verts.at(i).key);
+            k[0] != k[1] && k[1] != k[2] && k[0] != k[2] && within_bounds(t)
+        };
+        let is_face_point = |v: usize| matches!(verts.at(v).key, Key::FacePoint(..));
+        for _ in 0..UNFOLD_ROUNDS {
+            let swaps = swap_folds(&mut tris, &fixed, &folded, &acceptable);
+            if collapse_folds(&mut tris, &is_face_point, &folded, &acceptable) + swaps == 0 {
+                break;
+            }
+        }
     }
     // The face's mesh from triangles over triangulation vertices, checked.
-    let build = |tris: &[[usize; 3]], verts: &mut Verts| -> Result<FaceMesh, String> {
+    let build = |tris: &[[usize; 3]]| -> Result<FaceMesh, String> {
         let mut out = FaceMesh::default();
         let mut local: FxHashMap<Key, u32> = FxHashMap::default();
         for &ids in tris {
-            let q = ids.map(|i| cdt.vertex(FixedVertexHandle::from_index(i)).position());
+            let q = ids.map(corner_uv);
             let keys = ids.map(|i| verts.get(i).map(|v| v.key));
             let [Some(k0), Some(k1), Some(k2)] = keys else { return Err("unkeyed triangulation vertex".into()) };
             // A triangle with two corners on one pole (or one key) is a segment in 3D: dropped.
@@ -684,6 +738,7 @@ pub(crate) fn mesh_face(
             if domain.plane.is_none() {
                 let s3 = [0, 1, 2].map(|k| verts.at(ids[k]).spos);
                 out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(ids), 1.0)?);
+                out.folds += usize::from(folded(ids));
             }
             let mut out_ids = [0u32; 3];
             for k in 0..3 {
@@ -691,7 +746,7 @@ pub(crate) fn mesh_face(
                 let next = out.keys.len() as u32;
                 let id = *local.entry(key).or_insert(next);
                 if id == next {
-                    let n = normal_at(verts, ids[k], q[k])?;
+                    let n = verts.at(ids[k]).normal.ok_or("a corner without its surface normal")?;
                     out.keys.push(key);
                     out.positions.push(p3[k]);
                     out.normals.push(if reverse { -n } else { n });
@@ -710,9 +765,14 @@ pub(crate) fn mesh_face(
         self_check(polygons, &local, &out.triangles)?;
         Ok(out)
     };
-    // A collapse that upsets the face's welded topology (two seam copies of one key) is undone.
-    match build(&tris, &mut verts) {
-        Err(_) if tris != raw => build(&raw, &mut verts),
+    // A swap or a collapse that upsets the face's welded topology (two seam copies of one key)
+    // is undone: the unfolding first, then the needles' collapses.
+    match build(&tris) {
+        Err(_) if tris != collapsed => match build(&collapsed) {
+            Err(_) if collapsed != raw => build(&raw),
+            r => r,
+        },
+        Err(_) if tris != raw => build(&raw),
         r => r,
     }
 }

@@ -36,6 +36,7 @@ mod needles;
 mod options;
 mod prepare;
 mod shell_mesh;
+mod unfold;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
 pub use error::MeshError;
