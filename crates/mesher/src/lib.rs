@@ -30,6 +30,7 @@ mod edge_sampler;
 mod error;
 mod face_domain;
 mod face_mesh;
+mod fold_retry;
 mod model_mesh;
 mod natural_boundary;
 mod needles;

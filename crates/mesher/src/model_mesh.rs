@@ -3,6 +3,7 @@
 
 use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
 use crate::face_mesh::{FaceMesh, CROSSING};
+use crate::fold_retry::{finer_edge, retry_folded};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
@@ -132,6 +133,8 @@ fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
 /// How many times the edges of faces whose boundary chords cross are discretised finer (each
 /// time a quarter of the chord and half the angle).
 const CROSSING_RETRIES: usize = 3;
+/// How many times faces still folded are meshed again on finer edges.
+const FOLD_RETRIES: usize = 2;
 
 /// The edges bounding a face.
 fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ {
@@ -314,7 +317,7 @@ pub fn mesh_prepared(
                 if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
                     (edge_bounds.get_mut(&e), changed.entry(e))
                 {
-                    *b = EdgeBounds { chord: 0.25 * b.chord, angle: 0.5 * b.angle, max_edge: b.max_edge };
+                    *b = finer_edge(*b);
                     slot.insert(*b);
                 }
             }
@@ -329,6 +332,24 @@ pub fn mesh_prepared(
             redo.par_iter().map(|&i| mesh_one(&faces[i], &polylines)).collect();
         for (i, (r, t)) in redo.into_iter().zip(again) {
             meshed[i] = (r, meshed[i].1 + t);
+        }
+    }
+    // Faces still folded: meshed again on finer edges where that folds less (see `fold_retry`).
+    let edges_of_faces: Vec<Vec<EdgeId>> = faces.iter().map(|(f, _)| face_edges(model, *f).collect()).collect();
+    let mut given_up = std::collections::BTreeSet::new();
+    for _ in 0..FOLD_RETRIES {
+        let taken = retry_folded(
+            model,
+            &edges_of_faces,
+            &mut given_up,
+            &mut meshed,
+            &mut polylines,
+            &mut edge_bounds,
+            &mut edge_seconds,
+            &|i, pl| mesh_one(&faces[i], pl),
+        );
+        if taken == 0 {
+            break;
         }
     }
     let by_face: BTreeMap<FaceId, &Result<FaceMesh, MeshError>> =

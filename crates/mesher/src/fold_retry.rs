@@ -1,0 +1,144 @@
+//! Meshing folded faces again on finer edges. A triangle whose interior corner lies closer to a
+//! long boundary side than that side's sag turns over whatever the interior does: the crest of
+//! a torus is bounded by a circle, its chords cut inside the circle, and the rows of refinement
+//! points beside the crest lie outside them in 3D while inside them in (u,v). Neither splits,
+//! swaps nor collapses mend that (`unfold`); a finer boundary does, its sag falling with the
+//! square of its sides. So a face still folded after unfolding has its edges discretised finer,
+//! as for crossing boundaries, and every face using one of them is meshed again. (Only the edges
+//! at the folded triangles' corners is cheaper, a third of the time this takes, but it leaves
+//! `occt_trj8_b1` with 135 folded triangles instead of 4: its folds are mended by the face's other
+//! edges.) Edges are
+//! shared, so the faces meshed again are judged together, as groups joined by the edges made
+//! finer: a group keeps the finer edges when it then folds fewer times in all and no face of it
+//! fails that did not before; otherwise it keeps what it had.
+
+use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
+use crate::face_mesh::FaceMesh;
+use crate::MeshError;
+use nurbs::{EdgeId, Model};
+use rayon::prelude::*;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The finer bounds an edge gets: a quarter of the chord, half the angle (the sag of a circle's
+/// chord falls by 16, its length by 4).
+pub(crate) fn finer_edge(b: EdgeBounds) -> EdgeBounds {
+    EdgeBounds { chord: 0.25 * b.chord, angle: 0.5 * b.angle, max_edge: b.max_edge }
+}
+
+/// One face meshed (with the seconds it took) from the given polylines, by face index.
+pub(crate) type MeshOne<'a> = dyn Fn(usize, &[Option<EdgePolyline>]) -> (Result<FaceMesh, MeshError>, f64) + Sync + 'a;
+
+/// Folds of a group of faces, and how many of them meshed.
+fn tally<'a>(results: impl Iterator<Item = &'a Result<FaceMesh, MeshError>>) -> (usize, usize) {
+    results.fold((0, 0), |(folds, ok), r| match r {
+        Ok(m) => (folds + m.folds, ok + 1),
+        Err(_) => (folds, ok),
+    })
+}
+
+/// One round: faces still folded have their edges made finer; each group of faces that then
+/// folds fewer times keeps the finer edges and its new meshes. `face_edges[i]` are the edges of
+/// the face meshed as `meshed[i]`. Faces in `given_up` (whose group gained nothing in an
+/// earlier round; they join it here) are not tried again. Returns the number of faces that took
+/// new meshes.
+pub(crate) fn retry_folded(
+    model: &Model,
+    face_edges: &[Vec<EdgeId>],
+    given_up: &mut BTreeSet<usize>,
+    meshed: &mut [(Result<FaceMesh, MeshError>, f64)],
+    polylines: &mut [Option<EdgePolyline>],
+    edge_bounds: &mut BTreeMap<EdgeId, EdgeBounds>,
+    edge_seconds: &mut BTreeMap<EdgeId, f64>,
+    mesh_one: &MeshOne,
+) -> usize {
+    let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
+    for (i, r) in meshed.iter().enumerate() {
+        if !given_up.contains(&i) && r.0.as_ref().is_ok_and(|m| m.folds > 0) {
+            for e in &face_edges[i] {
+                if let Some(b) = edge_bounds.get(e) {
+                    changed.insert(*e, finer_edge(*b));
+                }
+            }
+        }
+    }
+    if changed.is_empty() {
+        return 0;
+    }
+    // The faces to mesh again, in groups joined by the edges made finer (union-find).
+    let redo: Vec<usize> =
+        (0..face_edges.len()).filter(|&i| face_edges[i].iter().any(|e| changed.contains_key(e))).collect();
+    let mut parent: Vec<usize> = (0..redo.len()).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let mut first_of_edge: BTreeMap<EdgeId, usize> = BTreeMap::new();
+    for (k, &i) in redo.iter().enumerate() {
+        for e in face_edges[i].iter().filter(|e| changed.contains_key(e)) {
+            let j = *first_of_edge.entry(*e).or_insert(k);
+            let (a, b) = (root(&mut parent, j), root(&mut parent, k));
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    // The finer polylines, and the faces meshed on them.
+    let edges: Vec<(EdgeId, EdgeBounds)> = changed.iter().map(|(e, b)| (*e, *b)).collect();
+    let fine: Vec<(Result<EdgePolyline, MeshError>, f64)> = edges
+        .par_iter()
+        .map(|(e, b)| {
+            let t = std::time::Instant::now();
+            (discretize_edge(model, *e, b), t.elapsed().as_secs_f64())
+        })
+        .collect();
+    let mut trial = polylines.to_vec();
+    let mut edge_failed: BTreeSet<EdgeId> = BTreeSet::new();
+    for ((e, _), (r, t)) in edges.iter().zip(&fine) {
+        *edge_seconds.entry(*e).or_default() += t;
+        match r {
+            Ok(p) => trial[e.index()] = Some(p.clone()),
+            Err(_) => {
+                edge_failed.insert(*e);
+            }
+        }
+    }
+    let mut again: Vec<(Option<Result<FaceMesh, MeshError>>, f64)> = redo
+        .par_iter()
+        .map(|&i| {
+            let (r, t) = mesh_one(i, &trial);
+            (Some(r), t)
+        })
+        .collect();
+    // Each group: kept when it folds fewer times and meshes as many faces.
+    let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for k in 0..redo.len() {
+        let r = root(&mut parent, k);
+        groups.entry(r).or_default().push(k);
+    }
+    let mut taken = 0;
+    for members in groups.values() {
+        let (before, ok_before) = tally(members.iter().map(|&k| &meshed[redo[k]].0));
+        let (after, ok_after) = tally(members.iter().filter_map(|&k| again[k].0.as_ref()));
+        let edge_ok = members.iter().flat_map(|&k| face_edges[redo[k]].iter()).all(|e| !edge_failed.contains(e));
+        for &k in members {
+            meshed[redo[k]].1 += again[k].1;
+        }
+        if !(edge_ok && after < before && ok_after >= ok_before) {
+            given_up.extend(members.iter().map(|&k| redo[k]));
+            continue;
+        }
+        for &k in members {
+            let i = redo[k];
+            if let Some(r) = again[k].0.take() {
+                meshed[i].0 = r;
+            }
+            for e in face_edges[i].iter().filter(|e| changed.contains_key(e)) {
+                polylines[e.index()] = trial[e.index()].clone();
+                edge_bounds.insert(*e, changed[e]);
+            }
+            taken += 1;
+        }
+    }
+    taken
+}
