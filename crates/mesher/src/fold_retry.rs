@@ -28,6 +28,14 @@ pub(crate) fn finer_edge(b: EdgeBounds) -> EdgeBounds {
 /// One face meshed (with the seconds it took) from the given polylines, by face index.
 pub(crate) type MeshOne<'a> = dyn Fn(usize, &[Option<EdgePolyline>]) -> (Result<FaceMesh, MeshError>, f64) + Sync + 'a;
 
+/// The model's edges as meshing has them: polylines by edge index, the bounds each was
+/// discretised to, and the seconds spent on each.
+pub(crate) struct EdgeState<'a> {
+    pub polylines: &'a mut [Option<EdgePolyline>],
+    pub bounds: &'a mut BTreeMap<EdgeId, EdgeBounds>,
+    pub seconds: &'a mut BTreeMap<EdgeId, f64>,
+}
+
 /// Folds of a group of faces, and how many of them meshed.
 fn tally<'a>(results: impl Iterator<Item = &'a Result<FaceMesh, MeshError>>) -> (usize, usize) {
     results.fold((0, 0), |(folds, ok), r| match r {
@@ -46,11 +54,10 @@ pub(crate) fn retry_folded(
     face_edges: &[Vec<EdgeId>],
     given_up: &mut BTreeSet<usize>,
     meshed: &mut [(Result<FaceMesh, MeshError>, f64)],
-    polylines: &mut [Option<EdgePolyline>],
-    edge_bounds: &mut BTreeMap<EdgeId, EdgeBounds>,
-    edge_seconds: &mut BTreeMap<EdgeId, f64>,
+    edges: EdgeState,
     mesh_one: &MeshOne,
 ) -> usize {
+    let EdgeState { polylines, bounds: edge_bounds, seconds: edge_seconds } = edges;
     let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
     for (i, r) in meshed.iter().enumerate() {
         if !given_up.contains(&i) && r.0.as_ref().is_ok_and(|m| m.folds > 0) {

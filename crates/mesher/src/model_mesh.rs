@@ -3,7 +3,7 @@
 
 use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
 use crate::face_mesh::{FaceMesh, CROSSING};
-use crate::fold_retry::{finer_edge, retry_folded};
+use crate::fold_retry::{finer_edge, retry_folded, EdgeState};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
@@ -343,9 +343,7 @@ pub fn mesh_prepared(
             &edges_of_faces,
             &mut given_up,
             &mut meshed,
-            &mut polylines,
-            &mut edge_bounds,
-            &mut edge_seconds,
+            EdgeState { polylines: &mut polylines, bounds: &mut edge_bounds, seconds: &mut edge_seconds },
             &|i, pl| mesh_one(&faces[i], pl),
         );
         if taken == 0 {
