@@ -613,19 +613,38 @@ pub(crate) fn mesh_face(
             if todo.is_empty() {
                 break;
             }
+            let mut inserted = 0usize;
             for (c, hint) in todo {
                 if added >= MAX_FACE_POINTS {
                     return Err(format!("refinement needs more than {MAX_FACE_POINTS} points"));
                 }
                 // A point on a constraint edge would split the boundary (a T-junction with the
-                // neighbouring face): such a point is not inserted.
-                if let spade::PositionInTriangulation::OnEdge(e) = cdt.locate_with_hint(c, hint) {
-                    if cdt.is_constraint_edge(e.as_undirected()) {
-                        continue;
+                // neighbouring face): such a point is not inserted. Nor is one within a needle's
+                // length (NEEDLE_EDGE) of a corner of the triangle it falls in: a side split at a
+                // midpoint that a sliver's apex already holds comes back each pass a little
+                // shorter, and the points piled up (a cylinder of pythonocc_cylinder_block: 40
+                // triangles with a side under 4 f32 ulps around one spot, after 48 passes).
+                let near: Vec<FixedVertexHandle> = match cdt.locate_with_hint(c, hint) {
+                    spade::PositionInTriangulation::OnEdge(e) => {
+                        if cdt.is_constraint_edge(e.as_undirected()) {
+                            continue;
+                        }
+                        cdt.directed_edge(e).vertices().iter().map(|v| v.fix()).collect()
                     }
-                }
+                    spade::PositionInTriangulation::OnFace(t) => {
+                        cdt.face(t).vertices().iter().map(|v| v.fix()).collect()
+                    }
+                    spade::PositionInTriangulation::OnVertex(_) => continue,
+                    _ => Vec::new(),
+                };
                 let (u, v) = unscale(c);
                 let sp = eval(u, v)?;
+                if near.iter().any(|h| {
+                    verts.get(h.index()).is_some_and(|w| (w.pos - sp.point).length() < NEEDLE_EDGE * bounds.chord)
+                }) {
+                    continue;
+                }
+                inserted += 1;
                 let h =
                     cdt.insert_with_hint(c, hint).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
                 if verts.get(h.index()).is_none() {
@@ -634,6 +653,9 @@ pub(crate) fn mesh_face(
                     verts.set(h.index(), v);
                     added += 1;
                 }
+            }
+            if inserted == 0 {
+                break;
             }
         }
     }
