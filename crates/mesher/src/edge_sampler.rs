@@ -44,6 +44,15 @@ pub struct EdgeBounds {
     pub max_edge: Option<f64>,
 }
 
+impl EdgeBounds {
+    /// The bounds an edge gets when its faces need it finer (boundary chords crossing in (u,v),
+    /// a face still folded): a quarter of the chord and half the angle, which at least halves
+    /// its segments and quarters their sag.
+    pub(crate) fn refined(self) -> EdgeBounds {
+        EdgeBounds { chord: 0.25 * self.chord, angle: 0.5 * self.angle, max_edge: self.max_edge }
+    }
+}
+
 /// The discretisation of one edge.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EdgePolyline {

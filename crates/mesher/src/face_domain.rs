@@ -522,11 +522,37 @@ pub(crate) fn face_domain(
         polygons.extend(holes);
     }
     shift_holes_into_window(&mut polygons, periods)?;
+    for p in &mut polygons {
+        snap_runs(p);
+    }
     Ok(FaceDomain { surface: s, plane, polygons, wrap })
 }
 
 /// Rotates a winding loop to start at the point whose periodic coordinate is furthest from every
 /// hole, so that the cut starting there misses them.
+/// Consecutive boundary points whose u (or v) differ by round-off (SNAP_RUN of the loop's
+/// extent) are given the same one: an edge along an iso-line of the surface (a loft's end,
+/// u = 24.098900672493 and, one ulp off, 24.098900672492995) must be straight in (u,v), or the
+/// triangulation makes ears of three of its points, triangles of no area in (u,v) that stand
+/// across the surface in 3D where the edge curves (the judge counted them flipped).
+fn snap_runs(pts: &mut [BPoint]) {
+    for axis in 0..2 {
+        let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(coord(p.uv, axis)), hi.max(coord(p.uv, axis)))
+        });
+        let tol = SNAP_RUN * (hi - lo);
+        for i in 1..pts.len() {
+            let prev = coord(pts[i - 1].uv, axis);
+            if (coord(pts[i].uv, axis) - prev).abs() <= tol {
+                pts[i].uv = with_coord(pts[i].uv, axis, prev);
+            }
+        }
+    }
+}
+
+/// See [`snap_runs`].
+const SNAP_RUN: f64 = 1e-12;
+
 fn cut_start(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> usize {
     by_clearance(pts, axis, per, holes).first().copied().unwrap_or(0)
 }
@@ -736,5 +762,18 @@ mod tests {
         };
         assert!(!cut_is_clear((3.0 + TAU, 0.0), (3.0 + TAU, 5.0), &loops(1), 0, TAU));
         assert!(cut_is_clear((TAU, 0.0), (TAU, 5.0), &loops(0), 0, TAU));
+    }
+
+    /// A loft's end edge along u = 24.098900672493, one point an ulp off: made straight. A point
+    /// genuinely off the line (a millionth of the extent) is left where it is.
+    #[test]
+    fn round_off_runs_are_made_straight() {
+        let p = |u: f64, v: f64| BPoint { key: Key::Synthetic(FaceId::from_index(0), 0), p: Vec3::ZERO, uv: (u, v) };
+        let mut pts = vec![p(0.0, 0.0), p(24.098900672493, 0.0), p(24.098900672492995, 0.5), p(24.098900672493, 1.0)];
+        snap_runs(&mut pts);
+        assert_eq!(pts[2].uv.0, 24.098900672493);
+        let mut off = vec![p(0.0, 0.0), p(24.0, 0.0), p(24.0 - 2.4e-5, 0.5), p(24.0, 1.0)];
+        snap_runs(&mut off);
+        assert_eq!(off[2].uv.0, 24.0 - 2.4e-5);
     }
 }

@@ -3,27 +3,24 @@
 //! a torus is bounded by a circle, its chords cut inside the circle, and the rows of refinement
 //! points beside the crest lie outside them in 3D while inside them in (u,v). Neither splits,
 //! swaps nor collapses mend that (`unfold`); a finer boundary does, its sag falling with the
-//! square of its sides. So a face still folded after unfolding has its edges discretised finer,
-//! as for crossing boundaries, and every face using one of them is meshed again. (Only the edges
-//! at the folded triangles' corners is cheaper, a third of the time this takes, but it leaves
-//! `occt_trj8_b1` with 135 folded triangles instead of 4: its folds are mended by the face's other
-//! edges.) Edges are
-//! shared, so the faces meshed again are judged together, as groups joined by the edges made
-//! finer: a group keeps the finer edges when it then folds fewer times in all and no face of it
-//! fails that did not before; otherwise it keeps what it had.
+//! square of its sides. So a face still folded after unfolding has its edges discretised finer
+//! (`EdgeBounds::refined`), as for crossing boundaries, and every face using one of them is
+//! meshed again. Refining only the edges at the folded triangles' corners costs a third of the
+//! time this takes, but it leaves `occt_trj8_b1` with 135 folded triangles instead of 4: its
+//! folds are mended by the face's other edges.
+//!
+//! Edges are shared, so the faces meshed again are judged together, in groups joined by the
+//! edges made finer. A group keeps the finer edges and its new meshes when it then folds fewer
+//! times in all, every face of it that meshed before meshes again, and none of its finer edges
+//! failed to discretise; otherwise it keeps what it had, and is not tried again.
 
-use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
+use crate::edge_sampler::{EdgeBounds, EdgePolyline};
 use crate::face_mesh::FaceMesh;
+use crate::model_mesh::discretize_all;
 use crate::MeshError;
 use nurbs::{EdgeId, Model};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, BTreeSet};
-
-/// The finer bounds an edge gets: a quarter of the chord, half the angle (the sag of a circle's
-/// chord falls by 16, its length by 4).
-pub(crate) fn finer_edge(b: EdgeBounds) -> EdgeBounds {
-    EdgeBounds { chord: 0.25 * b.chord, angle: 0.5 * b.angle, max_edge: b.max_edge }
-}
 
 /// One face meshed (with the seconds it took) from the given polylines, by face index.
 pub(crate) type MeshOne<'a> = dyn Fn(usize, &[Option<EdgePolyline>]) -> (Result<FaceMesh, MeshError>, f64) + Sync + 'a;
@@ -36,19 +33,16 @@ pub(crate) struct EdgeState<'a> {
     pub seconds: &'a mut BTreeMap<EdgeId, f64>,
 }
 
-/// Folds of a group of faces, and how many of them meshed.
-fn tally<'a>(results: impl Iterator<Item = &'a Result<FaceMesh, MeshError>>) -> (usize, usize) {
-    results.fold((0, 0), |(folds, ok), r| match r {
-        Ok(m) => (folds + m.folds, ok + 1),
-        Err(_) => (folds, ok),
-    })
+/// The triangles a face's mesh leaves folded (none for a face that failed).
+fn folds_of(r: &Result<FaceMesh, MeshError>) -> usize {
+    r.as_ref().map_or(0, |m| m.folds)
 }
 
-/// One round: faces still folded have their edges made finer; each group of faces that then
-/// folds fewer times keeps the finer edges and its new meshes. `face_edges[i]` are the edges of
-/// the face meshed as `meshed[i]`. Faces in `given_up` (whose group gained nothing in an
-/// earlier round; they join it here) are not tried again. Returns the number of faces that took
-/// new meshes.
+/// One round: faces still folded have their edges made finer, and each group of faces that
+/// gains by it (see the module's doc) keeps the finer edges and its new meshes. `face_edges[i]`
+/// are the edges of the face meshed as `meshed[i]`. Faces in `given_up` (whose group gained
+/// nothing in an earlier round; the faces of this round's such groups join it) are not tried
+/// again. Returns the number of faces that took new meshes.
 pub(crate) fn retry_folded(
     model: &Model,
     face_edges: &[Vec<EdgeId>],
@@ -61,9 +55,11 @@ pub(crate) fn retry_folded(
     let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
     for (i, r) in meshed.iter().enumerate() {
         if !given_up.contains(&i) && r.0.as_ref().is_ok_and(|m| m.folds > 0) {
-            for e in &face_edges[i] {
+            // An edge without a polyline (failed, or a degenerate edge its faces take as its
+            // vertex) stays as it is.
+            for e in face_edges[i].iter().filter(|e| polylines[e.index()].is_some()) {
                 if let Some(b) = edge_bounds.get(e) {
-                    changed.insert(*e, finer_edge(*b));
+                    changed.insert(*e, b.refined());
                 }
             }
         }
@@ -92,19 +88,11 @@ pub(crate) fn retry_folded(
     }
     // The finer polylines, and the faces meshed on them.
     let edges: Vec<(EdgeId, EdgeBounds)> = changed.iter().map(|(e, b)| (*e, *b)).collect();
-    let fine: Vec<(Result<EdgePolyline, MeshError>, f64)> = edges
-        .par_iter()
-        .map(|(e, b)| {
-            let t = std::time::Instant::now();
-            (discretize_edge(model, *e, b), t.elapsed().as_secs_f64())
-        })
-        .collect();
     let mut trial = polylines.to_vec();
     let mut edge_failed: BTreeSet<EdgeId> = BTreeSet::new();
-    for ((e, _), (r, t)) in edges.iter().zip(&fine) {
-        *edge_seconds.entry(*e).or_default() += t;
+    for ((e, _), r) in edges.iter().zip(discretize_all(model, &edges, edge_seconds)) {
         match r {
-            Ok(p) => trial[e.index()] = Some(p.clone()),
+            Ok(p) => trial[e.index()] = Some(p),
             Err(_) => {
                 edge_failed.insert(*e);
             }
@@ -125,13 +113,16 @@ pub(crate) fn retry_folded(
     }
     let mut taken = 0;
     for members in groups.values() {
-        let (before, ok_before) = tally(members.iter().map(|&k| &meshed[redo[k]].0));
-        let (after, ok_after) = tally(members.iter().filter_map(|&k| again[k].0.as_ref()));
+        let before: usize = members.iter().map(|&k| folds_of(&meshed[redo[k]].0)).sum();
+        let after: usize = members.iter().map(|&k| again[k].0.as_ref().map_or(0, folds_of)).sum();
+        // Every face that meshed before meshes again.
+        let still_meshed =
+            members.iter().all(|&k| meshed[redo[k]].0.is_err() || again[k].0.as_ref().is_some_and(|r| r.is_ok()));
         let edge_ok = members.iter().flat_map(|&k| face_edges[redo[k]].iter()).all(|e| !edge_failed.contains(e));
         for &k in members {
             meshed[redo[k]].1 += again[k].1;
         }
-        if !(edge_ok && after < before && ok_after >= ok_before) {
+        if !(edge_ok && after < before && still_meshed) {
             given_up.extend(members.iter().map(|&k| redo[k]));
             continue;
         }

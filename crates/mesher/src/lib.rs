@@ -4,7 +4,8 @@
 //! once within the chordal and angular bounds of [`MeshOptions`], so that all faces sharing an
 //! edge share its points; mesh every face in parallel in its metric-scaled (u,v) domain with
 //! spade's constrained Delaunay (poles, seamless periodic loops and natural boundaries
-//! included), refined to the bounds against the exact surface; and weld one mesh per solid,
+//! included), refined to the bounds against the exact surface, with the triangles that still
+//! fold over it mended (diagonal swaps, collapses, finer edges); and weld one mesh per solid,
 //! shell or face by topological identity, with exact normals split at creases. A face that fails
 //! is reported with its entity, surface type and reason. What does not depend on the tolerances
 //! is prepared once ([`Prepared`]) and reused by [`mesh_prepared`], so a model re-meshes with
@@ -26,6 +27,7 @@
 #![deny(rustdoc::broken_intra_doc_links)]
 
 mod distance;
+mod edge_collapse;
 mod edge_sampler;
 mod error;
 mod face_domain;

@@ -3,7 +3,7 @@
 
 use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
 use crate::face_mesh::{FaceMesh, CROSSING};
-use crate::fold_retry::{finer_edge, retry_folded, EdgeState};
+use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
@@ -146,7 +146,7 @@ fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ 
 
 /// Discretises edges in parallel, each to its bounds, adding the seconds each took to
 /// `seconds`.
-fn discretize_all(
+pub(crate) fn discretize_all(
     model: &Model,
     edges: &[(EdgeId, EdgeBounds)],
     seconds: &mut BTreeMap<EdgeId, f64>,
@@ -304,6 +304,7 @@ pub fn mesh_prepared(
         .collect();
     // Faces whose boundary chords cross in (u,v): their edges are discretised finer and every
     // face using one of them is meshed again, so that shared edges stay shared.
+    let edges_of_faces: Vec<Vec<EdgeId>> = faces.iter().map(|(f, _)| face_edges(model, *f).collect()).collect();
     for _ in 0..CROSSING_RETRIES {
         let crossing: Vec<usize> = (0..faces.len())
             .filter(|&i| matches!(&meshed[i].0, Err(MeshError::Face { reason, .. }) if reason == CROSSING))
@@ -313,11 +314,11 @@ pub fn mesh_prepared(
         }
         let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
         for &i in &crossing {
-            for e in face_edges(model, faces[i].0) {
+            for &e in &edges_of_faces[i] {
                 if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
                     (edge_bounds.get_mut(&e), changed.entry(e))
                 {
-                    *b = finer_edge(*b);
+                    *b = b.refined();
                     slot.insert(*b);
                 }
             }
@@ -326,7 +327,7 @@ pub fn mesh_prepared(
         // A failed edge keeps its coarser polyline; the failure is reported.
         store_polylines(discretize_all(model, &changed, &mut edge_seconds), &mut polylines, &mut out.edge_failures);
         let redo: Vec<usize> = (0..faces.len())
-            .filter(|&i| face_edges(model, faces[i].0).any(|e| changed.binary_search_by_key(&e, |c| c.0).is_ok()))
+            .filter(|&i| edges_of_faces[i].iter().any(|e| changed.binary_search_by_key(e, |c| c.0).is_ok()))
             .collect();
         let again: Vec<(Result<FaceMesh, MeshError>, f64)> =
             redo.par_iter().map(|&i| mesh_one(&faces[i], &polylines)).collect();
@@ -335,7 +336,6 @@ pub fn mesh_prepared(
         }
     }
     // Faces still folded: meshed again on finer edges where that folds less (see `fold_retry`).
-    let edges_of_faces: Vec<Vec<EdgeId>> = faces.iter().map(|(f, _)| face_edges(model, *f).collect()).collect();
     let mut given_up = std::collections::BTreeSet::new();
     for _ in 0..FOLD_RETRIES {
         let taken = retry_folded(

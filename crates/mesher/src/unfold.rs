@@ -12,7 +12,7 @@
 //! point is collapsed onto a neighbour instead, when no triangle around it folds after and all
 //! are within bounds. The caller measures the deviation on the result.
 
-use crate::needles::Stars;
+use crate::edge_collapse::Stars;
 use rustc_hash::FxHashMap;
 
 /// Rounds over the folded triangles (a swap can make a neighbour's swap possible).
