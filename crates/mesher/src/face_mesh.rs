@@ -615,7 +615,7 @@ pub(crate) fn mesh_face(
             }
             previous_folds = folds;
             // The seam-spanning splits wait for a pass with nothing else to insert.
-            let (first, then) = if todo.is_empty() { (across_seam, Vec::new()) } else { (todo, Vec::new()) };
+            let (first, then) = if todo.is_empty() { (across_seam, Vec::new()) } else { (todo, across_seam) };
             let mut inserted = 0usize;
             for list in [first, then] {
                 if inserted > 0 {
