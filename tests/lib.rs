@@ -36,6 +36,42 @@ pub fn corpus_file(name: &str) -> Option<PathBuf> {
     existing(dir.join(name))
 }
 
+/// A corpus file read and meshed at an absolute chord in millimetres (the default angle), or
+/// `None` when it is absent (see [`corpus_file`]).
+pub fn mesh_corpus_file(
+    name: &str,
+    chord_mm: f64,
+) -> Result<Option<(nurbs::Model, mesher::ModelMesh)>, Box<dyn std::error::Error>> {
+    let Some(path) = corpus_file(name) else { return Ok(None) };
+    let model = step_parser::read(&std::fs::read(path)?)?.model;
+    let mm = 1e-3 / model.units.length.si_factor;
+    let opts = mesher::MeshOptions { chord: mesher::Chord::Absolute(chord_mm * mm), ..mesher::MeshOptions::default() };
+    let mesh = mesher::mesh_model(&model, &opts)?;
+    Ok(Some((model, mesh)))
+}
+
+/// Triangles of a model's mesh on the faces `keep` picks by entity id, and of those the ones
+/// folded over the surface: the flat normal against the written normal (the exact surface
+/// normal, averaged across tangent edges) at one of its corners.
+pub fn folded_triangles(model: &nurbs::Model, mesh: &mesher::ModelMesh, keep: &dyn Fn(u64) -> bool) -> (usize, usize) {
+    let (mut triangles, mut folded) = (0usize, 0usize);
+    for item in mesh.parts.iter().flat_map(|p| &p.items) {
+        let sm = &item.mesh;
+        for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle) {
+            if !keep(model.topology.faces[f.index()].entity.0) {
+                continue;
+            }
+            triangles += 1;
+            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
+            let flat = (b - a).cross(c - a);
+            if t.iter().any(|&i| flat.dot(sm.normals[i as usize]) < 0.0) {
+                folded += 1;
+            }
+        }
+    }
+    (folded, triangles)
+}
+
 /// A generated fixture, or `None` after saying why the test skips.
 pub fn fixture_file(name: &str) -> Option<PathBuf> {
     let Some(dir) = fixtures_dir() else {

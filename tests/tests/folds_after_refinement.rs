@@ -11,32 +11,9 @@
 //! A triangle counts as folded when its flat normal points against the written normal at one
 //! of its corners (the exact surface normal, averaged across tangent edges).
 
-use mesher::{mesh_model, Chord, MeshOptions};
-
 /// Folded and all triangles of a corpus file at 0.5 mm, on the faces `keep` picks by entity.
 fn folds(file: &str, keep: &dyn Fn(u64) -> bool) -> Result<Option<(usize, usize)>, Box<dyn std::error::Error>> {
-    let Some(path) = cadto3d_tests::corpus_file(file) else { return Ok(None) };
-    let read = step_parser::read(&std::fs::read(path)?)?;
-    let m = &read.model;
-    let mm = 1e-3 / m.units.length.si_factor;
-    let opts = MeshOptions { chord: Chord::Absolute(0.5 * mm), ..MeshOptions::default() };
-    let mesh = mesh_model(m, &opts)?;
-    let (mut triangles, mut folded) = (0usize, 0usize);
-    for item in mesh.parts.iter().flat_map(|p| &p.items) {
-        let sm = &item.mesh;
-        for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle) {
-            if !keep(m.topology.faces[f.index()].entity.0) {
-                continue;
-            }
-            triangles += 1;
-            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
-            let flat = (b - a).cross(c - a);
-            if t.iter().any(|&i| flat.dot(sm.normals[i as usize]) < 0.0) {
-                folded += 1;
-            }
-        }
-    }
-    Ok(Some((folded, triangles)))
+    Ok(cadto3d_tests::mesh_corpus_file(file, 0.5)?.map(|(m, mesh)| cadto3d_tests::folded_triangles(&m, &mesh, keep)))
 }
 
 #[test]

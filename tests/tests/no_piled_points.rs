@@ -5,16 +5,9 @@
 //! no area (the judge counted 664 on the file). A point within a needle's length of a corner of
 //! the triangle it falls in is no longer inserted.
 
-use mesher::{mesh_model, Chord, MeshOptions};
-
 #[test]
 fn cylinder_block_has_no_triangle_with_a_side_under_four_f32_ulps() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(path) = cadto3d_tests::corpus_file("pythonocc_cylinder_block.stp") else { return Ok(()) };
-    let read = step_parser::read(&std::fs::read(path)?)?;
-    let m = &read.model;
-    let mm = 1e-3 / m.units.length.si_factor;
-    let opts = MeshOptions { chord: Chord::Absolute(0.5 * mm), ..MeshOptions::default() };
-    let mesh = mesh_model(m, &opts)?;
+    let Some((_, mesh)) = cadto3d_tests::mesh_corpus_file("pythonocc_cylinder_block.stp", 0.5)? else { return Ok(()) };
     let (mut triangles, mut tiny) = (0usize, 0usize);
     for item in mesh.parts.iter().flat_map(|p| &p.items) {
         let sm = &item.mesh;
