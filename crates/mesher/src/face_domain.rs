@@ -528,8 +528,6 @@ pub(crate) fn face_domain(
     Ok(FaceDomain { surface: s, plane, polygons, wrap })
 }
 
-/// Rotates a winding loop to start at the point whose periodic coordinate is furthest from every
-/// hole, so that the cut starting there misses them.
 /// Consecutive boundary points whose u (or v) differ by round-off (SNAP_RUN of the loop's
 /// extent) are given the same one: an edge along an iso-line of the surface (a loft's end,
 /// u = 24.098900672493 and, one ulp off, 24.098900672492995) must be straight in (u,v), or the
@@ -553,6 +551,8 @@ fn snap_runs(pts: &mut [BPoint]) {
 /// See [`snap_runs`].
 const SNAP_RUN: f64 = 1e-12;
 
+/// Rotates a winding loop to start at the point whose periodic coordinate is furthest from every
+/// hole, so that the cut starting there misses them.
 fn cut_start(pts: &[BPoint], axis: usize, per: f64, holes: &[Vec<BPoint>]) -> usize {
     by_clearance(pts, axis, per, holes).first().copied().unwrap_or(0)
 }
