@@ -87,8 +87,8 @@ impl Stars {
         true
     }
 
-    /// Drops the triangles collapses removed.
-    pub(crate) fn retain_alive(&self, tris: &mut Vec<[usize; 3]>) {
+    /// Drops the triangles collapses removed (or whatever is kept per triangle, in their order).
+    pub(crate) fn retain_alive<T>(&self, tris: &mut Vec<T>) {
         let mut i = 0;
         tris.retain(|_| {
             i += 1;

@@ -12,7 +12,7 @@ use crate::edge_sampler::{EdgeBounds, EdgePolyline, CHORD_MARGIN};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
-use crate::unfold::{collapse_folds, swap_folds};
+use crate::unfold::unfold;
 use nurbs::{FaceId, Model, Vec3};
 use rustc_hash::{FxHashMap, FxHashSet};
 use spade::handles::FixedVertexHandle;
@@ -217,8 +217,6 @@ const REFINING: usize = 2;
 /// finer edges, it doubled the triangles of stepcode_io1: flat slivers inside it, which finer
 /// edges do not mend.)
 const EDGE_ON: f64 = 0.1;
-/// Rounds of diagonal swaps then collapses on the folds left after refinement.
-const UNFOLD_ROUNDS: usize = 3;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
 
@@ -778,13 +776,7 @@ pub(crate) fn mesh_face(
         // Folds left by refinement: diagonals swapped, then refinement points collapsed, where
         // that leaves fewer (see `unfold`).
         let acceptable = |t: [usize; 3]| distinct(t) && sides_within(t) && within_bounds(t);
-        let is_face_point = |v: usize| matches!(verts.at(v).key, Key::FacePoint(..));
-        for _ in 0..UNFOLD_ROUNDS {
-            let swaps = swap_folds(&mut tris, &is_constraint, &leaning, &acceptable);
-            if collapse_folds(&mut tris, &is_face_point, &leaning, &acceptable) + swaps == 0 {
-                break;
-            }
-        }
+        unfold(&mut tris, &is_constraint, &|v| movable(v).is_some(), &leaning, &acceptable);
     }
     // The face's mesh from triangles over triangulation vertices, checked.
     let build = |tris: &[[usize; 3]]| -> Result<FaceMesh, String> {

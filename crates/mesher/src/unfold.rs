@@ -1,5 +1,5 @@
-//! Unfolding a face's triangulation by swapping diagonals and collapsing edges. Along a row of the parametrisation
-//! that is straight in (u,v) and curved in 3D (a latitude of a torus near its crest, a
+//! Unfolding a face's triangulation by swapping diagonals and collapsing edges. Along a row of
+//! the parametrisation that is straight in (u,v) and curved in 3D (a latitude of a torus near its crest, a
 //! B-spline's rows bunched along a boundary curve), a long side and the row beside it bend apart,
 //! and a triangle counter-clockwise in (u,v) can turn over in 3D against the surface normal.
 //! Splitting it (refinement's fold splits) mends most; where that stalls (a cusp makes two
@@ -15,7 +15,10 @@
 use crate::edge_collapse::Stars;
 use rustc_hash::FxHashMap;
 
-/// Rounds over the folded triangles (a swap can make a neighbour's swap possible).
+/// Rounds of swaps then collapses (a collapse can make a swap possible, and the reverse).
+const UNFOLD_ROUNDS: usize = 3;
+/// Rounds over the folded triangles within one call of `swap_folds` (a swap can make a
+/// neighbour's swap possible).
 const ROUNDS: usize = 8;
 
 /// An undirected edge's key.
@@ -23,20 +26,40 @@ fn edge(a: usize, b: usize) -> (usize, usize) {
     (a.min(b), a.max(b))
 }
 
-/// Swaps diagonals of folded triangles where that leaves fewer folded. `tris` are over vertex
-/// ids, consistently oriented; `fixed(a, b)` says an edge may not be swapped (the face's
-/// boundary, a cut, a pole line), `folded(t)` that a triangle turns over against the surface,
-/// and `within_bounds(t)` that a new triangle is acceptable. Returns the number of swaps.
-pub(crate) fn swap_folds(
+/// Mends the folded triangles of `tris` (over vertex ids, consistently oriented): swaps, then
+/// collapses, while a round changes anything. `fixed(a, b)` says an edge may not be swapped
+/// (the face's boundary, a cut, a pole line), `movable(v)` that a vertex is a refinement point,
+/// `folded(t)` that a triangle turns over against the surface, and `within_bounds(t)` that a
+/// new triangle is acceptable. Triangles that lose their area are removed from `tris`.
+pub(crate) fn unfold(
+    tris: &mut Vec<[usize; 3]>,
+    fixed: &dyn Fn(usize, usize) -> bool,
+    movable: &dyn Fn(usize) -> bool,
+    folded: &dyn Fn([usize; 3]) -> bool,
+    within_bounds: &dyn Fn([usize; 3]) -> bool,
+) {
+    // Per triangle of `tris`, kept in step with it by both steps.
+    let mut is_folded: Vec<bool> = tris.iter().map(|&t| folded(t)).collect();
+    for _ in 0..UNFOLD_ROUNDS {
+        if !is_folded.contains(&true) {
+            break;
+        }
+        let swaps = swap_folds(tris, &mut is_folded, fixed, folded, within_bounds);
+        if collapse_folds(tris, &mut is_folded, movable, folded, within_bounds) + swaps == 0 {
+            break;
+        }
+    }
+}
+
+/// Swaps diagonals of folded triangles where that leaves fewer folded (see [`unfold`];
+/// `is_folded` is `folded` of each triangle, and stays so). Returns the number of swaps.
+fn swap_folds(
     tris: &mut [[usize; 3]],
+    is_folded: &mut [bool],
     fixed: &dyn Fn(usize, usize) -> bool,
     folded: &dyn Fn([usize; 3]) -> bool,
     within_bounds: &dyn Fn([usize; 3]) -> bool,
 ) -> usize {
-    let mut is_folded: Vec<bool> = tris.iter().map(|&t| folded(t)).collect();
-    if !is_folded.contains(&true) {
-        return 0;
-    }
     let mut of_edge: FxHashMap<(usize, usize), Vec<usize>> = FxHashMap::default();
     for (i, t) in tris.iter().enumerate() {
         for k in 0..3 {
@@ -105,19 +128,15 @@ pub(crate) fn swap_folds(
 }
 
 /// Collapses refinement points of folded triangles onto a neighbour where that leaves no
-/// triangle around them folded. `movable(v)` says a vertex is a refinement point; `folded` and
-/// `within_bounds` as for `swap_folds`. Returns the number of collapses; triangles that lose their
-/// area are removed from `tris`.
-pub(crate) fn collapse_folds(
+/// triangle around them folded (see [`unfold`]; `is_folded` as for `swap_folds`, and the
+/// triangles that lose their area are removed from both). Returns the number of collapses.
+fn collapse_folds(
     tris: &mut Vec<[usize; 3]>,
+    is_folded: &mut Vec<bool>,
     movable: &dyn Fn(usize) -> bool,
     folded: &dyn Fn([usize; 3]) -> bool,
     within_bounds: &dyn Fn([usize; 3]) -> bool,
 ) -> usize {
-    let mut is_folded: Vec<bool> = tris.iter().map(|&t| folded(t)).collect();
-    if !is_folded.contains(&true) {
-        return 0;
-    }
     let mut stars = Stars::new(tris);
     let accept = |changed: &[[usize; 3]]| changed.iter().all(|&t| !folded(t) && within_bounds(t));
     let mut collapses = 0;
@@ -146,6 +165,7 @@ pub(crate) fn collapse_folds(
         }
     }
     stars.retain_alive(tris);
+    stars.retain_alive(is_folded);
     collapses
 }
 
@@ -172,12 +192,14 @@ mod tests {
         let mut tris = vec![[0, 1, 2], [1, 0, 3]];
         assert!(folded(tris[0]) && !folded(tris[1]));
         // Across c–d: (a, d, c) and (d, b, c), both facing up.
-        assert_eq!(swap_folds(&mut tris, &|_, _| false, &folded, &|_| true), 1);
+        let flags = |tris: &[[usize; 3]]| tris.iter().map(|&t| folded(t)).collect::<Vec<bool>>();
+        assert_eq!(swap_folds(&mut tris, &mut flags(&[[0, 1, 2], [1, 0, 3]]), &|_, _| false, &folded, &|_| true), 1);
         assert!(tris.iter().all(|&t| !folded(t)), "{tris:?}");
         // A fixed edge is left alone, and so is a swap the bounds refuse.
         let mut kept = vec![[0, 1, 2], [1, 0, 3]];
-        assert_eq!(swap_folds(&mut kept, &|a, b| edge(a, b) == (0, 1), &folded, &|_| true), 0);
-        assert_eq!(swap_folds(&mut kept, &|_, _| false, &folded, &|_| false), 0);
+        let mut kept_flags = flags(&kept);
+        assert_eq!(swap_folds(&mut kept, &mut kept_flags, &|a, b| edge(a, b) == (0, 1), &folded, &|_| true), 0);
+        assert_eq!(swap_folds(&mut kept, &mut kept_flags, &|_, _| false, &folded, &|_| false), 0);
         assert_eq!(kept, vec![[0, 1, 2], [1, 0, 3]]);
     }
 
@@ -199,9 +221,13 @@ mod tests {
         let mut tris = vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
         assert_eq!(tris.iter().filter(|&&t| folded(t)).count(), 1);
         // Only v may move; the bounds refusing everything leave the mesh as it was.
-        assert_eq!(collapse_folds(&mut tris.clone(), &|v| v == 4, &folded, &|_| false), 0);
-        assert_eq!(collapse_folds(&mut tris, &|v| v == 4, &folded, &|_| true), 1);
+        let flags = |tris: &[[usize; 3]]| tris.iter().map(|&t| folded(t)).collect::<Vec<bool>>();
+        let mut refused = (tris.clone(), flags(&tris));
+        assert_eq!(collapse_folds(&mut refused.0, &mut refused.1, &|v| v == 4, &folded, &|_| false), 0);
+        let mut is_folded = flags(&tris);
+        assert_eq!(collapse_folds(&mut tris, &mut is_folded, &|v| v == 4, &folded, &|_| true), 1);
         assert_eq!(tris.len(), 2, "{tris:?}");
+        assert_eq!(is_folded, vec![false, false]);
         assert!(tris.iter().all(|&t| !folded(t) && !t.contains(&4)), "{tris:?}");
     }
 }
