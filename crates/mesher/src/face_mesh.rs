@@ -263,6 +263,14 @@ impl Verts {
     }
 }
 
+/// Whether the side between two vertices is held to the angle. Not a side shorter than a tenth
+/// of the chord: across a crease inside a B-spline (a C0 knot) the normal jumps, and splitting
+/// there would pile points into the crease down to round-off. Nor one to a singular point,
+/// where the normal depends on the direction of approach.
+fn held_to_angle(a: &Vert, b: &Vert, chord: f64) -> bool {
+    (a.pos - b.pos).length() >= 0.1 * chord && !a.singular && !b.singular
+}
+
 /// The midpoint of a segment in the plane.
 fn midpoint(a: Point2<f64>, b: Point2<f64>) -> Point2<f64> {
     Point2::new(0.5 * (a.x + b.x), 0.5 * (a.y + b.y))
@@ -548,11 +556,8 @@ pub(crate) fn mesh_face(
                 // the edge discretisation's to bound.
                 let turn_and_length: [f64; 3] = [0, 1, 2].map(|k| {
                     let j = (k + 1) % 3;
-                    // An edge shorter than a tenth of the chord is not asked to turn less than the
-                    // angle: across a crease inside a B-spline (a C0 knot) the normal jumps, and
-                    // splitting there would pile points into the crease down to round-off.
-                    let at_pole = verts.at(vs[k].fix().index()).singular || verts.at(vs[j].fix().index()).singular;
-                    if !splittable[k] || (p3[k] - p3[j]).length() < 0.1 * bounds.chord || at_pole {
+                    let (a, b) = (verts.at(vs[k].fix().index()), verts.at(vs[j].fix().index()));
+                    if !splittable[k] || !held_to_angle(a, b, bounds.chord) {
                         return 0.0;
                     }
                     let x = angle(ns[k], ns[j]) / bounds.angle;
@@ -756,18 +761,15 @@ pub(crate) fn mesh_face(
             ccw && deviation(&q, &s3, boundary_sides(t), FOOT_MARGIN).is_ok_and(|d| d <= bounds.chord)
         };
         // Unfolding moves points further than a needle's length and makes new sides, which must
-        // also keep to the longest edge and, as in refinement, the angle (not asked of a side
-        // shorter than a tenth of the chord, at a singular corner, or on the boundary).
+        // also keep to the longest edge and, as in refinement, the angle (`held_to_angle`; nor
+        // is a side on the boundary asked).
         let sides_within = |t: [usize; 3]| {
             (0..3).all(|k| {
                 let (i, j) = (t[k], t[(k + 1) % 3]);
                 let (a, b) = (verts.at(i), verts.at(j));
-                let length = (a.pos - b.pos).length();
                 is_constraint(i, j)
-                    || (bounds.max_edge.is_none_or(|m| length <= m)
-                        && (length < 0.1 * bounds.chord
-                            || a.singular
-                            || b.singular
+                    || (bounds.max_edge.is_none_or(|m| (a.pos - b.pos).length() <= m)
+                        && (!held_to_angle(a, b, bounds.chord)
                             || a.normal.zip(b.normal).is_none_or(|(x, y)| angle(x, y) <= bounds.angle)))
             })
         };
