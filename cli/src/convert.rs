@@ -153,8 +153,11 @@ pub struct PhaseTimes {
     pub faces_s: f64,
     /// Welding and normals.
     pub weld_s: f64,
-    /// Building the scene.
+    /// Building the scene, UV atlases included.
     pub scene_s: f64,
+    /// Of `scene_s`, the UV atlases: the parts' unwrap seconds summed over all levels. Parts
+    /// unwrap in parallel, so this is time on all threads and can exceed `scene_s`.
+    pub uv_s: f64,
     /// Encoding and writing the output (set by the caller that writes).
     pub write_s: f64,
 }
@@ -413,6 +416,7 @@ pub fn convert_document(
     };
     let with_scales: Vec<(&Tessellation, f64)> = levels.iter().zip(scales.iter().copied()).collect();
     let mut report = report(model, &with_scales, doc.read_report().warnings.len());
+    report.timings.uv_s = uv_reports.iter().flatten().flatten().map(|u| u.seconds).sum();
     // The atlases' figures, per level and part (in the same part order as the meshes).
     for (l, ur) in uv_reports.into_iter().enumerate() {
         if l == 0 {

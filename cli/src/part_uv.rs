@@ -27,6 +27,9 @@ pub struct UvReport {
     pub min_gap_texels: f64,
     /// Why the part has no UVs, when unwrapping failed (the mesh is written without them).
     pub error: Option<String>,
+    /// Seconds this part's atlas took (unwrapping and measuring it), on whatever threads its
+    /// charts ran.
+    pub seconds: f64,
 }
 
 /// Per written item, per triangle, the (u,v) of its corners as written (f32).
@@ -112,10 +115,14 @@ pub(crate) fn unwrap_part(
             native.push(uv);
         }
     }
+    let t = std::time::Instant::now();
     let input = uv::UvInput::new(&positions, &triangles).with_groups(&groups).with_native_uv(&native);
     let atlas = match uv::unwrap(&input, options) {
         Ok(a) => a,
-        Err(e) => return (None, UvReport { error: Some(e.to_string()), ..UvReport::default() }),
+        Err(e) => {
+            let seconds = t.elapsed().as_secs_f64();
+            return (None, UvReport { error: Some(e.to_string()), seconds, ..UvReport::default() });
+        }
     };
     let mut report = UvReport { charts: atlas.charts.len(), ..UvReport::default() };
     let area: f64 = atlas.charts.iter().map(|c| c.area_3d).sum();
@@ -134,6 +141,7 @@ pub(crate) fn unwrap_part(
         options.resolution,
         2.0 * options.padding.max(1.0),
     );
+    report.seconds = t.elapsed().as_secs_f64();
     let mut per_item = Vec::with_capacity(spans.len());
     for (k, &(start, mirrored)) in spans.iter().enumerate() {
         let end = spans.get(k + 1).map_or(triangles.len(), |s| s.0);

@@ -98,7 +98,8 @@ pub fn build_scene_with_uvs(
         let pm = levels[level][i];
         if let Some(j) = *a {
             part_mesh[level][pm.part.index()] = part_mesh[level - 1][pm.part.index()];
-            reports[level][i] = reports[level - 1][j].clone();
+            // The finer level's atlas, done once: no seconds of its own.
+            reports[level][i] = reports[level - 1][j].clone().map(|r| UvReport { seconds: 0.0, ..r });
             continue;
         }
         reports[level][i] = report;

@@ -3,7 +3,8 @@
 //! meshes' charts per B-rep face, area-weighted QC (mean of meshes and worst), area distortion,
 //! texel-density spread across charts (p95 / p5), utilisation at 4 and at 2 texels, the fill of
 //! the cylindrical faces' charts in their oriented boxes, flipped triangles, overlapping texels
-//! at 1024², and the UV time per 100k triangles; then medians and worst over files, and the charts per face and
+//! at 1024², and the UV time per 100k triangles (the report's `uv_s`: each part's atlas timed
+//! alone, measuring included, so the meshing's noise is not in it); then medians and worst over files, and the charts per face and
 //! seconds per 100k triangles of all files together.
 //!
 //! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q]`
@@ -11,7 +12,6 @@
 //! (run with `RAYON_NUM_THREADS=1` for the single-threaded speed figure)
 
 use cadto3d_tests::{mesh_atlas, step_files, uv_charts};
-use std::time::Instant;
 use uv::metrics;
 
 fn median(v: &[f64]) -> f64 {
@@ -46,13 +46,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let bytes = std::fs::read(&path)?;
         let Ok(doc) = cadto3d::Document::open(&bytes, &cadto3d::ReadOptions::default()) else { continue };
-        let no_uv = cadto3d::Options { uv: None, ..base.clone() };
-        let t = Instant::now();
-        let plain = cadto3d::convert_document(&doc, &no_uv, &|_| {})?;
-        let t_plain = t.elapsed().as_secs_f64();
-        let t = Instant::now();
         let out = cadto3d::convert_document(&doc, &base, &|_| {})?;
-        let uv_s = (t.elapsed().as_secs_f64() - t_plain).max(0.0);
+        let uv_s = out.report.timings.uv_s;
         let pad2 =
             cadto3d::Options { uv: Some(uv::UvOptions { padding: 2.0, ..uv::UvOptions::default() }), ..base.clone() };
         let out2 = cadto3d::convert_document(&doc, &pad2, &|_| {})?;
@@ -106,7 +101,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 fills.extend(by_chart.values().map(|uv| metrics::obb_fill(uv)));
             }
         }
-        let _ = plain;
         (all_charts, all_faces, all_tris, all_uv_s) =
             (all_charts + charts, all_faces + faces, all_tris + tris, all_uv_s + uv_s);
         let row = [
