@@ -3,7 +3,7 @@
 //! dihedral angle is below the crease angle; triangles of the group [`crate::UNGROUPED`] are
 //! joined only across such edges). Each connected piece is one chart.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use crate::geom::{cross3, dot3, norm3, sub3, V3};
 use crate::options::UvInput;
@@ -19,7 +19,7 @@ pub(crate) struct Segmentation {
 
 /// Welds vertices with bit-identical positions; returns the representative of each vertex.
 fn weld(positions: &[V3]) -> Vec<u32> {
-    let mut first: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
+    let mut first: FxHashMap<[u64; 3], u32> = FxHashMap::with_capacity_and_hasher(positions.len(), Default::default());
     positions
         .iter()
         .enumerate()

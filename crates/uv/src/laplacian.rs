@@ -14,22 +14,8 @@ use crate::geom::{dist3, V3};
 /// the mean edge length).
 const MOLLIFY_MARGIN: f64 = 1e-6;
 
-/// The (triangle, slot) half-edges of one undirected edge: the first two, and how many there
-/// are (an edge of more than two is left alone by the flips).
-#[derive(Clone, Copy, Default)]
-struct Halves {
-    h: [(u32, u8); 2],
-    n: u8,
-}
-
-impl Halves {
-    fn push(&mut self, half: (u32, u8)) {
-        if let Some(slot) = self.h.get_mut(usize::from(self.n)) {
-            *slot = half;
-        }
-        self.n = self.n.saturating_add(1);
-    }
-}
+/// No twin: a boundary or non-manifold half-edge.
+const NONE: u32 = u32::MAX;
 
 /// Intrinsic data per triangle. Slot `k` is the edge from corner `k` to corner `k + 1`,
 /// opposite corner `k + 2`.
@@ -102,17 +88,47 @@ impl Intrinsic {
     pub(crate) fn delaunay(&self, tris: &[[u32; 3]]) -> (Vec<[u32; 3]>, Self) {
         let mut tris = tris.to_vec();
         let mut lengths = self.lengths.clone();
-        let key = |a: u32, b: u32| (a.min(b), a.max(b));
-        // Each undirected edge → its (triangle, slot) half-edges.
-        let mut edges: FxHashMap<(u32, u32), Halves> = FxHashMap::default();
-        edges.reserve(3 * tris.len());
+        let key = |a: u32, b: u32| (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+        // Half-edge 3t + k is slot k of triangle t; `twin` pairs the two half-edges of an
+        // interior edge (NONE on the boundary, on an edge of more than two triangles, and
+        // between two triangles of opposite orientation: none of those is flipped). `edges`
+        // holds every undirected edge, for the test that a flip does not duplicate one.
+        let nh = 3 * tris.len();
+        let mut twin = vec![NONE; nh];
+        let mut edges: FxHashMap<u64, (u32, u8)> = FxHashMap::default();
+        edges.reserve(nh);
         for (t, tri) in tris.iter().enumerate() {
             for k in 0..3 {
-                edges.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push((t as u32, k as u8));
+                let h = (3 * t + k) as u32;
+                let e = edges.entry(key(tri[k], tri[(k + 1) % 3])).or_insert((h, 0));
+                e.1 = e.1.saturating_add(1);
+                if e.1 == 2 {
+                    twin[e.0 as usize] = h;
+                    twin[h as usize] = e.0;
+                } else if e.1 == 3 {
+                    let first = e.0 as usize;
+                    let second = twin[first] as usize;
+                    twin[first] = NONE;
+                    twin[second] = NONE;
+                }
             }
         }
-        let mut stack: Vec<(u32, u32)> = edges.iter().filter(|(_, h)| h.n == 2).map(|(&e, _)| e).collect();
-        stack.sort_unstable();
+        let vertex = |tris: &[[u32; 3]], h: u32| tris[h as usize / 3][h as usize % 3];
+        for h in 0..nh as u32 {
+            let o = twin[h as usize];
+            if o != NONE && vertex(&tris, o) != vertex(&tris, h - h % 3 + (h + 1) % 3) {
+                twin[h as usize] = NONE;
+                twin[o as usize] = NONE;
+            }
+        }
+        let mut queued = vec![false; nh];
+        let mut stack: Vec<u32> = Vec::with_capacity(nh / 2);
+        for h in 0..nh as u32 {
+            if twin[h as usize] != NONE && h < twin[h as usize] {
+                stack.push(h);
+                queued[h as usize] = true;
+            }
+        }
         let cot_opposite = |l: &[f64; 3], k: usize| {
             // Cotangent of the angle opposite slot k's edge.
             let (opp, e1, e2) = (l[k], l[(k + 1) % 3], l[(k + 2) % 3]);
@@ -121,15 +137,16 @@ impl Intrinsic {
             (e1 * e1 + e2 * e2 - opp * opp) / (4.0 * area).max(f64::MIN_POSITIVE)
         };
         let mut budget = 50 * tris.len() + 100;
-        while let Some(e) = stack.pop() {
+        while let Some(h) = stack.pop() {
+            queued[h as usize] = false;
             if budget == 0 {
                 break;
             }
-            let Some(h) = edges.get(&e) else { continue };
-            if h.n != 2 {
+            let h2 = twin[h as usize];
+            if h2 == NONE {
                 continue;
             }
-            let [(t1, k1), (t2, k2)] = h.h.map(|(t, k)| (t as usize, k as usize));
+            let (t1, k1, t2, k2) = (h as usize / 3, h as usize % 3, h2 as usize / 3, h2 as usize % 3);
             let (l1, l2) = (lengths[t1], lengths[t2]);
             if cot_opposite(&l1, k1) + cot_opposite(&l2, k2) >= -1e-12 {
                 continue;
@@ -137,7 +154,7 @@ impl Intrinsic {
             // t1 = (a, b, c), t2 = (b, a, d) with slot k1 = a→b, k2 = b→a.
             let (a, b, c) = (tris[t1][k1], tris[t1][(k1 + 1) % 3], tris[t1][(k1 + 2) % 3]);
             let d = tris[t2][(k2 + 2) % 3];
-            if tris[t2][k2] != b || c == d || edges.contains_key(&key(c, d)) {
+            if c == d || edges.contains_key(&key(c, d)) {
                 continue;
             }
             let lab = l1[k1];
@@ -153,24 +170,32 @@ impl Intrinsic {
                 continue;
             }
             budget -= 1;
+            // The outer half-edges' twins: b→c and c→a of t1, a→d and d→b of t2.
+            let slot = |t: usize, k: usize| twin[3 * t + k % 3];
+            let (o_bc, o_ca, o_ad, o_db) = (slot(t1, k1 + 1), slot(t1, k1 + 2), slot(t2, k2 + 1), slot(t2, k2 + 2));
             // New t1 = (c, a, d): slots c→a, a→d, d→c; new t2 = (d, b, c): d→b, b→c, c→d.
             tris[t1] = [c, a, d];
             lengths[t1] = [lca, lad, lcd];
             tris[t2] = [d, b, c];
             lengths[t2] = [ldb, lbc, lcd];
-            edges.remove(&e);
-            let (t1, t2) = (t1 as u32, t2 as u32);
-            for (t, k, x, y) in [(t1, 0u8, c, a), (t1, 1, a, d), (t2, 0, d, b), (t2, 1, b, c)] {
-                if let Some(v) = edges.get_mut(&key(x, y)) {
-                    for hh in v.h.iter_mut().take(usize::from(v.n)) {
-                        if hh.0 == t1 || hh.0 == t2 {
-                            *hh = (t, k);
-                        }
-                    }
+            let (b1, b2) = (3 * t1 as u32, 3 * t2 as u32);
+            for (new, o) in [(b1, o_ca), (b1 + 1, o_ad), (b2, o_db), (b2 + 1, o_bc)] {
+                twin[new as usize] = o;
+                if o != NONE {
+                    twin[o as usize] = new;
                 }
-                stack.push(key(x, y));
             }
-            edges.insert(key(c, d), Halves { h: [(t1, 2), (t2, 2)], n: 2 });
+            twin[b1 as usize + 2] = b2 + 2;
+            twin[b2 as usize + 2] = b1 + 2;
+            edges.remove(&key(a, b));
+            edges.insert(key(c, d), (b1 + 2, 2));
+            for new in [b1, b1 + 1, b2, b2 + 1] {
+                let o = twin[new as usize];
+                if o != NONE && !queued[new as usize] && !queued[o as usize] {
+                    queued[new as usize] = true;
+                    stack.push(new);
+                }
+            }
         }
         (tris, Self::from_lengths(lengths))
     }

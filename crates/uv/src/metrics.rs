@@ -4,7 +4,7 @@
 //!
 //! All functions take per-corner (u,v) as produced in [`Atlas::corner_uvs`](crate::Atlas).
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use crate::chart_quality::MAX_RATIO;
 use crate::geom::{area3, jacobian_singular_values, orient2, signed_area2, V2, V3};
@@ -69,7 +69,7 @@ pub fn overlap_texels(corner_uvs: &[[V2; 3]], n: u32) -> usize {
 pub fn uv_boundary_segments(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32]) -> Vec<([V2; 2], u32)> {
     type Key = (u32, [u64; 2], [u64; 2]);
     let bits = |p: V2| [p[0].to_bits(), p[1].to_bits()];
-    let mut count: HashMap<Key, u32> = HashMap::new();
+    let mut count: FxHashMap<Key, u32> = FxHashMap::default();
     let key = |c: u32, a: V2, b: V2| {
         let (ka, kb) = (bits(a), bits(b));
         if ka <= kb {

@@ -1,6 +1,6 @@
 //! Segment intersection and distance queries over a uniform grid.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use crate::geom::{orient2, V2};
 
@@ -23,8 +23,8 @@ fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
 }
 
 /// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`).
-pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> HashMap<(i64, i64), Vec<u32>> {
-    let mut g: HashMap<(i64, i64), Vec<u32>> = HashMap::new();
+pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> FxHashMap<(i64, i64), Vec<u32>> {
+    let mut g: FxHashMap<(i64, i64), Vec<u32>> = FxHashMap::default();
     for (i, s) in segs.iter().enumerate() {
         let x0 = ((s[0][0].min(s[1][0]) - pad) / cell).floor() as i64;
         let x1 = ((s[0][0].max(s[1][0]) + pad) / cell).floor() as i64;
