@@ -73,6 +73,7 @@ pub(crate) enum Boundary<'a> {
 }
 
 /// Flattens the disk with the given boundary condition (one [`Flattener`] used once).
+#[cfg(test)]
 pub(crate) fn flatten(disk: &DiskMesh, boundary: Boundary, delaunay: bool) -> Result<Vec<V2>, UvError> {
     Flattener::new(disk, delaunay)?.flatten(disk, boundary)
 }
@@ -93,6 +94,9 @@ pub(crate) struct Flattener {
     fixed: Vec<bool>,
     sums: Vec<f64>,
     solver: InteriorSolver,
+    /// The triangulation is the input's: made without `delaunay`, or no edge needed a flip (the
+    /// flattener is then the one the input triangulation would give, bit for bit).
+    on_input: bool,
     /// The full Laplacian grounded at the first boundary vertex, for prescribed turning angles;
     /// factorised when first needed.
     neumann: std::cell::OnceCell<InteriorSolver>,
@@ -115,7 +119,23 @@ impl Flattener {
         }
         let solver = InteriorSolver::new(&intr, &tris, &fixed)?;
         let sums = intr.angle_sums(&tris, nv);
-        Ok(Flattener { input_lengths: input.lengths, tris, intr, fixed, sums, solver, neumann: Default::default() })
+        let on_input = tris == disk.triangles;
+        Ok(Flattener {
+            input_lengths: input.lengths,
+            tris,
+            intr,
+            fixed,
+            sums,
+            solver,
+            on_input,
+            neumann: Default::default(),
+        })
+    }
+
+    /// True when the flattener is on the input triangulation (see [`Flattener::new`]'s
+    /// `delaunay`): a flattener of the same disk without `delaunay` would be the same.
+    pub(crate) fn on_input(&self) -> bool {
+        self.on_input
     }
 
     /// The factorised `L_II` with the boundary fixed (of the input triangulation when the

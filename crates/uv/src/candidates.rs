@@ -2,7 +2,7 @@
 //! candidates, BFF on each, the native (u,v), selection of the best valid candidate, and
 //! recursive splitting when nothing is valid or the area distortion is too high.
 
-use crate::bff::{flatten, Boundary, Flattener};
+use crate::bff::{Boundary, Flattener};
 use crate::chart_quality::{evaluate, Quality, MAX_VALID_AREA_DISTORTION};
 use crate::cones::place_cones;
 use crate::disk::{prepare, Diskify};
@@ -64,6 +64,13 @@ const CONFORMAL_FROM: f64 = 1.02;
 /// QC of at most this.
 const CONES_ENOUGH_QC: f64 = 1.02;
 
+/// Whether the native candidate wins whatever the others give: valid, within the area bound,
+/// and within half the ties of QC 1 and area distortion 1, the least any candidate can have
+/// (half, for the rounding of the means).
+fn unbeatable(q: &Quality, max_area_distortion: f64) -> bool {
+    q.valid && q.qc <= 1.0 + 0.5 * QC_TIE && q.area_distortion <= (1.0 + 0.5 * AREA_TIE).min(max_area_distortion)
+}
+
 /// Whether a flattening on the intrinsic Delaunay triangulation stands without a retry on the
 /// input's: valid and within [`RETRY_QC`], or so far off (a QC over [`RETRY_QC_MAX`], an area
 /// distortion past the valid bound: the hole-filled disk of a ball, a whole sphere but a cap,
@@ -73,14 +80,60 @@ fn no_retry(q: &Quality) -> bool {
 }
 
 /// A disk's [`Flattener`]s, made when first asked for: index 0 on the intrinsic Delaunay
-/// triangulation, 1 on the input's (`None` when the factorisation failed).
+/// triangulation, 1 on the input's (`None` when the factorisation failed). When the intrinsic
+/// Delaunay triangulation is the input's (no edge flipped), the one flattener serves both.
 #[derive(Default)]
 struct Flatteners([Option<Option<Flattener>>; 2]);
 
 impl Flatteners {
     fn get(&mut self, disk: &crate::bff::DiskMesh, delaunay: bool) -> Option<&Flattener> {
-        self.0[usize::from(!delaunay)].get_or_insert_with(|| Flattener::new(disk, delaunay).ok()).as_ref()
+        let slot = if !delaunay && self.delaunay_is_input() { 0 } else { usize::from(!delaunay) };
+        self.0[slot].get_or_insert_with(|| Flattener::new(disk, delaunay).ok()).as_ref()
     }
+
+    /// True when the Delaunay flattener was made and is on the input triangulation: flattening
+    /// on the input's would give the same (u,v).
+    fn delaunay_is_input(&self) -> bool {
+        matches!(&self.0[0], Some(Some(f)) if f.on_input())
+    }
+
+    /// Lets the Delaunay flattener go, keeping it as the input's when it is the same.
+    fn release_delaunay(&mut self) {
+        let d = self.0[0].take();
+        if matches!(&d, Some(Some(f)) if f.on_input()) && self.0[1].is_none() {
+            self.0[1] = d;
+        }
+    }
+
+    /// Lets the input triangulation's flattener go.
+    fn release_input(&mut self) {
+        self.0[1] = None;
+    }
+}
+
+/// Flattens `disk` with `boundary` on the intrinsic Delaunay triangulation and then, unless
+/// `judge` (each flattening → its result and whether that is enough) is content or the two
+/// are the same triangulation, on the input's. Returns the results, Delaunay's first.
+fn flatten_both<T>(
+    flatteners: &mut Flatteners,
+    disk: &crate::bff::DiskMesh,
+    boundary: Boundary,
+    judge: &mut dyn FnMut(Vec<V2>) -> (T, bool),
+) -> Vec<T> {
+    let mut out = Vec::new();
+    for delaunay in [true, false] {
+        if !delaunay && flatteners.delaunay_is_input() {
+            break;
+        }
+        if let Some(Ok(uvv)) = flatteners.get(disk, delaunay).map(|f| f.flatten(disk, boundary)) {
+            let (r, done) = judge(uvv);
+            out.push(r);
+            if done {
+                break;
+            }
+        }
+    }
+    out
 }
 
 /// Shared, read-only context of an unwrap.
@@ -97,9 +150,27 @@ pub(crate) struct Context<'a> {
 pub(crate) struct FlatChart {
     pub triangles: Vec<u32>,
     pub uv: Vec<[V2; 3]>,
+    /// The convex hull of `uv`, computed once: packing and the elongation test take the
+    /// chart's minimum-area box from it (sorting every corner of a big chart for each box was
+    /// most of the packing's time).
+    pub hull: Vec<V2>,
     pub candidate: Candidate,
     pub quality: Quality,
     pub split_level: u32,
+}
+
+impl FlatChart {
+    pub(crate) fn new(
+        triangles: Vec<u32>,
+        uv: Vec<[V2; 3]>,
+        candidate: Candidate,
+        quality: Quality,
+        split_level: u32,
+    ) -> FlatChart {
+        let corners: Vec<V2> = uv.iter().flatten().copied().collect();
+        let hull = crate::pack::convex_hull(&corners);
+        FlatChart { triangles, uv, hull, candidate, quality, split_level }
+    }
 }
 
 /// Lower is preferred among candidates whose QC is within [`QC_TIE`].
@@ -139,7 +210,7 @@ fn single(ctx: &Context, t: u32, level: u32) -> FlatChart {
         Ok(tp) => evaluate(&tp, &[p], &uv),
         Err(_) => Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 0.0, area_uv: 0.0 },
     };
-    FlatChart { triangles: vec![t], uv, candidate: Candidate::Triangle, quality, split_level: level }
+    FlatChart::new(vec![t], uv, Candidate::Triangle, quality, level)
 }
 
 /// Unwraps the triangles `tris` (ids into the whole mesh) as one or more charts.
@@ -191,6 +262,19 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     } else if genus >= 1 {
         plans.push((Candidate::HandleCut, Diskify::HandleCut));
     }
+    // The face's own (u,v), scaled. Where it is conformal and area-true to within the ties, it
+    // is the choice whatever the flattenings give (it is preferred in a tie, and no candidate
+    // has a QC or an area distortion under 1), so they are not made.
+    let native = ctx.native.and_then(|native| {
+        let nat: Vec<[V2; 3]> = tris.iter().map(|&t| native[t as usize]).collect();
+        let local: Vec<[u32; 3]> = tris.iter().map(|&t| ctx.welded[t as usize]).collect();
+        let uv = scaled_native(ctx.positions, &local, &nat)?;
+        let q = evaluate(topo, &p3, &uv);
+        Some((Candidate::Native, uv, q))
+    });
+    if let Some((_, uv, q)) = native.as_ref().filter(|n| unbeatable(&n.2, ctx.max_area_distortion)) {
+        return vec![FlatChart::new(tris.to_vec(), uv.clone(), Candidate::Native, *q, level)];
+    }
     let mut results: Vec<(Candidate, Vec<[V2; 3]>, Quality)> = Vec::new();
     let mut preps = Vec::new();
     // Per-corner (u,v) of a disk flattening and its quality; a flattening with a few folds
@@ -229,30 +313,19 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
             // flips a 3D sliver, fails, or is over `RETRY_QC` (see `no_retry`).
-            for delaunay in [true, false] {
-                if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
-                    let (uv, q) = judge(&prep, uvv);
-                    let done = no_retry(&q);
-                    results.push((cand, uv, q));
-                    if done {
-                        break;
-                    }
-                }
-            }
+            let made = flatten_both(&mut flatteners, &prep.disk, boundary, &mut |uvv| {
+                let (uv, q) = judge(&prep, uvv);
+                let done = no_retry(&q);
+                ((cand, uv, q), done)
+            });
+            results.extend(made);
         }
         // The intrinsic Delaunay factorisation serves this plan's targets only.
-        flatteners.0[0] = None;
+        flatteners.release_delaunay();
         let best = results[first..].iter().filter(|r| r.2.valid).map(|r| r.2.qc).fold(f64::INFINITY, f64::min);
         preps.push((prep, flatteners, best));
     }
-    if let Some(native) = ctx.native {
-        let nat: Vec<[V2; 3]> = tris.iter().map(|&t| native[t as usize]).collect();
-        let local: Vec<[u32; 3]> = tris.iter().map(|&t| ctx.welded[t as usize]).collect();
-        if let Some(uv) = scaled_native(ctx.positions, &local, &nat) {
-            let q = evaluate(topo, &p3, &uv);
-            results.push((Candidate::Native, uv, q));
-        }
-    }
+    results.extend(native);
     // Too distorted everywhere: cones placed on the disks (best first, see below), cut open
     // and flattened again.
     let within = |r: &(Candidate, Vec<[V2; 3]>, Quality)| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
@@ -261,7 +334,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     let cones_needed = tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within);
     if !cones_needed {
         for (_, f, _) in &mut preps {
-            f.0[1] = None;
+            f.release_input();
         }
     }
     if cones_needed {
@@ -281,16 +354,13 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             // The cones' Laplacian is the input triangulation's with the boundary fixed.
             let Some(plain) = flatteners.get(&prep.disk, false) else { continue };
             let Ok(Some(cd)) = place_cones(prep, plain.solver(), target, MAX_PLACED_CONES) else { continue };
-            for delaunay in [true, false] {
-                if let Ok(uvv) = flatten(&cd.prep.disk, Boundary::Scale(&cd.scale), delaunay) {
+            let made =
+                flatten_both(&mut Flatteners::default(), &cd.prep.disk, Boundary::Scale(&cd.scale), &mut |uvv| {
                     let (uv, q) = judge(&cd.prep, uvv);
                     let done = no_retry(&q);
-                    results.push((Candidate::Cones, uv, q));
-                    if done {
-                        break;
-                    }
-                }
-            }
+                    ((Candidate::Cones, uv, q), done)
+                });
+            results.extend(made);
         }
     }
     // A poor QC everywhere: the least-squares conformal map of each disk, which measures
@@ -321,7 +391,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             && tris.len() >= MIN_SPLIT_TRIANGLES
             && level < MAX_DISTORTION_SPLITS;
         if !too_distorted {
-            return vec![FlatChart { triangles: tris.to_vec(), uv, candidate: cand, quality: q, split_level: level }];
+            return vec![FlatChart::new(tris.to_vec(), uv, cand, q, level)];
         }
     }
     // Nothing valid, or too distorted: in two, and each half again only while it needs it.

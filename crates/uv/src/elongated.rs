@@ -35,8 +35,7 @@ const PIECE_SHARE: f64 = 1.0;
 
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
-    let pts: Vec<V2> = c.uv.iter().flatten().copied().collect();
-    let (cos, sin, lo, extents) = obb(&pts);
+    let (cos, sin, lo, extents) = obb(&c.hull);
     ((cos, sin), lo, extents)
 }
 
@@ -74,7 +73,7 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
             let area_3d: f64 = triangles.iter().map(|&t| p3(t)).map(|p| area3(p[0], p[1], p[2])).sum();
             let area_uv: f64 = uv.iter().map(|q| signed_area2(q[0], q[1], q[2])).sum();
             let quality = Quality { area_3d, area_uv, ..c.quality };
-            out.push(FlatChart { triangles, uv, candidate: c.candidate, quality, split_level: c.split_level });
+            out.push(FlatChart::new(triangles, uv, c.candidate, quality, c.split_level));
             origin.push(ci as u32);
         }
     }
@@ -99,8 +98,7 @@ mod tests {
         }
         let area = n as f64;
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
-        let chart =
-            FlatChart { triangles, uv: uv.clone(), candidate: crate::Candidate::Disk, quality: q, split_level: 0 };
+        let chart = FlatChart::new(triangles, uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
         let (out, origin) = cut_elongated(&[chart], &p3).expect("the strip is cut");
         assert!(origin.iter().all(|&o| o == 0));
@@ -140,13 +138,7 @@ mod tests {
     fn a_short_strip_is_not_cut() {
         let uv: Vec<[V2; 3]> = vec![[[0.0, 0.0], [1.4, 0.0], [1.4, 1.0]], [[0.0, 0.0], [1.4, 1.0], [0.0, 1.0]]];
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
-        let chart = FlatChart {
-            triangles: vec![0, 1],
-            uv: uv.clone(),
-            candidate: crate::Candidate::Disk,
-            quality: q,
-            split_level: 0,
-        };
+        let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
         assert!(cut_elongated(&[chart], &p3).is_none());
     }

@@ -220,7 +220,7 @@ const CUT_GAIN: f64 = 1.02;
 fn pack_items(charts: &[candidates::FlatChart]) -> Vec<pack::PackItem<'_>> {
     charts
         .iter()
-        .map(|c| pack::PackItem { uv: &c.uv, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
+        .map(|c| pack::PackItem { uv: &c.uv, hull: &c.hull, area_3d: c.quality.area_3d, area_uv: c.quality.area_uv })
         .collect()
 }
 

@@ -31,9 +31,11 @@ const GAP_SAFETY: f64 = 1e-3;
 /// Absolute part of the gap inflation: 16 f32 ulps at 1.
 const GAP_SAFETY_ABS: f64 = 1.0 / (1u64 << 20) as f64;
 
-/// One chart to pack: per-corner (u,v) in any frame and its 3D area.
+/// One chart to pack: per-corner (u,v) in any frame, their convex hull, and the 3D and (u,v)
+/// areas.
 pub(crate) struct PackItem<'a> {
     pub uv: &'a [[V2; 3]],
+    pub hull: &'a [V2],
     pub area_3d: f64,
     pub area_uv: f64,
 }
@@ -408,7 +410,7 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
     let mut frames: Vec<Frame> = Vec::with_capacity(items.len());
     for it in items {
         let s = density(it.area_3d, it.area_uv);
-        let pts: Vec<V2> = it.uv.iter().flatten().map(|p| [s * p[0], s * p[1]]).collect();
+        let pts: Vec<V2> = it.hull.iter().map(|p| [s * p[0], s * p[1]]).collect();
         let (c, sn, lo, extents) = obb(&pts);
         frames.push((s, c, sn, lo, extents));
     }
@@ -480,13 +482,19 @@ mod tests {
         vec![[[0.0, 0.0], [w, 0.0], [w, h]], [[0.0, 0.0], [w, h], [0.0, h]]]
     }
 
+    /// The convex hull of each chart's corners.
+    fn hulls(charts: &[Vec<[V2; 3]>]) -> Vec<Vec<V2>> {
+        charts.iter().map(|c| convex_hull(&c.iter().flatten().copied().collect::<Vec<_>>())).collect()
+    }
+
     /// Pack items for charts whose (u,v) is already to scale (3D area = (u,v) area).
-    fn rect_items(charts: &[Vec<[V2; 3]>]) -> Vec<PackItem<'_>> {
+    fn rect_items<'a>(charts: &'a [Vec<[V2; 3]>], hulls: &'a [Vec<V2>]) -> Vec<PackItem<'a>> {
         charts
             .iter()
-            .map(|c| {
+            .zip(hulls)
+            .map(|(c, h)| {
                 let a: f64 = c.iter().map(|q| crate::geom::signed_area2(q[0], q[1], q[2])).sum();
-                PackItem { uv: c, area_3d: a, area_uv: a }
+                PackItem { uv: c, hull: h, area_3d: a, area_uv: a }
             })
             .collect()
     }
@@ -499,7 +507,8 @@ mod tests {
             let (w, h) = (0.2 + 0.05 * (i % 7) as f64, 0.1 + 0.03 * (i % 5) as f64);
             charts.push(rect(w, h));
         }
-        let items = rect_items(&charts);
+        let hulls = hulls(&charts);
+        let items = rect_items(&charts, &hulls);
         let gap = 4.0 / 1024.0;
         let placed = pack(&items, gap)?;
         let boxes: Vec<([f64; 2], [f64; 2])> = charts
@@ -546,7 +555,8 @@ mod tests {
             let (w, h) = (0.05 + rnd(), 0.05 + 0.3 * rnd());
             charts.push(rect(w, h));
         }
-        let items = rect_items(&charts);
+        let hulls = hulls(&charts);
+        let items = rect_items(&charts, &hulls);
         let placed = pack(&items, 2.0 / 1024.0)?;
         let used: f64 = items.iter().zip(&placed).map(|(it, p)| it.area_uv * p.scale * p.scale).sum();
         assert!(used > 0.89, "utilisation {used}");
