@@ -23,9 +23,9 @@ const NONE: u32 = u32::MAX;
 pub(crate) struct Intrinsic {
     /// Mollified edge lengths per slot.
     pub lengths: Vec<[f64; 3]>,
-    /// Interior angle per corner.
-    pub angles: Vec<[f64; 3]>,
-    /// ½·cot of the angle opposite each slot's edge.
+    /// ½·cot of the angle opposite each slot's edge. (The corner angles are not kept: only the
+    /// angle sums need them, and their arctangents were a tenth of the unwrapping's time when
+    /// every triangulation computed them.)
     pub weights: Vec<[f64; 3]>,
 }
 
@@ -53,30 +53,21 @@ impl Intrinsic {
         Self::from_lengths(lengths)
     }
 
-    /// Angles and cotan weights of triangles with the given edge lengths per slot.
+    /// Cotan weights of triangles with the given edge lengths per slot.
     fn from_lengths(lengths: Vec<[f64; 3]>) -> Self {
-        let mut angles = Vec::with_capacity(lengths.len());
-        let mut weights = Vec::with_capacity(lengths.len());
-        for l in &lengths {
-            let (a, b, c) = (l[0], l[1], l[2]);
-            let s = 0.5 * (a + b + c);
-            let area = (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt().max(f64::MIN_POSITIVE);
-            // Corner k lies between edges k (to k+1) and k+2 (from k+2); opposite edge k+1.
-            let mut ang = [0.0; 3];
-            let mut w = [0.0; 3];
-            for k in 0..3 {
-                let opp = l[(k + 1) % 3];
-                let e1 = l[k];
-                let e2 = l[(k + 2) % 3];
-                let cosn = e1 * e1 + e2 * e2 - opp * opp;
-                ang[k] = (4.0 * area).atan2(cosn);
+        let weights = lengths
+            .iter()
+            .map(|l| {
+                let (area4, cosn) = corner_terms(l);
                 // Slot (k+1)'s edge is opposite corner k.
-                w[(k + 1) % 3] = 0.5 * cosn / (4.0 * area);
-            }
-            angles.push(ang);
-            weights.push(w);
-        }
-        Self { lengths, angles, weights }
+                let mut w = [0.0; 3];
+                for k in 0..3 {
+                    w[(k + 1) % 3] = 0.5 * cosn[k] / area4;
+                }
+                w
+            })
+            .collect();
+        Self { lengths, weights }
     }
 
     /// The intrinsic Delaunay triangulation of the same vertices and metric: interior edges
@@ -216,13 +207,28 @@ impl Intrinsic {
     /// Angle sum at each vertex.
     pub(crate) fn angle_sums(&self, tris: &[[u32; 3]], nv: usize) -> Vec<f64> {
         let mut s = vec![0.0; nv];
-        for (t, a) in tris.iter().zip(&self.angles) {
+        for (t, l) in tris.iter().zip(&self.lengths) {
+            let (area4, cosn) = corner_terms(l);
             for k in 0..3 {
-                s[t[k] as usize] += a[k];
+                s[t[k] as usize] += area4.atan2(cosn[k]);
             }
         }
         s
     }
+}
+
+/// Of a triangle with edge lengths `l` per slot: four times its area (Heron's, at least the
+/// least positive number) and, per corner k (between the edges of slots k and k + 2, opposite
+/// slot k + 1's), 2·l_k·l_{k+2}·cos of its angle.
+fn corner_terms(l: &[f64; 3]) -> (f64, [f64; 3]) {
+    let (a, b, c) = (l[0], l[1], l[2]);
+    let s = 0.5 * (a + b + c);
+    let area = (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt().max(f64::MIN_POSITIVE);
+    let cosn = [0, 1, 2].map(|k| {
+        let (opp, e1, e2) = (l[(k + 1) % 3], l[k], l[(k + 2) % 3]);
+        e1 * e1 + e2 * e2 - opp * opp
+    });
+    (4.0 * area, cosn)
 }
 
 /// The lower triangle of `L_II` (what a lower Cholesky reads), assembled column by column: a

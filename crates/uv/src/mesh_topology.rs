@@ -45,18 +45,22 @@ impl Topology {
     /// triangle); `is_seam(a, b)` declares the undirected edge {a, b} cut.
     pub(crate) fn build(tris: &[[u32; 3]], is_seam: &dyn Fn(u32, u32) -> bool) -> Result<Self, UvError> {
         let nt = tris.len();
-        // Sorted half-edges keyed by undirected edge.
-        let mut keys: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * nt);
+        // Sorted half-edges keyed by undirected edge: (low vertex, high vertex, half-edge) in
+        // one integer, which sorts as the tuple does in a single comparison.
+        let mut packed: Vec<u128> = Vec::with_capacity(3 * nt);
         for (t, tri) in tris.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
                 if a == b {
                     return Err(UvError::Internal(format!("triangle {t} repeats a vertex")));
                 }
-                keys.push((a.min(b), a.max(b), (3 * t + k) as u32));
+                let h = (3 * t + k) as u32;
+                packed.push((u128::from(a.min(b)) << 64) | (u128::from(a.max(b)) << 32) | u128::from(h));
             }
         }
-        keys.sort_unstable();
+        packed.sort_unstable();
+        let keys: Vec<(u32, u32, u32)> =
+            packed.iter().map(|&p| ((p >> 64) as u32, (p >> 32) as u32, p as u32)).collect();
         let mut corners = UnionFind::new(3 * nt);
         let mut faces = UnionFind::new(nt);
         let mut interior = Vec::new();

@@ -61,7 +61,8 @@ impl Placement {
 /// Convex hull (counter-clockwise, no collinear points), Andrew's monotone chain.
 pub(crate) fn convex_hull(points: &[V2]) -> Vec<V2> {
     let mut p: Vec<V2> = points.to_vec();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    // Points that compare equal are equal bit for bit, so an unstable sort gives the same order.
+    p.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
     if p.len() < 3 {
         return p;
