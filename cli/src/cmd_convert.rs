@@ -352,7 +352,8 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
     }
     let ti = &r.timings;
     eprintln!(
-        "{}: {} parts, {}/{} faces, {} triangles ({} placed) in {:.2} s (read {:.2}, mesh {:.2}, write {:.2}, of which UVs {:.2} on all threads)",
+        "{}: {} parts, {}/{} faces, {} triangles ({} placed) in {:.2} s \
+         (read {:.2}, mesh {:.2}, UVs {:.2}, write {:.2})",
         out.display(),
         r.parts.len(),
         r.faces_meshed,
@@ -362,8 +363,8 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         ti.read_s + ti.prepare_s + ti.edges_s + ti.faces_s + ti.weld_s + ti.scene_s + ti.write_s,
         ti.read_s + ti.prepare_s,
         ti.edges_s + ti.faces_s + ti.weld_s,
-        ti.scene_s + ti.write_s,
-        ti.uv_s
+        ti.uv_s,
+        ti.scene_s - ti.uv_s + ti.write_s
     );
     if let Some(path) = &a.report {
         let json = serde_json::to_vec_pretty(r)?;

@@ -155,8 +155,7 @@ pub struct PhaseTimes {
     pub weld_s: f64,
     /// Building the scene, UV atlases included.
     pub scene_s: f64,
-    /// Of `scene_s`, the UV atlases: the parts' unwrap seconds summed over all levels. Parts
-    /// unwrap in parallel, so this is time on all threads and can exceed `scene_s`.
+    /// Of `scene_s`, the UV atlases (all parts of all levels, unwrapped in parallel).
     pub uv_s: f64,
     /// Encoding and writing the output (set by the caller that writes).
     pub write_s: f64,
@@ -401,22 +400,25 @@ pub fn convert_document(
         Some((options.uv?, mp.uv_layout.clone())).filter(|_| mp.uv)
     };
     let mut uv_reports: Vec<Vec<Option<crate::UvReport>>> = Vec::new();
+    let mut uv_s = 0.0;
     let (scene, level_scenes) = if options.lod_files && all.len() > 1 {
         let mut scenes = Vec::with_capacity(all.len());
         for l in &all {
-            let (s, mut r) = build_scene_with_uvs(model, std::slice::from_ref(l), options.up, &uv_of);
-            uv_reports.append(&mut r);
-            scenes.push(s);
+            let mut built = build_scene_with_uvs(model, std::slice::from_ref(l), options.up, &uv_of);
+            uv_reports.append(&mut built.uv);
+            uv_s += built.uv_seconds;
+            scenes.push(built.scene);
         }
         (scenes[0].clone(), scenes)
     } else {
-        let (s, r) = build_scene_with_uvs(model, &all, options.up, &uv_of);
-        uv_reports = r;
-        (s, Vec::new())
+        let built = build_scene_with_uvs(model, &all, options.up, &uv_of);
+        uv_reports = built.uv;
+        uv_s = built.uv_seconds;
+        (built.scene, Vec::new())
     };
     let with_scales: Vec<(&Tessellation, f64)> = levels.iter().zip(scales.iter().copied()).collect();
     let mut report = report(model, &with_scales, doc.read_report().warnings.len());
-    report.timings.uv_s = uv_reports.iter().flatten().flatten().map(|u| u.seconds).sum();
+    report.timings.uv_s = uv_s;
     // The atlases' figures, per level and part (in the same part order as the meshes).
     for (l, ur) in uv_reports.into_iter().enumerate() {
         if l == 0 {

@@ -37,7 +37,7 @@ pub use export;
 pub use mesher;
 pub use nurbs;
 pub use part_uv::UvReport;
-pub use scene_build::{build_scene, build_scene_with_uvs};
+pub use scene_build::{build_scene, build_scene_with_uvs, SceneWithUvs};
 pub use settings::{
     unit_in_metres, ChartRule, ChartRuleKind, ChordSetting, Length, PartSettings, Resolved, Resolver, Rule, Settings,
     SettingsError, UvLayout,

@@ -27,8 +27,9 @@ pub struct UvReport {
     pub min_gap_texels: f64,
     /// Why the part has no UVs, when unwrapping failed (the mesh is written without them).
     pub error: Option<String>,
-    /// Seconds this part's atlas took (unwrapping and measuring it), on whatever threads its
-    /// charts ran.
+    /// Wall seconds of this part's atlas, unwrapping and measuring it. Exact single-threaded;
+    /// on several threads, one waiting on this part's charts may run other parts' meanwhile,
+    /// and that time counts here too.
     pub seconds: f64,
 }
 

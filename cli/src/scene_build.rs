@@ -52,18 +52,28 @@ pub(crate) fn instance_name(model: &Model, inst: &nurbs::Instance) -> String {
 /// Builds the scene of a meshed model without UVs: `levels` holds the part meshes of each level
 /// of detail, finest first (one level for a plain scene). `up` is the model's up axis.
 pub fn build_scene(model: &Model, levels: &[Vec<&PartMesh>], up: Up) -> Scene {
-    build_scene_with_uvs(model, levels, up, &|_| None).0
+    build_scene_with_uvs(model, levels, up, &|_| None).scene
+}
+
+/// A scene built with UV atlases ([`build_scene_with_uvs`]).
+#[derive(Clone, Debug)]
+pub struct SceneWithUvs {
+    /// The scene.
+    pub scene: Scene,
+    /// Per level and part mesh (in the order given), how its atlas came out.
+    pub uv: Vec<Vec<Option<UvReport>>>,
+    /// Wall seconds of the atlases, all parts of all levels (they unwrap in parallel).
+    pub uv_seconds: f64,
 }
 
 /// [`build_scene`] with a UV atlas (TEXCOORD_0) for every part mesh `uv_of` gives options for.
-/// Returns the scene and, per level and part mesh (in `levels` order), how its atlas came out. A
-/// part whose unwrap fails is written without UVs and says why.
+/// A part whose unwrap fails is written without UVs and says why.
 pub fn build_scene_with_uvs(
     model: &Model,
     levels: &[Vec<&PartMesh>],
     up: Up,
     uv_of: &(dyn Fn(PartId) -> Option<(uv::UvOptions, UvLayout)> + Sync),
-) -> (Scene, Vec<Vec<Option<UvReport>>>) {
+) -> SceneWithUvs {
     let mut scene = Scene::new(model.units.length.si_factor, up);
     let mut materials: BTreeMap<(Option<ColourId>, bool), usize> = BTreeMap::new();
     // Per level, per part, its mesh in the scene.
@@ -82,6 +92,7 @@ pub fn build_scene_with_uvs(
             (l > 0).then(|| levels[l - 1].iter().position(|q| q.part == pm.part && *q == pm)).flatten()
         })
         .collect();
+    let t = std::time::Instant::now();
     let unwrapped: Vec<Unwrapped> = jobs
         .par_iter()
         .zip(&alias)
@@ -93,6 +104,7 @@ pub fn build_scene_with_uvs(
             None => (None, None),
         })
         .collect();
+    let uv_seconds = t.elapsed().as_secs_f64();
     let mut reports: Vec<Vec<Option<UvReport>>> = levels.iter().map(|l| vec![None; l.len()]).collect();
     for ((&(level, i), (uvs, report)), a) in jobs.iter().zip(unwrapped).zip(&alias) {
         let pm = levels[level][i];
@@ -213,5 +225,5 @@ pub fn build_scene_with_uvs(
             None => scene.roots.push(idx),
         }
     }
-    (scene, reports)
+    SceneWithUvs { scene, uv: reports, uv_seconds }
 }

@@ -3,9 +3,9 @@
 //! meshes' charts per B-rep face, area-weighted QC (mean of meshes and worst), area distortion,
 //! texel-density spread across charts (p95 / p5), utilisation at 4 and at 2 texels, the fill of
 //! the cylindrical faces' charts in their oriented boxes, flipped triangles, overlapping texels
-//! at 1024², and the UV time per 100k triangles (the report's `uv_s`: each part's atlas timed
-//! alone, measuring included, so the meshing's noise is not in it); then medians and worst over files, and the charts per face and
-//! seconds per 100k triangles of all files together.
+//! at 1024², and the UV time per 100k triangles (the report's `uv_s`, the atlases' wall time,
+//! measuring included, so the meshing's noise is not in it); then medians and worst over files,
+//! and the charts per face and seconds per 100k triangles of all files together.
 //!
 //! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q]`
 //! (`Q` one of low, medium, high, max; the default options otherwise)

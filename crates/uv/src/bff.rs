@@ -139,7 +139,7 @@ impl Flattener {
     }
 
     /// The factorised `L_II` with the boundary fixed (of the input triangulation when the
-    /// flattener was made without `delaunay`).
+    /// flattener was made without `delaunay`, or flipped nothing: see [`Flattener::on_input`]).
     pub(crate) fn solver(&self) -> &InteriorSolver {
         &self.solver
     }

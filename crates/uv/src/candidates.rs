@@ -66,7 +66,7 @@ const CONES_ENOUGH_QC: f64 = 1.02;
 
 /// Whether the native candidate wins whatever the others give: valid, within the area bound,
 /// and within half the ties of QC 1 and area distortion 1, the least any candidate can have
-/// (half, for the rounding of the means).
+/// (their means never round below 1; half the tie is a margin, not a need).
 fn unbeatable(q: &Quality, max_area_distortion: f64) -> bool {
     q.valid && q.qc <= 1.0 + 0.5 * QC_TIE && q.area_distortion <= (1.0 + 0.5 * AREA_TIE).min(max_area_distortion)
 }
@@ -320,7 +320,8 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             });
             results.extend(made);
         }
-        // The intrinsic Delaunay factorisation serves this plan's targets only.
+        // The intrinsic Delaunay factorisation serves this plan's targets only (kept on as the
+        // input triangulation's when it is that one, for the cones).
         flatteners.release_delaunay();
         let best = results[first..].iter().filter(|r| r.2.valid).map(|r| r.2.qc).fold(f64::INFINITY, f64::min);
         preps.push((prep, flatteners, best));

@@ -14,7 +14,8 @@ use crate::geom::{dist3, V3};
 /// the mean edge length).
 const MOLLIFY_MARGIN: f64 = 1e-6;
 
-/// No twin: a boundary or non-manifold half-edge.
+/// No twin: a boundary half-edge, one of an edge of more than two triangles, or one of two
+/// triangles of opposite orientation (see [`Intrinsic::delaunay`]).
 const NONE: u32 = u32::MAX;
 
 /// Intrinsic data per triangle. Slot `k` is the edge from corner `k` to corner `k + 1`,
@@ -104,10 +105,12 @@ impl Intrinsic {
                 }
             }
         }
+        // The start vertex of a half-edge, and the next half-edge of its triangle.
         let vertex = |tris: &[[u32; 3]], h: u32| tris[h as usize / 3][h as usize % 3];
+        let next = |h: u32| 3 * (h / 3) + (h % 3 + 1) % 3;
         for h in 0..nh as u32 {
             let o = twin[h as usize];
-            if o != NONE && vertex(&tris, o) != vertex(&tris, h - h % 3 + (h + 1) % 3) {
+            if o != NONE && vertex(&tris, o) != vertex(&tris, next(h)) {
                 twin[h as usize] = NONE;
                 twin[o as usize] = NONE;
             }
