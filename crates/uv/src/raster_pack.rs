@@ -3,7 +3,7 @@
 //! sphere's two halves cut at cones are ragged: packed as boxes, such atlases used 22–47 %
 //! of the square. Here every chart is rasterised conservatively (the cells its outline
 //! touches and those inside it) in the rotation its box was packed in and a quarter turn of
-//! it, and placed, largest box first, where its top is lowest and then leftmost among the
+//! it (every eighth of a turn when there are few charts), and placed, largest box first, where its top is lowest and then leftmost among the
 //! positions whose cells keep one free cell from every chart placed before (a ring's hole
 //! takes the small charts; a grid row is searched at once for where a few of the chart's
 //! rows fit, and only those places are tested whole). A cell is at least the
@@ -26,6 +26,12 @@ const CELLS_PER_SQRT_CHART: f64 = 32.0;
 /// (`occt_bug24283_spheres` 0.496 → 0.530), for a few percent more UV time.
 const MIN_CELLS: f64 = 128.0;
 const MAX_CELLS: f64 = 256.0;
+/// Atlases of at most this many charts try each chart in [`FEW_CHARTS_TURNS`] rotations
+/// (see [`turns`]); at 40, `trimesh_base_interface` (30 charts) went 0.44 → 0.46 for eight
+/// times its UV time.
+const FEW_CHARTS: usize = 8;
+/// ... evenly spaced, the box's first.
+const FEW_CHARTS_TURNS: usize = 8;
 /// A triangle whose box spans at most this many cells marks them all untested.
 const SMALL_BOX_CELLS: usize = 4;
 /// A cell is tested against a triangle inflated by this fraction of a cell, so that rounding
@@ -436,19 +442,37 @@ impl Grid {
     }
 }
 
+/// The rotations (cos, sin) each chart is tried in, after its box's: the box's own and its
+/// quarter turn (half turns packed no better over the corpus, for twice the time), and with
+/// few charts every eighth of a turn. Two discs, a sphere's halves or four triangles nest
+/// turned: `axom_tet` 0.43 → 0.54 of the square, `cone` 0.54 → 0.62, the sphere 0.40 → 0.43,
+/// `kcl_ball-bearing` 0.495 → 0.512, `occt_bug28414` 0.46 → 0.49, for about as much time
+/// (rasterising a few charts more often); every sixteenth packed no better.
+fn turns(charts: usize) -> Vec<(f64, f64)> {
+    if charts <= FEW_CHARTS {
+        (0..FEW_CHARTS_TURNS)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / FEW_CHARTS_TURNS as f64;
+                (a.cos(), a.sin())
+            })
+            .collect()
+    } else {
+        vec![(1.0, 0.0), (0.0, 1.0)]
+    }
+}
+
 /// Packs the charts at global `scale` on the grid; `None` when one does not fit.
 fn pack_at(outlines: &[Outline], scale: f64, gap: f64) -> Option<Vec<Placement>> {
     let cells_across = (CELLS_PER_SQRT_CHART * (outlines.len() as f64).sqrt()).clamp(MIN_CELLS, MAX_CELLS);
     let cell = ((1.0 - gap) / cells_across).max(gap);
     let n = ((1.0 - gap) / cell).floor() as usize;
     let origin = 0.5 * gap;
-    let masks: Vec<[Mask; 2]> = outlines
+    let turns = turns(outlines.len());
+    let masks: Vec<Vec<Mask>> = outlines
         .iter()
         .map(|o| {
             let (c, s) = o.rotation;
-            // The box's rotation and its quarter turn (the half turns packed no better over
-            // the corpus, for twice the time).
-            [(c, s), (-s, c)].map(|(cc, ss)| rasterise(o, scale, cc, ss, cell, n))
+            turns.iter().map(|&(tc, ts)| rasterise(o, scale, tc * c - ts * s, ts * c + tc * s, cell, n)).collect()
         })
         .collect();
     let mut order: Vec<usize> = (0..outlines.len()).collect();
