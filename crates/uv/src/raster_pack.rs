@@ -3,13 +3,13 @@
 //! sphere's two halves cut at cones are ragged: packed as boxes, such atlases used 22–47 %
 //! of the square. Here every chart is rasterised conservatively (the cells its outline
 //! touches and those inside it) in the rotation its box was packed in and a quarter turn of
-//! it (every eighth of a turn when there are few charts), and placed, largest box first, where its top is lowest and then leftmost among the
-//! positions whose cells keep one free cell from every chart placed before (a ring's hole
-//! takes the small charts; a grid row is searched at once for where a few of the chart's
-//! rows fit, and only those places are tested whole). A cell is at least the
-//! gap wide, so one free cell keeps the gap; the grid starts half a gap inside the square.
-//! The global scale is searched by bisection above the box packer's, and the grid's result
-//! is kept only when it packs larger.
+//! it (every eighth of a turn when there are few charts), and placed, largest box first,
+//! where its top is lowest and then leftmost among the positions whose cells keep one free
+//! cell from every chart placed before (a ring's hole takes the small charts; a grid row is
+//! searched at once for where a few of the chart's rows fit, and only those places are tested
+//! whole). A cell is at least the gap wide, so one free cell keeps the gap; the grid starts
+//! half a gap inside the square. The global scale is searched by bisection above the box
+//! packer's, and the grid's result is kept only when it packs larger.
 
 use crate::geom::{signed_area2, V2};
 use crate::pack::{rotated_bounds, Placement};
@@ -26,12 +26,10 @@ const CELLS_PER_SQRT_CHART: f64 = 32.0;
 /// (`occt_bug24283_spheres` 0.496 → 0.530), for a few percent more UV time.
 const MIN_CELLS: f64 = 128.0;
 const MAX_CELLS: f64 = 256.0;
-/// Atlases of at most this many charts try each chart in [`FEW_CHARTS_TURNS`] rotations
-/// (see [`turns`]); at 40, `trimesh_base_interface` (30 charts) went 0.44 → 0.46 for eight
-/// times its UV time.
+/// Atlases of at most this many charts try each chart in every eighth of a turn (see
+/// [`turns`]); at 40, `trimesh_base_interface` (30 charts) went 0.44 → 0.46 for eight times
+/// its UV time.
 const FEW_CHARTS: usize = 8;
-/// ... evenly spaced, the box's first.
-const FEW_CHARTS_TURNS: usize = 8;
 /// A triangle whose box spans at most this many cells marks them all untested.
 const SMALL_BOX_CELLS: usize = 4;
 /// A cell is tested against a triangle inflated by this fraction of a cell, so that rounding
@@ -446,16 +444,14 @@ impl Grid {
 /// quarter turn (half turns packed no better over the corpus, for twice the time), and with
 /// few charts every eighth of a turn. Two discs, a sphere's halves or four triangles nest
 /// turned: `axom_tet` 0.43 → 0.54 of the square, `cone` 0.54 → 0.62, the sphere 0.40 → 0.43,
-/// `kcl_ball-bearing` 0.495 → 0.512, `occt_bug28414` 0.46 → 0.49, for about as much time
-/// (rasterising a few charts more often); every sixteenth packed no better.
+/// `kcl_ball-bearing` 0.495 → 0.512, `occt_bug28414` 0.46 → 0.49; the UV time of those nine
+/// files, alternating runs, 3.60–4.47 s against 4.16–4.28 s before. Every sixteenth of a turn
+/// packed no better for twice the time.
 fn turns(charts: usize) -> Vec<(f64, f64)> {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
     if charts <= FEW_CHARTS {
-        (0..FEW_CHARTS_TURNS)
-            .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / FEW_CHARTS_TURNS as f64;
-                (a.cos(), a.sin())
-            })
-            .collect()
+        // Exact where exact values exist: the quarter turns stay quarter turns to the bit.
+        vec![(1.0, 0.0), (h, h), (0.0, 1.0), (-h, h), (-1.0, 0.0), (-h, -h), (0.0, -1.0), (h, -h)]
     } else {
         vec![(1.0, 0.0), (0.0, 1.0)]
     }
@@ -573,6 +569,30 @@ mod tests {
         assert!(!bit(20, 20), "the centre is free");
         assert!(bit(20, 3) && bit(3, 20), "the ring is marked");
         assert!(!bit(0, 0), "the box's corner is free");
+    }
+
+    /// Two right isosceles triangles make a square only with one turned half round, which
+    /// neither a box's rotation nor its quarter turn gives (boxes side by side reach a scale of
+    /// 1/2): with few charts every eighth of a turn is tried, and they nest.
+    #[test]
+    fn two_right_triangles_nest_half_turned() {
+        let tri: Vec<[V2; 3]> = vec![[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]];
+        let charts = [tri.clone(), tri];
+        let outlines: Vec<Outline> = charts.iter().map(|c| Outline::new(c, 1.0, (1.0, 0.0))).collect();
+        let gap = 4.0 / 1024.0;
+        let (scale, placed) = pack(&outlines, gap, 0.5, 1.0).expect("packs above the boxes' scale");
+        assert!(scale > 0.9, "scale {scale}");
+        let mut corner_uvs = Vec::new();
+        let mut chart_of = Vec::new();
+        for (ci, (c, p)) in charts.iter().zip(&placed).enumerate() {
+            for q in c {
+                corner_uvs.push(q.map(|v| p.apply(v)));
+                chart_of.push(ci as u32);
+            }
+        }
+        assert!(corner_uvs.iter().flatten().all(|p| p.iter().all(|&x| (0.5 * gap..=1.0 - 0.5 * gap).contains(&x))));
+        assert_eq!(overlap_texels(&corner_uvs, 1024), 0);
+        assert!(min_gap_texels(&corner_uvs, &chart_of, 1024, 8.0) >= 4.0);
     }
 
     /// A small square goes into a ring's hole: the outlines pack at a larger scale than the
