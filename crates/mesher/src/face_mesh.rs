@@ -840,8 +840,9 @@ pub(crate) fn mesh_face(
 /// exactly two. Anything else (a doubly periodic face glued wrongly, a missing sliver) is an
 /// error for this face rather than a hole in the shell.
 fn self_check(polygons: &[Vec<BPoint>], local: &FxHashMap<Key, u32>, triangles: &[[u32; 3]]) -> Result<(), String> {
-    // Ordered maps: the first mismatch reported is the same on every run.
-    let mut expected: std::collections::BTreeMap<(u32, u32), i64> = std::collections::BTreeMap::new();
+    // An undirected edge as one integer, ordered as the pair (low, high).
+    let key = |a: u32, b: u32| (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+    let mut expected: FxHashMap<u64, i64> = FxHashMap::default();
     for l in polygons {
         for i in 0..l.len() {
             let (a, b) = (l[i].key, l[(i + 1) % l.len()].key);
@@ -849,24 +850,22 @@ fn self_check(polygons: &[Vec<BPoint>], local: &FxHashMap<Key, u32>, triangles: 
                 continue; // along a pole
             }
             if let (Some(&a), Some(&b)) = (local.get(&a), local.get(&b)) {
-                *expected.entry((a.min(b), a.max(b))).or_default() += 1;
+                *expected.entry(key(a, b)).or_default() += 1;
             }
         }
     }
-    let mut used: std::collections::BTreeMap<(u32, u32), i64> = std::collections::BTreeMap::new();
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            *used.entry((a.min(b), a.max(b))).or_default() += 1;
-        }
-    }
-    for (e, n) in &used {
-        let want = expected.get(e).copied().unwrap_or(2);
-        if *n != want {
+    // Every side of every triangle, sorted: runs of one edge are its uses, and the first
+    // mismatch reported is the same on every run (these maps were ordered maps, a twentieth of
+    // the meshing's time).
+    let mut used: Vec<u64> = triangles.iter().flat_map(|t| (0..3).map(move |k| key(t[k], t[(k + 1) % 3]))).collect();
+    used.sort_unstable();
+    for run in used.chunk_by(|a, b| a == b) {
+        let (n, want) = (run.len() as i64, expected.get(&run[0]).copied().unwrap_or(2));
+        if n != want {
             return Err(format!("the triangulation uses an edge {n} times instead of {want}"));
         }
     }
-    if expected.keys().any(|e| !used.contains_key(e)) {
+    if expected.keys().any(|e| used.binary_search(e).is_err()) {
         return Err("a boundary segment is not covered by a triangle".into());
     }
     Ok(())
