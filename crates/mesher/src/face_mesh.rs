@@ -870,3 +870,29 @@ fn self_check(polygons: &[Vec<BPoint>], local: &FxHashMap<Key, u32>, triangles: 
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A square of four boundary points (keys 0..4) and its two triangles.
+    fn square() -> (Vec<Vec<BPoint>>, FxHashMap<Key, u32>) {
+        let keys: Vec<Key> = (0..4).map(|i| Key::Synthetic(FaceId::from_index(0), i)).collect();
+        let uv = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
+        let polygon = keys.iter().zip(uv).map(|(&key, uv)| BPoint { key, p: Vec3::new(uv.0, uv.1, 0.0), uv }).collect();
+        let local = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+        (vec![polygon], local)
+    }
+
+    /// The self-check passes a closed triangulation and names what is wrong with a broken one.
+    #[test]
+    fn self_check_finds_a_missing_triangle_and_a_doubled_edge() {
+        let (polygons, local) = square();
+        assert_eq!(self_check(&polygons, &local, &[[0, 1, 2], [0, 2, 3]]), Ok(()));
+        let missing = self_check(&polygons, &local, &[[0, 1, 2]]);
+        assert_eq!(missing, Err("the triangulation uses an edge 1 times instead of 2".into()));
+        let doubled = self_check(&polygons, &local, &[[0, 1, 2], [0, 2, 3], [0, 1, 2]]);
+        assert_eq!(doubled, Err("the triangulation uses an edge 2 times instead of 1".into()));
+        assert_eq!(self_check(&polygons, &local, &[[0, 1, 3], [1, 2, 3]]), Ok(()), "the other diagonal");
+    }
+}
