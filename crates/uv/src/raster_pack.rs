@@ -571,6 +571,22 @@ mod tests {
         assert!(!bit(0, 0), "the box's corner is free");
     }
 
+    /// The charts as placed stay half a gap inside the square, do not overlap at 1024² and
+    /// keep 4 texels between them.
+    fn assert_placed_apart(charts: &[Vec<[V2; 3]>], placed: &[Placement], gap: f64) {
+        let mut corner_uvs = Vec::new();
+        let mut chart_of = Vec::new();
+        for (ci, (c, p)) in charts.iter().zip(placed).enumerate() {
+            for q in c {
+                corner_uvs.push(q.map(|v| p.apply(v)));
+                chart_of.push(ci as u32);
+            }
+        }
+        assert!(corner_uvs.iter().flatten().all(|p| p.iter().all(|&x| (0.5 * gap..=1.0 - 0.5 * gap).contains(&x))));
+        assert_eq!(overlap_texels(&corner_uvs, 1024), 0);
+        assert!(min_gap_texels(&corner_uvs, &chart_of, 1024, 8.0) >= 4.0);
+    }
+
     /// Two right isosceles triangles make a square only with one turned half round, which
     /// neither a box's rotation nor its quarter turn gives (boxes side by side reach a scale of
     /// 1/2): with few charts every eighth of a turn is tried, and they nest.
@@ -582,17 +598,7 @@ mod tests {
         let gap = 4.0 / 1024.0;
         let (scale, placed) = pack(&outlines, gap, 0.5, 1.0).expect("packs above the boxes' scale");
         assert!(scale > 0.9, "scale {scale}");
-        let mut corner_uvs = Vec::new();
-        let mut chart_of = Vec::new();
-        for (ci, (c, p)) in charts.iter().zip(&placed).enumerate() {
-            for q in c {
-                corner_uvs.push(q.map(|v| p.apply(v)));
-                chart_of.push(ci as u32);
-            }
-        }
-        assert!(corner_uvs.iter().flatten().all(|p| p.iter().all(|&x| (0.5 * gap..=1.0 - 0.5 * gap).contains(&x))));
-        assert_eq!(overlap_texels(&corner_uvs, 1024), 0);
-        assert!(min_gap_texels(&corner_uvs, &chart_of, 1024, 8.0) >= 4.0);
+        assert_placed_apart(&charts, &placed, gap);
     }
 
     /// A small square goes into a ring's hole: the outlines pack at a larger scale than the
@@ -606,16 +612,6 @@ mod tests {
         let floor = 1.0 / 2.7;
         let (scale, placed) = pack(&outlines, gap, floor, 0.6).expect("packs above the boxes' scale");
         assert!(scale > 0.45, "scale {scale}");
-        let mut corner_uvs = Vec::new();
-        let mut chart_of = Vec::new();
-        for (ci, (c, p)) in charts.iter().zip(&placed).enumerate() {
-            for q in c {
-                corner_uvs.push(q.map(|v| p.apply(v)));
-                chart_of.push(ci as u32);
-            }
-        }
-        assert!(corner_uvs.iter().flatten().all(|p| p.iter().all(|&x| (0.5 * gap..=1.0 - 0.5 * gap).contains(&x))));
-        assert_eq!(overlap_texels(&corner_uvs, 1024), 0);
-        assert!(min_gap_texels(&corner_uvs, &chart_of, 1024, 8.0) >= 4.0);
+        assert_placed_apart(&charts, &placed, gap);
     }
 }
