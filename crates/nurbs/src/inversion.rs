@@ -254,11 +254,13 @@ impl Geometry {
         let (ur, vr) = (fin(dom.u, hu), fin(dom.v, hv));
         let (gu, gv) = self.grid_size(s, opts.grid);
         let mut starts: Vec<(f64, f64, f64)> = Vec::with_capacity((gu * gv) as usize + 1);
+        // The grid needs points only: `surface_position` skips a B-spline's derivatives (the
+        // grid evaluations were most of the meshing's B-spline work).
         for i in 0..=gu {
             for j in 0..=gv {
                 let u = ur.0 + (ur.1 - ur.0) * f64::from(i) / f64::from(gu);
                 let v = vr.0 + (vr.1 - vr.0) * f64::from(j) / f64::from(gv);
-                let d = (self.surface_point(s, u, v)?.point - p).length();
+                let d = (self.surface_position(s, u, v)? - p).length();
                 starts.push((d, u, v));
             }
         }
