@@ -59,20 +59,20 @@ impl Topology {
             }
         }
         packed.sort_unstable();
-        let keys: Vec<(u32, u32, u32)> =
-            packed.iter().map(|&p| ((p >> 64) as u32, (p >> 32) as u32, p as u32)).collect();
+        // Runs of one edge share the bits above the half-edge.
+        let (edge_of, half_of) = (|p: u128| p >> 32, |p: u128| p as u32);
         let mut corners = UnionFind::new(3 * nt);
         let mut faces = UnionFind::new(nt);
         let mut interior = Vec::new();
         let mut is_boundary = vec![true; 3 * nt];
         let mut i = 0;
-        while i < keys.len() {
+        while i < packed.len() {
             let mut j = i + 1;
-            while j < keys.len() && keys[j].0 == keys[i].0 && keys[j].1 == keys[i].1 {
+            while j < packed.len() && edge_of(packed[j]) == edge_of(packed[i]) {
                 j += 1;
             }
-            if j - i == 2 && !is_seam(keys[i].0, keys[i].1) {
-                let (h0, h1) = (keys[i].2, keys[i + 1].2);
+            if j - i == 2 && !is_seam((packed[i] >> 64) as u32, (packed[i] >> 32) as u32) {
+                let (h0, h1) = (half_of(packed[i]), half_of(packed[i + 1]));
                 let (t0, k0) = (h0 / 3, h0 % 3);
                 let (t1, k1) = (h1 / 3, h1 % 3);
                 let a0 = tris[t0 as usize][k0 as usize];
