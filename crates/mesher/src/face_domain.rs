@@ -302,6 +302,18 @@ pub(crate) struct SurfacePrep {
 /// and closed directions, as a fraction of the part's size.
 const SAME_POINT_REL: f64 = 5e-7;
 
+/// Where a file's curves lie off their surfaces (by more than the thousandth of the chord within
+/// which a boundary point counts as on its surface), Newton from the previous point's (u,v) is
+/// taken when it lands within this factor, either way, of the distance at which the loop's last
+/// global search found its point: the gap varies smoothly along a curve. Outside the band, the
+/// global search runs again. Without it, every such point ran the global search: 2250 points of
+/// occt_trj8_b1 at 0.5 mm, half its meshing time. The band is narrow for a reason: on a
+/// B-spline of pythonocc_cylinder_block (#11827) Newton tracked a foot at 2.1e-3 mm, after a
+/// search had found 1.3e-3, while the curve met the surface 0.73 away in (u,v); with a band of 2
+/// that wrong foot was taken. Below the band (the gap closing), the curve may meet the surface
+/// elsewhere too, so a search runs there as well.
+const GAP_BAND: f64 = 1.5;
+
 /// Prepares a face's surface; `scale` is the size (bounding-box diagonal) of the part using it.
 pub(crate) fn surface_prep(model: &Model, face: FaceId, scale: f64) -> Result<SurfacePrep, String> {
     let f = &model.topology.faces[face.index()];
@@ -346,8 +358,9 @@ pub(crate) fn face_domain(
     let pole_tol = (1e-7 * scale.max(1e-9)).max(1e-3 * bounds.chord);
     let pole_at = |p: Vec3| poles.iter().position(|q| (q.point - p).length() <= pole_tol);
     // Boundary points lie on the surface: Newton from the previous point is enough when it lands
-    // within a thousandth of the chord.
-    let opts = InversionOptions::default().with_accept(1e-3 * bounds.chord);
+    // within a thousandth of the chord. Where the file's curves lie off their surfaces by more
+    // than that, see GAP_BAND.
+    let on_surface = 1e-3 * bounds.chord;
     let mut synth = Synth { geo, s, wrap, face, bounds, next: 0 };
 
     let mut loops: Vec<UvLoop> = Vec::new();
@@ -365,6 +378,7 @@ pub(crate) fn face_domain(
         // a loop continuous across periodic seams. Pole points get their u (or v) afterwards.
         let mut uv: Vec<Option<(f64, f64)>> = Vec::with_capacity(pts.len());
         let mut hint: Option<(f64, f64)> = None;
+        let mut searched_gap = 0.0f64;
         for (_, p) in &pts {
             if pole_at(*p).is_some() {
                 uv.push(None);
@@ -376,7 +390,15 @@ pub(crate) fn face_domain(
                     (d.dot(fr.x), d.dot(fr.y))
                 }
                 None => {
-                    let inv = geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?;
+                    let opts = InversionOptions::default().with_accept(on_surface.max(GAP_BAND * searched_gap));
+                    let mut inv = geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?;
+                    if !inv.searched && inv.distance > on_surface && inv.distance * GAP_BAND < searched_gap {
+                        inv =
+                            geo.invert_surface(s, *p, hint, &InversionOptions::default()).map_err(|e| e.to_string())?;
+                    }
+                    if inv.searched {
+                        searched_gap = inv.distance;
+                    }
                     if inv.distance > 10.0 * bounds.chord {
                         return Err(format!("a boundary point lies {:.3e} off the surface", inv.distance));
                     }

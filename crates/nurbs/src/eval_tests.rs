@@ -231,6 +231,28 @@ fn a_foot_from_a_nearby_hint_is_the_closest_point_and_never_nearer() -> Result<(
 }
 
 #[test]
+fn an_inversion_says_whether_it_searched_the_grid() -> Result<(), EvalError> {
+    let (g, zoo) = zoo();
+    let find = |n: &str| zoo.iter().find(|z| z.1 == n).map(|z| z.0).expect("in the zoo");
+    let (bspline, cylinder) = (find("bspline"), find("cylinder"));
+    let sp = g.surface_point(bspline, 1.3, 0.55)?;
+    let off = sp.point + sp.normal * 0.01;
+    let hint = Some((1.32, 0.54));
+    let accept = |a: f64| InversionOptions::default().with_accept(a);
+    // Newton from the hint lands 0.01 off: taken under an acceptance of 0.02, not under 0.005.
+    let taken = g.invert_surface(bspline, off, hint, &accept(0.02))?;
+    assert!(!taken.searched && (taken.distance - 0.01).abs() < 1e-9, "{taken:?}");
+    let searched = g.invert_surface(bspline, off, hint, &accept(0.005))?;
+    assert!(searched.searched && (searched.distance - 0.01).abs() < 1e-9, "{searched:?}");
+    // Without a hint, or without an acceptance, the grid is searched; closed forms never search.
+    assert!(g.invert_surface(bspline, off, None, &accept(0.02))?.searched);
+    assert!(g.invert_surface(bspline, off, hint, &InversionOptions::default())?.searched);
+    let on_cylinder = g.surface_point(cylinder, 1.0, 0.5)?.point;
+    assert!(!g.invert_surface(cylinder, on_cylinder, None, &InversionOptions::default())?.searched);
+    Ok(())
+}
+
+#[test]
 fn inversion_picks_the_seam_side_nearest_the_hint() -> Result<(), EvalError> {
     let (g, _) = zoo();
     let cyl = SurfaceId(1);

@@ -65,6 +65,9 @@ pub struct SurfaceInversion {
     pub iterations: u32,
     /// False when Newton hit the iteration limit without meeting the tolerance.
     pub converged: bool,
+    /// True when the global search over the domain's grid ran: not a closed form, and Newton
+    /// from the hint was not accepted ([`InversionOptions::accept`]).
+    pub searched: bool,
 }
 
 /// The result of a curve inversion.
@@ -111,12 +114,9 @@ impl Geometry {
             Some(b) => self.closed_form(b, p),
             None => None,
         };
-        let (mut u, mut v, iterations, converged) = match closed {
-            Some((u, v)) => (u, v, 0, true),
-            None => {
-                let r = self.newton_multistart(s, p, hint, &dom, opts)?;
-                (r.0, r.1, r.2, r.3)
-            }
+        let (mut u, mut v, iterations, converged, searched) = match closed {
+            Some((u, v)) => (u, v, 0, true, false),
+            None => self.newton_multistart(s, p, hint, &dom, opts)?,
         };
         // Periodic parameters: the representative nearest the hint, else inside the domain.
         if let Some(per) = dom.u_period {
@@ -135,7 +135,15 @@ impl Geometry {
             v = v.clamp(dom.v.0, dom.v.1);
         }
         let sp = self.surface_point(s, u, v)?;
-        Ok(SurfaceInversion { u, v, point: sp.point, distance: (sp.point - p).length(), iterations, converged })
+        Ok(SurfaceInversion {
+            u,
+            v,
+            point: sp.point,
+            distance: (sp.point - p).length(),
+            iterations,
+            converged,
+            searched,
+        })
     }
 
     /// The foot of `p` on surface `s` that Newton reaches from `hint`: the closed form on
@@ -161,7 +169,15 @@ impl Geometry {
             return Ok(None);
         }
         let point = self.surface_position(s, u, v)?;
-        Ok(Some(SurfaceInversion { u, v, point, distance: (point - p).length(), iterations, converged }))
+        Ok(Some(SurfaceInversion {
+            u,
+            v,
+            point,
+            distance: (point - p).length(),
+            iterations,
+            converged,
+            searched: false,
+        }))
     }
 
     /// The elementary surface under trims and bounds, if it is one.
@@ -235,7 +251,7 @@ impl Geometry {
         hint: Option<(f64, f64)>,
         dom: &crate::surface_eval::SurfaceDomain,
         opts: &InversionOptions,
-    ) -> Result<(f64, f64, u32, bool), EvalError> {
+    ) -> Result<(f64, f64, u32, bool, bool), EvalError> {
         // Finite search box: infinite directions get a box around the hint or the origin.
         let fin = |(a, b): (f64, f64), h: f64| {
             if a.is_finite() && b.is_finite() {
@@ -247,7 +263,7 @@ impl Geometry {
         if let (Some((u, v)), true) = (hint, opts.accept > 0.0) {
             let (u, v, it, ok) = self.newton_surface(s, p, u, v, dom, opts)?;
             if ok && (self.surface_point(s, u, v)?.point - p).length() <= opts.accept {
-                return Ok((u, v, it, ok));
+                return Ok((u, v, it, ok, false));
             }
         }
         let (hu, hv) = hint.unwrap_or((0.0, 0.0));
@@ -283,9 +299,9 @@ impl Geometry {
         let (u, v, it, ok) = self.newton_surface(s, p, b.1, b.2, dom, opts)?;
         let d = (self.surface_point(s, u, v)?.point - p).length();
         if d < b.0 {
-            return Ok((u, v, b.3 + it, ok));
+            return Ok((u, v, b.3 + it, ok, true));
         }
-        Ok((b.1, b.2, b.3, b.4))
+        Ok((b.1, b.2, b.3, b.4, true))
     }
 
     fn grid_size(&self, s: SurfaceId, grid: u32) -> (u32, u32) {
