@@ -1,7 +1,7 @@
 //! Evaluation of B-spline and NURBS curves and surfaces with derivatives up to order 2
 //! (The NURBS Book A3.2, A3.6, with the rational quotient rule of A4.2 and A4.4).
 
-use crate::bspline_basis::{basis_funs, ders_basis, find_span, MAX_DEGREE};
+use crate::bspline_basis::{basis_funs, ders_basis, find_span, sized_for_degree, MAX_DEGREE};
 use crate::curve::BSplineCurve;
 use crate::math::Vec3;
 use crate::surface::BSplineSurface;
@@ -28,7 +28,13 @@ impl BSplineCurve {
         let (a, b) = self.domain();
         let t = t.clamp(a, b);
         let k = find_span(n1, p, t, &self.knots);
-        let nd = ders_basis(k, t, p, 2, &self.knots);
+        sized_for_degree!(p, M => self.derivs_in::<M>(k, t))
+    }
+
+    /// [`BSplineCurve::derivs`] in span `k`, with basis tables of `M > degree` entries.
+    fn derivs_in<const M: usize>(&self, k: usize, t: f64) -> [Vec3; 3] {
+        let p = self.degree as usize;
+        let nd = ders_basis::<M>(k, t, p, 2, &self.knots);
         let mut h = [H::default(); 3];
         for (d, hd) in h.iter_mut().enumerate() {
             for j in 0..=p {
@@ -68,23 +74,37 @@ impl BSplineSurface {
         let (u, v) = (u.clamp(u0, u1), v.clamp(v0, v1));
         let ku = find_span(nu, pu, u, &self.knots_u);
         let kv = find_span(nv, pv, v, &self.knots_v);
-        let bu = ders_basis(ku, u, pu, 2, &self.knots_u);
-        let bv = ders_basis(kv, v, pv, 2, &self.knots_v);
-        // h[k][l] for k + l <= 2.
+        sized_for_degree!(pu.max(pv), M => self.derivs_in::<M>(ku, kv, u, v))
+    }
+
+    /// [`BSplineSurface::derivs`] in spans `(ku, kv)`, with basis tables of `M > degrees`
+    /// entries.
+    fn derivs_in<const M: usize>(&self, ku: usize, kv: usize, u: f64, v: f64) -> SurfaceDerivs6 {
+        let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
+        let nv = self.num_v as usize;
+        let bu = ders_basis::<M>(ku, u, pu, 2, &self.knots_u);
+        let bv = ders_basis::<M>(kv, v, pv, 2, &self.knots_v);
+        // h[k][l] for k + l <= 2, contracted a row at a time: each row of control points in v
+        // first (its point and two v-derivatives), then the rows in u. That is 3 products per
+        // control point instead of 6.
         let mut h = [[H::default(); 3]; 3];
-        for i in 0..=pu {
-            let ri = ku - pu + i;
+        for (i, ((&b0, &b1), &b2)) in bu[0].iter().zip(&bu[1]).zip(&bu[2]).take(pu + 1).enumerate() {
+            let first = (ku - pu + i) * nv + kv - pv;
+            let mut row = [H::default(); 3];
             for j in 0..=pv {
-                let rj = kv - pv + j;
-                let idx = ri * nv + rj;
+                let idx = first + j;
                 let w = self.weights.as_ref().map_or(1.0, |w| w[idx]);
                 let pw = self.control_points[idx] * w;
-                for (k, row) in h.iter_mut().enumerate() {
-                    for (l, hkl) in row.iter_mut().enumerate().take(3 - k) {
-                        let c = bu[k][i] * bv[l][j];
-                        hkl.p += pw * c;
-                        hkl.w += w * c;
-                    }
+                for (l, rl) in row.iter_mut().enumerate() {
+                    let c = bv[l][j];
+                    rl.p += pw * c;
+                    rl.w += w * c;
+                }
+            }
+            for (k, bk) in [b0, b1, b2].into_iter().enumerate() {
+                for (l, rl) in row.iter().enumerate().take(3 - k) {
+                    h[k][l].p += rl.p * bk;
+                    h[k][l].w += rl.w * bk;
                 }
             }
         }
@@ -110,8 +130,16 @@ impl BSplineSurface {
         let (u, v) = (u.clamp(u0, u1), v.clamp(v0, v1));
         let ku = find_span(nu, pu, u, &self.knots_u);
         let kv = find_span(nv, pv, v, &self.knots_v);
-        let bu = basis_funs(ku, u, pu, &self.knots_u);
-        let bv = basis_funs(kv, v, pv, &self.knots_v);
+        sized_for_degree!(pu.max(pv), M => self.point_in::<M>(ku, kv, u, v))
+    }
+
+    /// [`BSplineSurface::point`] in spans `(ku, kv)`, with basis tables of `M > degrees`
+    /// entries.
+    fn point_in<const M: usize>(&self, ku: usize, kv: usize, u: f64, v: f64) -> Vec3 {
+        let (pu, pv) = (self.degree_u as usize, self.degree_v as usize);
+        let nv = self.num_v as usize;
+        let bu = basis_funs::<M>(ku, u, pu, &self.knots_u);
+        let bv = basis_funs::<M>(kv, v, pv, &self.knots_v);
         let (mut p, mut wsum) = (Vec3::ZERO, 0.0);
         for i in 0..=pu {
             let row = (ku - pu + i) * nv;
