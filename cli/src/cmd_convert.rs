@@ -344,6 +344,15 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
             }
         }
     }
+    if r.triangles == 0 {
+        // A wireframe-only file (curves, no faces) or one without shapes: engines import such
+        // a file as empty nodes, and some (assimp) refuse a scene without meshes.
+        eprintln!(
+            "warning: {} has no faces or tessellated shapes to mesh; {} holds the node hierarchy only",
+            a.file.display(),
+            out.display()
+        );
+    }
     for l in &r.levels {
         eprintln!(
             "LOD{}: chord x{:.3}, {} triangles, {} faces meshed",

@@ -136,6 +136,47 @@ fn unreadable_input_fails_with_exit_1_and_keeps_an_earlier_output() -> Result<()
     Ok(())
 }
 
+/// A product whose only shape is a wireframe: one line in a GEOMETRIC_CURVE_SET, no faces.
+const WIREFRAME: &str = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\n\
+FILE_NAME('w.stp','2026-12-20T00:00:00',(''),(''),'','','');\n\
+FILE_SCHEMA(('AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }'));\nENDSEC;\nDATA;\n\
+#1=APPLICATION_CONTEXT('automotive design');\n\
+#2=PRODUCT_CONTEXT('',#1,'mechanical');\n\
+#3=PRODUCT('wire','wire','',(#2));\n\
+#4=PRODUCT_DEFINITION_FORMATION('','',#3);\n\
+#5=PRODUCT_DEFINITION_CONTEXT('part definition',#1,'design');\n\
+#6=PRODUCT_DEFINITION('design','',#4,#5);\n\
+#7=PRODUCT_DEFINITION_SHAPE('','',#6);\n\
+#8=SHAPE_DEFINITION_REPRESENTATION(#7,#9);\n\
+#9=GEOMETRICALLY_BOUNDED_WIREFRAME_SHAPE_REPRESENTATION('',(#10),#20);\n\
+#10=GEOMETRIC_CURVE_SET('',(#11));\n\
+#11=LINE('',#12,#13);\n\
+#12=CARTESIAN_POINT('',(0.,0.,0.));\n\
+#13=VECTOR('',#14,10.);\n\
+#14=DIRECTION('',(1.,0.,0.));\n\
+#20=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#21,#22)) REPRESENTATION_CONTEXT('',''));\n\
+#21=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));\n\
+#22=(NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.));\n\
+ENDSEC;\nEND-ISO-10303-21;\n";
+
+#[test]
+fn a_file_without_faces_is_written_empty_with_a_warning() -> Result<(), Box<dyn std::error::Error>> {
+    let d = scratch("wireframe")?;
+    let (step, out) = (d.join("wire.step"), d.join("wire.glb"));
+    std::fs::write(&step, WIREFRAME)?;
+    let run = cadto3d().args(["convert"]).arg(&step).arg("-o").arg(&out).output()?;
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("has no faces or tessellated shapes to mesh"), "{stderr}");
+    let g = glb_json(&std::fs::read(&out)?)?;
+    assert!(g["meshes"].as_array().is_none_or(|m| m.is_empty()), "{g}");
+    // A file with faces gets no such warning.
+    let run = cadto3d().args(["convert", EXAMPLE, "-o"]).arg(d.join("bracket.glb")).output()?;
+    assert!(!String::from_utf8_lossy(&run.stderr).contains("no faces"));
+    std::fs::remove_dir_all(&d)?;
+    Ok(())
+}
+
 #[test]
 fn chord_with_a_unit_is_converted_to_the_file_unit() -> Result<(), Box<dyn std::error::Error>> {
     let d = scratch("chord")?;
