@@ -1,20 +1,21 @@
 #!/usr/bin/env python3
 """Converts STEP files to GLB with cadto3d and loads every GLB in the real clients: the Khronos
-validator (`gltf-validate`), Blender 3.4 headless (`blender-import --strict`) and assimp
-(`assimp-check --strict`), from ../shared/tools (`setup --clients`). Prints one row per file and
-a summary; writes the rows as JSON with --json.
+validator (`gltf-validate`, from ../shared/tools/setup), Blender 3.4 headless
+(`blender-import --strict`) and assimp (`assimp-check --strict`), both from `setup --clients`.
+Prints one row per file and a summary; writes the rows as JSON with --json. Extra convert
+arguments must keep one output file (not --lod-files).
 
     python3 scripts/engine_check.py ../shared/corpus target/fixtures [--jobs 2] [--out DIR]
         [--cadto3d target/release/cadto3d] [--json rows.json] [-- EXTRA CONVERT ARGS]
 
 A tool that is not on PATH is reported as "-" in its columns (source
-~/.cache/cadto3d-tools/env.sh first). Exit 1 when any file failed a check that ran.
+~/.cache/cadto3d-tools/env.sh first). A file written with faces that failed to mesh (convert's
+exit 3) is marked and counted apart. Exit 1 when any file failed a check that ran.
 """
 import argparse
 import concurrent.futures
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -24,20 +25,32 @@ from script_common import collect_files  # noqa: E402
 
 
 def client_env():
-    """The environment for the tools, without a version manager's interpreter first on PATH:
-    pyenv's shim puts its own python3 there, and Blender's glTF importer then misses the system
-    numpy that blender-import points it at."""
+    """The environment for the tools, without a pyenv version's bin folder on PATH: a script run
+    through pyenv's shim has that folder first, its python3 then shadows the system one inside
+    blender-import, and Blender's glTF importer misses the system numpy."""
     env = dict(os.environ)
     env["PATH"] = os.pathsep.join(d for d in env.get("PATH", "").split(os.pathsep) if "/.pyenv/versions/" not in d)
     return env
 
 
+CLIENT_ENV = client_env()
+
+
 def run(cmd, timeout):
     try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=client_env())
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=CLIENT_ENV)
         return p.returncode, p.stdout, p.stderr
     except subprocess.TimeoutExpired:
         return None, "", f"timed out after {timeout} s"
+    except OSError as e:
+        return None, "", f"cannot run {cmd[0]}: {e}"
+
+
+def fresh(path):
+    """`path`, with any report an earlier run left there removed."""
+    if os.path.exists(path):
+        os.remove(path)
+    return path
 
 
 def read_json(path):
@@ -52,18 +65,21 @@ def check(step, args, extra):
     name = os.path.splitext(os.path.basename(step))[0]
     glb = os.path.join(args.out, name + ".glb")
     row = {"file": os.path.basename(step)}
-    code, _, err = run([args.cadto3d, "convert", step, "-o", glb] + extra, args.timeout)
+    report = fresh(os.path.join(args.out, name + ".report.json"))
+    if os.path.exists(glb):
+        os.remove(glb)
+    code, _, err = run([args.cadto3d, "convert", step, "-o", glb, "--report", report] + extra, args.timeout)
     row["convert_exit"] = code
     # 0: written; 3: written with faces that failed (each named in a warning); else fatal.
     if code not in (0, 3) or not os.path.isfile(glb):
         row["error"] = (err.strip().splitlines() or ["no output"])[-1]
         return row
-    m = re.search(r"(\d+) triangles", err)
-    row["triangles"] = int(m.group(1)) if m else None
+    r = read_json(report) or {}
+    row["faces"], row["triangles"] = r.get("faces"), r.get("triangles")
     # A file without faces (a wireframe) gives a scene without meshes: Blender must still
     # import it, but not --strict (which asks for a triangle mesh), and assimp refuses any
     # scene without meshes, so it is not asked.
-    row["empty"] = row["triangles"] == 0
+    row["empty"] = row["faces"] == 0
     if shutil.which("gltf-validate"):
         code, out, err = run(["gltf-validate", glb], args.timeout)
         try:
@@ -72,7 +88,7 @@ def check(step, args, extra):
         except (ValueError, KeyError):
             row["validator"] = None
     if shutil.which("blender-import"):
-        rep = os.path.join(args.out, name + ".blender.json")
+        rep = fresh(os.path.join(args.out, name + ".blender.json"))
         strict = [] if row["empty"] else ["--strict"]
         code, _, err = run(["blender-import", glb, "--json", rep] + strict, args.timeout)
         r = read_json(rep) or {}
@@ -88,7 +104,7 @@ def check(step, args, extra):
         if code != 0:
             row["blender"]["error"] = (err.strip().splitlines() or [""])[-1]
     if shutil.which("assimp-check") and not row["empty"]:
-        rep = os.path.join(args.out, name + ".assimp.json")
+        rep = fresh(os.path.join(args.out, name + ".assimp.json"))
         code, _, err = run(["assimp-check", glb, "--strict", "--json", rep], args.timeout)
         r = read_json(rep) or {}
         row["assimp"] = {
@@ -128,6 +144,10 @@ def main():
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     files = collect_files(args.inputs)
+    stems = [os.path.splitext(os.path.basename(f))[0] for f in files]
+    twice = sorted({n for n in stems if stems.count(n) > 1})
+    if twice:
+        sys.exit(f"error: the same file name in two folders would share one output: {', '.join(twice)}")
     missing = [t for t in ("gltf-validate", "blender-import", "assimp-check") if not shutil.which(t)]
     if missing:
         print(f"not on PATH (shown as -): {', '.join(missing)}", file=sys.stderr)
@@ -143,14 +163,19 @@ def main():
         vs = "-" if "validator" not in r else ("?" if v is None else f"{v[0]}/{v[1]}")
         b = r.get("blender")
         bs = "-" if b is None else ("ok" if b["ok"] else "FAIL " + b.get("error", "")[:12])
-        bd = "-" if b is None else f"{b['objects']}/{b['meshes']}/{b['materials']}/{'yes' if b['uvs'] else 'no'}"
+        uvs = {True: "yes", False: "no"}.get(b["uvs"], "?") if b else "?"
+        bd = "-" if b is None else f"{b['objects']}/{b['meshes']}/{b['materials']}/{uvs}"
         a = r.get("assimp")
         as_ = "-" if a is None else ("ok" if a["ok"] else "FAIL") + f" w{a['warnings']} e{a['errors']}"
         if r.get("empty"):
             as_ = "(no meshes)"
-        print(fmt.format(r["file"][:48], vs, bs, bd, as_))
+        name = r["file"][:44] + (" (3)" if r["convert_exit"] == 3 else "")
+        print(fmt.format(name, vs, bs, bd, as_))
     bad = [r["file"] for r in rows if failed(r)]
+    partial = [r["file"] for r in rows if r.get("convert_exit") == 3]
     print(f"\n{len(rows)} files: {len(rows) - len(bad)} pass every check that ran, {len(bad)} do not")
+    if partial:
+        print(f"{len(partial)} written with faces that failed to mesh (3): {', '.join(partial)}")
     for f in bad:
         print(f"  {f}")
     if args.json:

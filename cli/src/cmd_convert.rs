@@ -344,13 +344,12 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
             }
         }
     }
-    if r.triangles == 0 {
+    if r.faces == 0 {
         // A wireframe-only file (curves, no faces) or one without shapes: engines import such
         // a file as empty nodes, and some (assimp) refuse a scene without meshes.
         eprintln!(
-            "warning: {} has no faces or tessellated shapes to mesh; {} holds the node hierarchy only",
-            a.file.display(),
-            out.display()
+            "warning: {} has no faces or tessellated shapes to mesh; the output holds the node hierarchy only",
+            a.file.display()
         );
     }
     for l in &r.levels {

@@ -381,7 +381,10 @@ pub(crate) fn face_domain(
         let mut searched_gap = 0.0f64;
         for (_, p) in &pts {
             if pole_at(*p).is_some() {
+                // Past a pole, the hint is from its other side: search as for a point on the
+                // surface until a search has measured the gap again.
                 uv.push(None);
+                searched_gap = 0.0;
                 continue;
             }
             let q = match plane {

@@ -1,4 +1,5 @@
-//! B-spline basis functions and their derivatives (The NURBS Book, algorithms A2.1 and A2.3).
+//! B-spline basis functions and their derivatives: the span (The NURBS Book A2.1), the basis
+//! (A2.2), and its first and second derivatives by the degree recurrence (what A2.3 computes).
 
 /// The knot span index `k` with `knots[k] <= t < knots[k+1]`, clamped to `[p, n]` where
 /// `n + 1` is the number of control points (so `t` at the domain end uses the last span).
@@ -238,7 +239,7 @@ mod tests {
     fn derivatives_match_the_books_algorithm() {
         // Clamped with a repeated interior knot, clamped at degree 5 with a triple knot, an
         // unclamped one, and a long one for degrees past the small buffers.
-        let long: Vec<f64> = (0..26).map(|i| f64::from(i) * 0.5 + if i % 3 == 0 { 0.1 } else { 0.0 }).collect();
+        let long: Vec<f64> = (0..52).map(|i| f64::from(i) * 0.5 + if i % 3 == 0 { 0.1 } else { 0.0 }).collect();
         let knot_sets: [&[f64]; 4] = [
             &[0.0, 0.0, 0.0, 0.0, 0.3, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0],
             &[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.2, 0.2, 0.7, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
@@ -246,7 +247,7 @@ mod tests {
             &long,
         ];
         for knots in knot_sets {
-            for p in 1..=10usize {
+            for p in 1..=MAX_DEGREE {
                 if knots.len() < 2 * p + 2 {
                     continue;
                 }

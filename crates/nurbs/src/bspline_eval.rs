@@ -85,8 +85,8 @@ impl BSplineSurface {
         let bu = ders_basis::<M>(ku, u, pu, 2, &self.knots_u);
         let bv = ders_basis::<M>(kv, v, pv, 2, &self.knots_v);
         // h[k][l] for k + l <= 2, contracted a row at a time: each row of control points in v
-        // first (its point and two v-derivatives), then the rows in u. That is 3 products per
-        // control point instead of 6.
+        // first (its point and two v-derivatives), then the rows in u: 3 products per control
+        // point and 6 per row, instead of 6 per control point.
         let mut h = [[H::default(); 3]; 3];
         for (i, ((&b0, &b1), &b2)) in bu[0].iter().zip(&bu[1]).zip(&bu[2]).take(pu + 1).enumerate() {
             let first = (ku - pu + i) * nv + kv - pv;

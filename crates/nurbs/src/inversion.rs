@@ -26,8 +26,10 @@ pub struct InversionOptions {
     /// With a hint: when Newton from the hint converges to a point at most this far from the
     /// query (model units), it is taken without the grid search. A point that lies on the
     /// surface cannot be beaten, so a caller inverting points it knows are on the surface (a
-    /// mesher mapping boundary points) sets a small fraction of its tolerance. Default 0: always
-    /// search.
+    /// mesher mapping boundary points) sets a small fraction of its tolerance; one that knows
+    /// about how far its points lie off the surface (a curve of the file beside its surface)
+    /// can set about that, at the risk of a local foot that a search would have beaten
+    /// ([`SurfaceInversion::searched`] tells which ran). Default 0: always search.
     pub accept: f64,
 }
 
