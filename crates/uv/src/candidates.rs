@@ -111,23 +111,32 @@ impl Flatteners {
     }
 }
 
-/// Flattens `disk` with `boundary` on the intrinsic Delaunay triangulation and then, unless
-/// `judge` (each flattening → its result and whether that is enough) is content or the two
-/// are the same triangulation, on the input's. Returns the results, Delaunay's first.
-fn flatten_both<T>(
+/// A candidate's per-corner (u,v) and its quality.
+type Flattening = (Candidate, Vec<[V2; 3]>, Quality);
+
+/// A disk's flattening (per vertex) → per-corner (u,v) and its quality.
+type Judge<'a> = dyn Fn(&crate::disk::Prepared, Vec<V2>) -> (Vec<[V2; 3]>, Quality) + 'a;
+
+/// Flattens `prep`'s disk with `boundary` as candidate `cand` on the intrinsic Delaunay
+/// triangulation and then, unless that one stands (`no_retry`) or the two are the same
+/// triangulation, on the input's. `judge` turns a flattening into per-corner (u,v) and its
+/// quality. Returns the results, Delaunay's first.
+fn flatten_both(
     flatteners: &mut Flatteners,
-    disk: &crate::bff::DiskMesh,
+    prep: &crate::disk::Prepared,
     boundary: Boundary,
-    judge: &mut dyn FnMut(Vec<V2>) -> (T, bool),
-) -> Vec<T> {
+    cand: Candidate,
+    judge: &Judge,
+) -> Vec<Flattening> {
     let mut out = Vec::new();
     for delaunay in [true, false] {
         if !delaunay && flatteners.delaunay_is_input() {
             break;
         }
-        if let Some(Ok(uvv)) = flatteners.get(disk, delaunay).map(|f| f.flatten(disk, boundary)) {
-            let (r, done) = judge(uvv);
-            out.push(r);
+        if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
+            let (uv, q) = judge(prep, uvv);
+            let done = no_retry(&q);
+            out.push((cand, uv, q));
             if done {
                 break;
             }
@@ -275,7 +284,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     if let Some((_, uv, q)) = native.as_ref().filter(|n| unbeatable(&n.2, ctx.max_area_distortion)) {
         return vec![FlatChart::new(tris.to_vec(), uv.clone(), Candidate::Native, *q, level)];
     }
-    let mut results: Vec<(Candidate, Vec<[V2; 3]>, Quality)> = Vec::new();
+    let mut results: Vec<Flattening> = Vec::new();
     let mut preps = Vec::new();
     // Per-corner (u,v) of a disk flattening and its quality; a flattening with a few folds
     // (3D slivers) is untangled first.
@@ -313,12 +322,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
             // flips a 3D sliver, fails, or is over `RETRY_QC` (see `no_retry`).
-            let made = flatten_both(&mut flatteners, &prep.disk, boundary, &mut |uvv| {
-                let (uv, q) = judge(&prep, uvv);
-                let done = no_retry(&q);
-                ((cand, uv, q), done)
-            });
-            results.extend(made);
+            results.extend(flatten_both(&mut flatteners, &prep, boundary, cand, &judge));
         }
         // The intrinsic Delaunay factorisation serves this plan's targets only (kept on as the
         // input triangulation's when it is that one, for the cones).
@@ -329,7 +333,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     results.extend(native);
     // Too distorted everywhere: cones placed on the disks (best first, see below), cut open
     // and flattened again.
-    let within = |r: &(Candidate, Vec<[V2; 3]>, Quality)| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
+    let within = |r: &Flattening| r.2.valid && r.2.area_distortion <= ctx.max_area_distortion;
     // The cones need only the input triangulation's factorisation, and none is needed when a
     // candidate is within the bound already: the other factors are let go.
     let cones_needed = tris.len() >= MIN_SPLIT_TRIANGLES && !results.iter().any(within);
@@ -355,13 +359,8 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
             // The cones' Laplacian is the input triangulation's with the boundary fixed.
             let Some(plain) = flatteners.get(&prep.disk, false) else { continue };
             let Ok(Some(cd)) = place_cones(prep, plain.solver(), target, MAX_PLACED_CONES) else { continue };
-            let made =
-                flatten_both(&mut Flatteners::default(), &cd.prep.disk, Boundary::Scale(&cd.scale), &mut |uvv| {
-                    let (uv, q) = judge(&cd.prep, uvv);
-                    let done = no_retry(&q);
-                    ((Candidate::Cones, uv, q), done)
-                });
-            results.extend(made);
+            let boundary = Boundary::Scale(&cd.scale);
+            results.extend(flatten_both(&mut Flatteners::default(), &cd.prep, boundary, Candidate::Cones, &judge));
         }
     }
     // A poor QC everywhere: the least-squares conformal map of each disk, which measures
@@ -377,7 +376,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     }
     // Candidates within the area distortion bound, when there are any, else every valid one.
     let any_within = results.iter().any(within);
-    let eligible = |r: &(Candidate, Vec<[V2; 3]>, Quality)| if any_within { within(r) } else { r.2.valid };
+    let eligible = |r: &Flattening| if any_within { within(r) } else { r.2.valid };
     let lowest = results.iter().filter(|r| eligible(r)).min_by(|a, b| a.2.qc.total_cmp(&b.2.qc));
     let (best_qc, best_ad) = lowest.map_or((f64::INFINITY, f64::INFINITY), |r| (r.2.qc, r.2.area_distortion));
     let best = results
