@@ -106,11 +106,10 @@ fn derive(f: &[f64], q: usize, den: &[f64], out: &mut [f64]) {
     out[q] = qf * before;
 }
 
-/// Basis functions and their derivatives up to order `nd` at `t` in span `k`:
-/// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p < M` (see
-/// [`sized_for_degree`]).
-pub(crate) fn ders_basis<const M: usize>(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; M]; 3] {
-    debug_assert!(p < M);
+/// The table of The NURBS Book's A2.3 at `t` in span `k`: `ndu[r][j]` (r <= j) is
+/// N_{k-j+r, j}, the basis of degree j, and `ndu[j][r]` (r < j) is the knot difference
+/// u_{k+r+1} - u_{k+r+1-j}. `M > p`.
+fn basis_table<const M: usize>(k: usize, t: f64, p: usize, knots: &[f64]) -> [[f64; M]; M] {
     let mut ndu = [[0.0; M]; M];
     let mut left = [0.0; M];
     let mut right = [0.0; M];
@@ -127,11 +126,18 @@ pub(crate) fn ders_basis<const M: usize>(k: usize, t: f64, p: usize, nd: usize, 
         }
         ndu[j][j] = saved;
     }
-    // ndu[r][j] (r <= j) is N_{k-j+r, j}, the basis of degree j; ndu[j][r] (r < j) is the knot
-    // difference u_{k+r+1} - u_{k+r+1-j}. A derivative of degree q's functions comes from degree
-    // q - 1's: N'_{i,q} = q (N_{i,q-1} / (u_{i+q} - u_i) - N_{i+1,q-1} / (u_{i+q+1} - u_{i+1})),
-    // the same recurrence as The NURBS Book's A2.3 written out for nd <= 2 (its general loops
-    // cost a third of all B-spline evaluation on occt_trj8_b1's degree-5 patches).
+    ndu
+}
+
+/// Basis functions and their derivatives up to order `nd` at `t` in span `k`:
+/// `ders[d][j]` is the d-th derivative of `N_{k-p+j, p}`, for `nd <= 2` and `p < M` (see
+/// [`sized_for_degree`]).
+pub(crate) fn ders_basis<const M: usize>(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; M]; 3] {
+    debug_assert!(p < M);
+    let ndu = basis_table::<M>(k, t, p, knots);
+    // A derivative of degree q's functions comes from degree q - 1's (the table's columns):
+    // N'_{i,q} = q (N_{i,q-1} / (u_{i+q} - u_i) - N_{i+1,q-1} / (u_{i+q+1} - u_{i+1})), the
+    // recurrence The NURBS Book's A2.3 runs in general loops, written out for nd <= 2.
     let mut ders = [[0.0; M]; 3];
     for j in 0..=p {
         ders[0][j] = ndu[j][p];
@@ -171,25 +177,10 @@ mod tests {
         }
     }
 
-    /// The NURBS Book's A2.3 as it stood before the derivatives were written out for nd <= 2:
-    /// the oracle for [`ders_basis`].
+    /// The NURBS Book's A2.3 derivative loops, as they stood before the derivatives were
+    /// written out for nd <= 2, on the same table: the oracle for [`ders_basis`].
     fn a23<const M: usize>(k: usize, t: f64, p: usize, nd: usize, knots: &[f64]) -> [[f64; N]; 3] {
-        let mut ndu = [[0.0; M]; M];
-        let mut left = [0.0; M];
-        let mut right = [0.0; M];
-        ndu[0][0] = 1.0;
-        for j in 1..=p {
-            left[j] = t - knots[k + 1 - j];
-            right[j] = knots[k + j] - t;
-            let mut saved = 0.0;
-            for r in 0..j {
-                ndu[j][r] = right[r + 1] + left[j - r];
-                let temp = if ndu[j][r] != 0.0 { ndu[r][j - 1] / ndu[j][r] } else { 0.0 };
-                ndu[r][j] = saved + right[r + 1] * temp;
-                saved = left[j - r] * temp;
-            }
-            ndu[j][j] = saved;
-        }
+        let ndu = basis_table::<M>(k, t, p, knots);
         let mut ders = [[0.0; N]; 3];
         for j in 0..=p {
             ders[0][j] = ndu[j][p];
