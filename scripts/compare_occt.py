@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from script_common import collect_files  # noqa: E402
+from script_common import collect_files, read_json  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -49,18 +49,10 @@ def run(cmd, timeout):
         return -9, time.perf_counter() - t, "timeout"
 
 
-def load(path):
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
-
-
 def judge(occt_ref, mesh, step, out_json, args):
     rc, _, err = run([occt_ref, "check", str(mesh), "--step", str(step), "--json", str(out_json),
                       "--max-boundary-tests", str(args.boundary_tests)], args.timeout)
-    d = load(out_json)
+    d = read_json(out_json)
     if d is None:
         return {"error": f"check failed ({rc}): {err.strip()[-200:]}"}
     w = d.get("watertight", {})
@@ -87,7 +79,7 @@ def occt_mesh(occt_ref, step, deflection, angle_rad, out_glb, out_json, timeout)
     rc, wall, err = run(
         [occt_ref, "mesh", str(step), "--linear-deflection", repr(deflection), "--angular-deflection",
          repr(angle_rad), "--out", str(out_glb), "--json", str(out_json)], timeout)
-    d = load(out_json)
+    d = read_json(out_json)
     if d is None or not d.get("ok", True):
         return None
     return d
@@ -101,7 +93,7 @@ def one(step, args, occt_ref, cadto3d):
     ours_glb, ours_rep = out / "cadto3d.glb", out / "cadto3d.report.json"
     rc, wall, err = run([cadto3d, "convert", str(step), "-o", str(ours_glb), "--chord", f"{args.chord_mm}mm",
                          "--angle", str(args.angle), "--report", str(ours_rep), "--progress", "off"], args.timeout)
-    rep = load(ours_rep)
+    rep = read_json(ours_rep)
     row["ours_rc"] = rc
     if rep is None:
         row["error"] = f"cadto3d failed ({rc}): {err.strip()[-300:]}"

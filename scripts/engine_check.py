@@ -21,7 +21,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from script_common import collect_files  # noqa: E402
+from script_common import collect_files, read_json  # noqa: E402
 
 
 def client_env():
@@ -51,14 +51,6 @@ def fresh(path):
     if os.path.exists(path):
         os.remove(path)
     return path
-
-
-def read_json(path):
-    try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
 
 
 def check(step, args, extra):

@@ -1,6 +1,7 @@
 """Helpers shared by the scripts in this folder: where the project venv is, re-running a script
 under it, and collecting STEP files from arguments. Import it from a script in scripts/ (the
 script's own folder is on sys.path)."""
+import json
 import os
 import sys
 
@@ -35,6 +36,15 @@ def find_python(explicit):
         return explicit
     _, py = venv_python()
     return py if os.path.isfile(py) else sys.executable
+
+
+def read_json(path):
+    """The JSON in `path`, or None when it is missing or not JSON (a tool that failed)."""
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
 
 
 def collect_files(inputs):
