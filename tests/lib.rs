@@ -54,6 +54,28 @@ pub fn mesh_corpus_file(
 /// folded over the surface: the flat normal against the written normal (the exact surface
 /// normal, averaged across tangent edges) at one of its corners.
 pub fn folded_triangles(model: &nurbs::Model, mesh: &mesher::ModelMesh, keep: &dyn Fn(u64) -> bool) -> (usize, usize) {
+    folded_triangles_at(model, mesh, keep, &|p| p)
+}
+
+/// [`folded_triangles`] with the flat normals taken from the positions as a GLB stores them:
+/// in metres, rounded to f32. A triangle thinner than a few f32 ulps of its coordinates is
+/// turned over or not by that rounding.
+pub fn folded_triangles_in_f32(
+    model: &nurbs::Model,
+    mesh: &mesher::ModelMesh,
+    keep: &dyn Fn(u64) -> bool,
+) -> (usize, usize) {
+    let metres = model.units.length.si_factor;
+    let round = |x: f64| f64::from((x * metres) as f32);
+    folded_triangles_at(model, mesh, keep, &|p| nurbs::Vec3::new(round(p.x), round(p.y), round(p.z)))
+}
+
+fn folded_triangles_at(
+    model: &nurbs::Model,
+    mesh: &mesher::ModelMesh,
+    keep: &dyn Fn(u64) -> bool,
+    stored: &dyn Fn(nurbs::Vec3) -> nurbs::Vec3,
+) -> (usize, usize) {
     let (mut triangles, mut folded) = (0usize, 0usize);
     for item in mesh.parts.iter().flat_map(|p| &p.items) {
         let sm = &item.mesh;
@@ -62,7 +84,7 @@ pub fn folded_triangles(model: &nurbs::Model, mesh: &mesher::ModelMesh, keep: &d
                 continue;
             }
             triangles += 1;
-            let [a, b, c] = t.map(|i| sm.positions[i as usize]);
+            let [a, b, c] = t.map(|i| stored(sm.positions[i as usize]));
             let flat = (b - a).cross(c - a);
             if t.iter().any(|&i| flat.dot(sm.normals[i as usize]) < 0.0) {
                 folded += 1;

@@ -6,10 +6,14 @@
 //! against the exact surface normal at the foot of the triangle's centroid ("centroid folds").
 //! A third counts triangles with a side under 4 f32 ulps of their coordinates: near-degenerate
 //! in a GLB's f32 positions, where the shortest round to one point and the triangle has no area.
+//! A fourth counts triangles thinner than 4 f32 ulps (their height over their longest side),
+//! whose orientation the f32 rounding decides, and how many of them have every corner on a face
+//! boundary (where no interior point can be moved).
 //!
 //! `cargo run --release -p cadto3d-tests --example folds -- FILE... [--chord MM]`; with
 //! `FOLD_FACE=N` set, the folded triangles of face `#N` are printed (corners, flat normal,
-//! corner normals, (u,v)), and its centroid folds and short-sided triangles too.
+//! corner normals, (u,v)), and its centroid folds and short-sided triangles too; with
+//! `FACE_COUNTS` set, every face's triangle count is printed (to diff two builds).
 
 use mesher::{mesh_model, Chord, MeshOptions};
 use std::collections::BTreeMap;
@@ -28,6 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (mut folds, mut total) = (0usize, 0usize);
         let mut centroid_folds: BTreeMap<usize, usize> = BTreeMap::new();
         let mut micro: BTreeMap<usize, usize> = BTreeMap::new();
+        let mut thin: BTreeMap<usize, (usize, usize)> = BTreeMap::new();
         let inv = nurbs::InversionOptions::default();
         let kind = |f: usize| {
             let face = &m.topology.faces[f];
@@ -36,6 +41,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for part in &mesh.parts {
             for item in &part.items {
                 let sm = &item.mesh;
+                let mut faces_of: BTreeMap<u32, std::collections::BTreeSet<usize>> = BTreeMap::new();
+                for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle) {
+                    for &i in t {
+                        faces_of.entry(sm.welded[i as usize]).or_default().insert(f.index());
+                    }
+                }
                 for (ti, (t, f)) in sm.triangles.iter().zip(&sm.face_of_triangle).enumerate() {
                     let [a, b, c] = t.map(|i| sm.positions[i as usize]);
                     let n = (b - a).cross(c - a);
@@ -82,6 +93,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     total += 1;
                     let longest =
                         [(b - a).length(), (c - b).length(), (a - c).length()].into_iter().fold(0.0, f64::max);
+                    let height = n.length() / longest.max(f64::MIN_POSITIVE);
+                    if height < 4.0 * f64::from(f32::EPSILON) * a.length().max(b.length()).max(c.length()) {
+                        let e = thin.entry(f.index()).or_default();
+                        e.0 += 1;
+                        e.1 += usize::from(t.iter().all(|&i| faces_of[&sm.welded[i as usize]].len() > 1));
+                    }
                     if n.dot(vn) < 0.0 && longest > 1e-3 * chord * mm {
                         e.0 += 1;
                         folds += 1;
@@ -99,6 +116,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
+        if std::env::var("FACE_COUNTS").is_ok() {
+            for (f, (_, n)) in &per_face {
+                let (entity, kind) = kind(*f);
+                println!("  count {entity} {kind} {n}");
+            }
+        }
         let cf: usize = centroid_folds.values().sum();
         println!("{path}: {folds} of {total} triangles folded, {cf} centroid folds");
         let za: usize = micro.values().sum();
@@ -114,6 +137,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 })
                 .collect();
             println!("  triangles with a side under 4 f32 ulps: {za}: {}", list.join(", "));
+        }
+        let tn: usize = thin.values().map(|v| v.0).sum();
+        let tb: usize = thin.values().map(|v| v.1).sum();
+        if tn > 0 {
+            let mut w: Vec<_> = thin.into_iter().collect();
+            w.sort_by_key(|w| std::cmp::Reverse(w.1 .0));
+            let list: Vec<String> = w
+                .iter()
+                .take(6)
+                .map(|(f, k)| {
+                    let (entity, kind) = kind(*f);
+                    format!("{entity} ({kind}) {}/{}", k.0, k.1)
+                })
+                .collect();
+            println!(
+                "  thin in f32 (height under 4 ulps): {tn}, {tb} with every corner on a boundary: {}",
+                list.join(", ")
+            );
         }
         let mut worst_c: Vec<_> = centroid_folds.into_iter().collect();
         worst_c.sort_by_key(|w| std::cmp::Reverse(w.1));

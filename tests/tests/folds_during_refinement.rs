@@ -15,3 +15,21 @@ fn torus_face_of_trj4_pm2_has_no_folds_at_half_a_millimetre() -> Result<(), Box<
     assert_eq!(folded, 0, "{folded} of face #942's {triangles} triangles fold over the surface");
     Ok(())
 }
+
+/// `occt_trj8_b1`'s mirror-image B-splines #9564 and #9773 narrow to near-poles (a row that
+/// almost collapses), in strips under 1e-4 mm wide. Split there for the angle, the strips filled
+/// with triangles a micrometre high: in f64 4 of 620 folded, but 55 turned over in f32 metres
+/// (in the GLB, 41 were the judge's flipped triangles at 0.05 mm). A triangle thinner than a
+/// hundredth of the chord is no longer split for the angle: 356 triangles, 1 folded, 3 turned
+/// over in f32, and none flipped for the judge.
+#[test]
+fn near_poles_of_trj8_b1_keep_their_orientation_in_f32() -> Result<(), Box<dyn std::error::Error>> {
+    let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("occt_trj8_b1-ec-214.stp", 0.05)? else { return Ok(()) };
+    let keep = |e: u64| e == 9564 || e == 9773;
+    let (folded, triangles) = cadto3d_tests::folded_triangles(&m, &mesh, &keep);
+    let (in_f32, _) = cadto3d_tests::folded_triangles_in_f32(&m, &mesh, &keep);
+    assert!(triangles > 300, "faces #9564 and #9773 meshed with {triangles} triangles");
+    assert!(folded <= 2, "{folded} of their {triangles} triangles fold over the surface");
+    assert!(in_f32 <= 5, "{in_f32} of their {triangles} triangles turn over in f32");
+    Ok(())
+}
