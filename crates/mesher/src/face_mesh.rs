@@ -190,6 +190,17 @@ const MAX_FACE_POINTS: usize = 60_000;
 /// Edges between refinement points shorter than this fraction of the chord are collapsed
 /// (see [`crate::needles`]): no bound needs them.
 const NEEDLE_EDGE: f64 = 0.01;
+/// The triangulation's plane is the metric-scaled (u,v) sheared by this much (x += SHEAR·y).
+/// Boundary points of analytic faces fall on exact grids and circles in (u,v): a cylinder's two
+/// rims at the same angles make rectangles, a hole in a plane puts its points on one circle.
+/// Four such points are cocircular, and spade's exact in-circle test then runs its slowest
+/// stage (robust's `incircleadapt`, which zeroes 2 KB of scratch on every call): on
+/// `assembly_parts` it took 645 384 calls and a third of a tessellation's instructions
+/// (callgrind). Sheared, a rectangle is a parallelogram and a circle an ellipse, the fast filter
+/// decides, and 711 calls remain (6.76 → 4.53 G instructions). Every other use of the plane
+/// (midpoints, centroids, orientation, barycentric hints) is affine, so only Delaunay's choice
+/// between the diagonals of such a tie changes.
+const SHEAR: f64 = 1e-6;
 /// A triangle thinner than this fraction of the chord (its height over its longest side, in 3D)
 /// is not split for the angle. Where a face narrows to a near-pole (a B-spline row that almost
 /// collapses: `occt_trj8_b1`'s #9564 and #9773 end in a strip under 1e-4 mm wide), the normal
@@ -330,8 +341,8 @@ pub(crate) fn mesh_face(
     // spade refuses non-zero coordinates below its smallest allowed magnitude (about 1e-38):
     // such values (a seam at 3e-18 after scaling) are zero for meshing purposes.
     let flush = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
-    let scaled = |(u, v): (f64, f64)| Point2::new(flush(u * su), flush(v * sv));
-    let unscale = |p: Point2<f64>| (p.x / su, p.y / sv);
+    let scaled = |(u, v): (f64, f64)| Point2::new(flush(u * su + SHEAR * (v * sv)), flush(v * sv));
+    let unscale = |p: Point2<f64>| ((p.x - SHEAR * p.y) / su, p.y / sv);
     let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
     let mut verts = Verts::default();
     for l in polygons {
