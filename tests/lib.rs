@@ -59,7 +59,9 @@ pub fn folded_triangles(model: &nurbs::Model, mesh: &mesher::ModelMesh, keep: &d
 
 /// [`folded_triangles`] with the flat normals taken from the positions as a GLB stores them:
 /// in metres, rounded to f32. A triangle thinner than a few f32 ulps of its coordinates is
-/// turned over or not by that rounding.
+/// turned over or not by that rounding. The positions are rounded in the part's own frame, as
+/// the exporter writes a mesh (instances place it by node transforms; the Z-up to Y-up turn
+/// only swaps axes).
 pub fn folded_triangles_in_f32(
     model: &nurbs::Model,
     mesh: &mesher::ModelMesh,

@@ -6,9 +6,9 @@
 //! against the exact surface normal at the foot of the triangle's centroid ("centroid folds").
 //! A third counts triangles with a side under 4 f32 ulps of their coordinates: near-degenerate
 //! in a GLB's f32 positions, where the shortest round to one point and the triangle has no area.
-//! A fourth counts triangles thinner than 4 f32 ulps (their height over their longest side),
-//! whose orientation the f32 rounding decides, and how many of them have every corner on a face
-//! boundary (where no interior point can be moved).
+//! A fourth counts triangles thinner than 4 f32 ulps (their altitude onto their longest side),
+//! whose orientation the f32 rounding decides, and how many of them have every corner shared
+//! with another face of the item (on the boundary, where no refinement point can be moved).
 //!
 //! `cargo run --release -p cadto3d-tests --example folds -- FILE... [--chord MM]`; with
 //! `FOLD_FACE=N` set, the folded triangles of face `#N` are printed (corners, flat normal,
@@ -151,10 +151,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     format!("{entity} ({kind}) {}/{}", k.0, k.1)
                 })
                 .collect();
-            println!(
-                "  thin in f32 (height under 4 ulps): {tn}, {tb} with every corner on a boundary: {}",
-                list.join(", ")
-            );
+            println!("  thin in f32 (altitude under 4 ulps): {tn}, {tb} with every corner shared: {}", list.join(", "));
         }
         let mut worst_c: Vec<_> = centroid_folds.into_iter().collect();
         worst_c.sort_by_key(|w| std::cmp::Reverse(w.1));

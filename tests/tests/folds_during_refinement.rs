@@ -23,7 +23,7 @@ fn torus_face_of_trj4_pm2_has_no_folds_at_half_a_millimetre() -> Result<(), Box<
 /// hundredth of the chord is no longer split for the angle: 356 triangles, 1 folded, 3 turned
 /// over in f32, and none flipped for the judge.
 #[test]
-fn near_poles_of_trj8_b1_keep_their_orientation_in_f32() -> Result<(), Box<dyn std::error::Error>> {
+fn near_poles_of_trj8_b1_hardly_turn_over_in_f32() -> Result<(), Box<dyn std::error::Error>> {
     let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("occt_trj8_b1-ec-214.stp", 0.05)? else { return Ok(()) };
     let keep = |e: u64| e == 9564 || e == 9773;
     let (folded, triangles) = cadto3d_tests::folded_triangles(&m, &mesh, &keep);

@@ -198,16 +198,20 @@ const NEEDLE_EDGE: f64 = 0.01;
 /// `assembly_parts` it took 645 384 calls and a third of a tessellation's instructions
 /// (callgrind). Sheared, a rectangle is a parallelogram and a circle an ellipse, the fast filter
 /// decides, and 711 calls remain (6.76 → 4.53 G instructions). Every other use of the plane
-/// (midpoints, centroids, orientation, barycentric hints) is affine, so only Delaunay's choice
-/// between the diagonals of such a tie changes.
+/// (midpoints, centroids, orientation, barycentric hints) is affine, and vertices keep the
+/// (u,v) they were given, so only Delaunay's choice between the diagonals of ties and
+/// near-ties (within about 1e-6) changes.
 const SHEAR: f64 = 1e-6;
-/// A triangle thinner than this fraction of the chord (its height over its longest side, in 3D)
-/// is not split for the angle. Where a face narrows to a near-pole (a B-spline row that almost
-/// collapses: `occt_trj8_b1`'s #9564 and #9773 end in a strip under 1e-4 mm wide), the normal
-/// turns quickly across the strip and splitting for it only makes more slivers: 335 triangles
-/// there were thinner than four f32 ulps of their coordinates, and 41 came out flipped in the GLB
-/// (the judge's rule) though none was folded in f64. At 0.01 there are 76 such and none flipped.
-/// The angle is for shading, and no shading shows across a strip a hundredth of the chord wide.
+/// A triangle whose altitude onto its longest side (in 3D) is under this fraction of the chord
+/// is not asked to turn less than the angle, in refinement and in unfolding. Where a face
+/// narrows to a near-pole (a B-spline row that almost collapses: `occt_trj8_b1`'s #9564 and
+/// #9773 end in strips under 1e-4 mm wide), the normal turns quickly across the strip and
+/// splitting for it only made more slivers: 335 triangles of the file were thinner than four
+/// f32 ulps of their coordinates, and 41 came out flipped in the GLB (the judge's rule at 0.05
+/// mm). At 0.01 there are 76 such, and none is flipped. The rule is per triangle: in a wide
+/// region a thin triangle's long sides are still split for the angle when the triangle across
+/// them asks; only where every triangle is thin (a strip a hundredth of the chord wide, where
+/// no shading shows) does the angle go unasked.
 const THIN_FOR_ANGLE: f64 = 0.01;
 /// The excess given to the side split in a folded triangle (any value above 1 asks for it).
 const FOLD_EXCESS: f64 = 2.0;
@@ -248,10 +252,14 @@ struct Vert {
     key: Key,
     pos: Vec3,
     spos: Vec3,
+    /// The point's (u,v) as given (a boundary point's from the face's domain), not as recovered
+    /// from the sheared plane.
+    uv: (f64, f64),
     normal: Option<Vec3>,
     /// A boundary point where the parametrisation is singular (a pole, an apex, a collapsed
     /// B-spline row): the normal there depends on the direction of approach, so edges to it are
-    /// held to the chord only (else refinement piles points into the pole for the angle).
+    /// held to the chord and the longest edge, not the angle (else refinement piles points into
+    /// the pole for the angle).
     singular: bool,
 }
 
@@ -288,6 +296,13 @@ impl Verts {
 /// where the normal depends on the direction of approach.
 fn held_to_angle(a: &Vert, b: &Vert, chord: f64) -> bool {
     (a.pos - b.pos).length() >= 0.1 * chord && !a.singular && !b.singular
+}
+
+/// Whether a triangle is thinner than [`THIN_FOR_ANGLE`] of the chord: its altitude onto its
+/// longest side, in 3D.
+fn is_thin(p: &[Vec3; 3], chord: f64) -> bool {
+    let longest = (0..3).map(|k| (p[k] - p[(k + 1) % 3]).length()).fold(0.0, f64::max);
+    (p[1] - p[0]).cross(p[2] - p[0]).length() < THIN_FOR_ANGLE * chord * longest
 }
 
 /// The midpoint of a segment in the plane.
@@ -352,14 +367,14 @@ pub(crate) fn mesh_face(
             if verts.get(h.index()).is_some_and(|old| old.key != bp.key) {
                 return Err("two boundary points coincide in the parameter plane".into());
             }
-            let (spos, singular) = if domain.plane.is_some() {
-                (bp.p, false)
+            let (spos, normal, singular) = if domain.plane.is_some() {
+                (bp.p, None, false)
             } else {
                 let sp = eval(bp.uv.0, bp.uv.1)?;
                 let (a, b) = (sp.du.length(), sp.dv.length());
-                (sp.point, a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
+                (sp.point, Some(sp.normal), a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
             };
-            verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, normal: None, singular });
+            verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, uv: bp.uv, normal, singular });
             handles.push(h);
         }
         for i in 0..handles.len() {
@@ -377,7 +392,7 @@ pub(crate) fn mesh_face(
         if let Some(n) = verts.get(i).and_then(|v| v.normal) {
             return Ok(n);
         }
-        let (u, v) = unscale(q);
+        let (u, v) = verts.get(i).map_or_else(|| unscale(q), |v| v.uv);
         let n = eval(u, v)?.normal;
         verts.set_normal(i, n);
         Ok(n)
@@ -568,14 +583,13 @@ pub(crate) fn mesh_face(
                 for k in 0..3 {
                     ns[k] = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
                 }
+                // A thin triangle is not asked to turn less than the angle (see THIN_FOR_ANGLE).
+                let thin = is_thin(&p3, bounds.chord);
                 // Each edge's excess over the bounds (> 1 is out of bounds): its midpoint's
-                // distance to the surface, the turn of the normal along it, its length. A boundary
-                // edge cannot be split (that would leave a T-junction with the neighbouring face)
-                // and interior points cannot change it, so it does not count: its sag and turn are
-                // the edge discretisation's to bound.
-                let longest_side = (0..3).map(|k| (p3[k] - p3[(k + 1) % 3]).length()).fold(0.0, f64::max);
-                let height = (p3[1] - p3[0]).cross(p3[2] - p3[0]).length() / longest_side.max(f64::MIN_POSITIVE);
-                let thin = height < THIN_FOR_ANGLE * bounds.chord;
+                // distance to the surface, the turn of the normal along it (not on a thin
+                // triangle), its length. A boundary edge cannot be split (that would leave a
+                // T-junction with the neighbouring face) and interior points cannot change it, so
+                // it does not count: its sag and turn are the edge discretisation's to bound.
                 let turn_and_length: [f64; 3] = [0, 1, 2].map(|k| {
                     let j = (k + 1) % 3;
                     if !splittable[k] {
@@ -692,7 +706,14 @@ pub(crate) fn mesh_face(
                         .map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
                     if verts.get(h.index()).is_none() {
                         let key = Key::FacePoint(face, h.index() as u32);
-                        let v = Vert { key, pos: sp.point, spos: sp.point, normal: Some(sp.normal), singular: false };
+                        let v = Vert {
+                            key,
+                            pos: sp.point,
+                            spos: sp.point,
+                            uv: (u, v),
+                            normal: Some(sp.normal),
+                            singular: false,
+                        };
                         verts.set(h.index(), v);
                         added += 1;
                     }
@@ -789,12 +810,14 @@ pub(crate) fn mesh_face(
         // also keep to the longest edge and, as in refinement, the angle (`held_to_angle`; nor
         // is a side on the boundary asked).
         let sides_within = |t: [usize; 3]| {
+            let thin = is_thin(&t.map(|i| verts.at(i).pos), bounds.chord);
             (0..3).all(|k| {
                 let (i, j) = (t[k], t[(k + 1) % 3]);
                 let (a, b) = (verts.at(i), verts.at(j));
                 is_constraint(i, j)
                     || (bounds.max_edge.is_none_or(|m| (a.pos - b.pos).length() <= m)
-                        && (!held_to_angle(a, b, bounds.chord)
+                        && (thin
+                            || !held_to_angle(a, b, bounds.chord)
                             || a.normal.zip(b.normal).is_none_or(|(x, y)| angle(x, y) <= bounds.angle)))
             })
         };
@@ -833,7 +856,7 @@ pub(crate) fn mesh_face(
                     out.keys.push(key);
                     out.positions.push(p3[k]);
                     out.normals.push(if reverse { -n } else { n });
-                    out.uvs.push(unscale(q[k]));
+                    out.uvs.push(verts.at(ids[k]).uv);
                 }
                 out_ids[k] = id;
             }
