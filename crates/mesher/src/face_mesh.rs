@@ -208,10 +208,10 @@ const SHEAR: f64 = 1e-6;
 /// #9773 end in strips under 1e-4 mm wide), the normal turns quickly across the strip and
 /// splitting for it only made more slivers: 335 triangles of the file were thinner than four
 /// f32 ulps of their coordinates, and 41 came out flipped in the GLB (the judge's rule at 0.05
-/// mm). At 0.01 there are 76 such, and none is flipped. The rule is per triangle: in a wide
-/// region a thin triangle's long sides are still split for the angle when the triangle across
-/// them asks; only where every triangle is thin (a strip a hundredth of the chord wide, where
-/// no shading shows) does the angle go unasked.
+/// mm). At 0.01 there are 76 such, and the judge finds at most one flipped. The rule is per
+/// triangle: in a wide region a thin triangle's long sides are still split for the angle when
+/// the triangle across them asks; only where every triangle is thin (a strip a hundredth of the
+/// chord wide, where no shading shows) does the angle go unasked.
 const THIN_FOR_ANGLE: f64 = 0.01;
 /// The excess given to the side split in a folded triangle (any value above 1 asks for it).
 const FOLD_EXCESS: f64 = 2.0;
@@ -808,7 +808,7 @@ pub(crate) fn mesh_face(
         };
         // Unfolding moves points further than a needle's length and makes new sides, which must
         // also keep to the longest edge and, as in refinement, the angle (`held_to_angle`; nor
-        // is a side on the boundary asked).
+        // is a side on the boundary asked, nor one of a thin triangle).
         let sides_within = |t: [usize; 3]| {
             let thin = is_thin(&t.map(|i| verts.at(i).pos), bounds.chord);
             (0..3).all(|k| {
