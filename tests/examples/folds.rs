@@ -124,34 +124,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let cf: usize = centroid_folds.values().sum();
         println!("{path}: {folds} of {total} triangles folded, {cf} centroid folds");
-        let za: usize = micro.values().sum();
-        if za > 0 {
-            let mut worst_z: Vec<_> = micro.into_iter().collect();
-            worst_z.sort_by_key(|w| std::cmp::Reverse(w.1));
-            let list: Vec<String> = worst_z
-                .iter()
-                .take(6)
-                .map(|(f, k)| {
-                    let (entity, kind) = kind(*f);
-                    format!("{entity} ({kind}) {k}")
-                })
-                .collect();
-            println!("  triangles with a side under 4 f32 ulps: {za}: {}", list.join(", "));
-        }
-        let tn: usize = thin.values().map(|v| v.0).sum();
-        let tb: usize = thin.values().map(|v| v.1).sum();
-        if tn > 0 {
-            let mut w: Vec<_> = thin.into_iter().collect();
+        // The six faces with the most, by entity and surface type, each with `show(count)`.
+        let worst_six = |counts: BTreeMap<usize, (usize, usize)>, show: &dyn Fn((usize, usize)) -> String| {
+            let mut w: Vec<_> = counts.into_iter().collect();
             w.sort_by_key(|w| std::cmp::Reverse(w.1 .0));
             let list: Vec<String> = w
                 .iter()
                 .take(6)
-                .map(|(f, k)| {
-                    let (entity, kind) = kind(*f);
-                    format!("{entity} ({kind}) {}/{}", k.0, k.1)
+                .map(|&(f, k)| {
+                    let (entity, kind) = kind(f);
+                    format!("{entity} ({kind}) {}", show(k))
                 })
                 .collect();
-            println!("  thin in f32 (altitude under 4 ulps): {tn}, {tb} with every corner shared: {}", list.join(", "));
+            list.join(", ")
+        };
+        let za: usize = micro.values().sum();
+        if za > 0 {
+            let list = worst_six(micro.into_iter().map(|(f, k)| (f, (k, 0))).collect(), &|k| k.0.to_string());
+            println!("  triangles with a side under 4 f32 ulps: {za}: {list}");
+        }
+        let tn: usize = thin.values().map(|v| v.0).sum();
+        let tb: usize = thin.values().map(|v| v.1).sum();
+        if tn > 0 {
+            let list = worst_six(thin, &|k| format!("{}/{}", k.0, k.1));
+            println!("  thin in f32 (altitude under 4 ulps): {tn}, {tb} with every corner shared: {list}");
         }
         let mut worst_c: Vec<_> = centroid_folds.into_iter().collect();
         worst_c.sort_by_key(|w| std::cmp::Reverse(w.1));
