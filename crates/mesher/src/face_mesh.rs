@@ -99,6 +99,19 @@ const SINGULAR_DERIVATIVE: f64 = 1e-6;
 /// in v (a straight direction, like a cylinder's axis, asks for none).
 const MAX_ASPECT: f64 = 1000.0;
 
+/// Most sag of a triangle's long side, as a fraction of the spacing across it, that the metric
+/// allows: the long direction's spacing h_u is held to √(8·CREST_SAG·h_v/κ_u) (and h_v so
+/// against h_u). A side sagging about as much as the triangle is wide turns the triangle's
+/// plane by 45° where the surface is curved across too: along the crest of a narrow fillet on a
+/// curved edge (build123d_m6's torus-like #86: a 0.225 mm tube on a 5 mm circle) the 20° the
+/// angle allows along the edge sags 0.076 mm, as much as the 0.079 mm the angle allows across
+/// it, and rows of refinement points beside the crest folded against the long sides: 44 fold
+/// splits in one pass, 828 triangles at 0.5 mm against 502 at 0.05 mm. At 0.25 (a turn of
+/// about 14°, under the angle) that face takes 352 and 384, and the `folds` example's 69
+/// files 441 971 triangles instead of 455 041 at 0.5 mm (688 032 against 691 158 at 0.05),
+/// folded as often.
+const CREST_SAG: f64 = 0.25;
+
 /// The scale of the (u,v) plane for the triangulation. Each direction gets its mean metric
 /// length (|S_u|, |S_v|) divided by the spacing its largest normal curvature needs for the chord
 /// (√(8·chord/κ)) and the angle (angle/κ), κ averaged over the boundary and a grid, so that a Delaunay triangulation of the scaled plane
@@ -178,6 +191,14 @@ fn metric(
     let (mut hu, mut hv) = (spacing(ku), spacing(kv));
     if !hu.is_finite() && !hv.is_finite() {
         return Ok((lu, lv));
+    }
+    // A long side must not sag more than CREST_SAG of the spacing across it.
+    let (hu0, hv0) = (hu, hv);
+    if ku > 0.0 {
+        hu = hu.min((8.0 * CREST_SAG * hv0 / ku).sqrt());
+    }
+    if kv > 0.0 {
+        hv = hv.min((8.0 * CREST_SAG * hu0 / kv).sqrt());
     }
     hu = hu.min(hv * MAX_ASPECT);
     hv = hv.min(hu * MAX_ASPECT);
