@@ -18,6 +18,13 @@
 //! 1.043: a sphere cut open at cones flattens to a ragged 2 : 1 shape (0.30 of the square,
 //! 0.38 in two pieces), a lone cylinder to a 2.4 : 1 rectangle (0.63 → 0.69); at 2 : 1 the
 //! sphere stays whole.
+//!
+//! Asked to (`halve_round`), it also cuts in two a chart within the aspect that fills less
+//! than [`ROUND_FILL`] of its box and sets the scale as above: a disc or a ring, whose halves
+//! pack side by side where two whole discs leave the square's other corners empty. The caller
+//! tries that as a second choice and keeps it only where it packs tighter as finally packed
+//! (outlines included): over the corpus, `trimesh_base_interface` went from 0.443 of the
+//! square to 0.551 at 2 texels, `build123d_m6` 0.648 → 0.672, and no file packed looser.
 
 use crate::candidates::FlatChart;
 use crate::chart_quality::Quality;
@@ -32,6 +39,11 @@ const MAX_SHARE: f64 = 0.5;
 const MAX_PIECES: usize = 64;
 /// Pieces are no longer than this fraction of that side.
 const PIECE_SHARE: f64 = 1.0;
+/// A chart within the aspect that fills less of its box than this (a disc fills π/4, a ring
+/// less) and sets the atlas's scale as above is cut in two across its length: two discs
+/// cannot share a corner of the square and pack to 0.44 of it at best, their four halves to
+/// about 0.7 (`trimesh_base_interface`, two notched discs holding most of its area).
+const ROUND_FILL: f64 = 0.8;
 
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
@@ -39,10 +51,15 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
     ((cos, sin), lo, extents)
 }
 
-/// Cuts the long charts of `charts` that would set the atlas's scale; `p3(t)` gives a
-/// triangle's 3D corners. The charts, and for each the index in `charts` of the one it
-/// comes from; `None` when no chart is cut.
-pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Option<(Vec<FlatChart>, Vec<u32>)> {
+/// Cuts the long charts of `charts` that would set the atlas's scale, and with `halve_round`
+/// the round ones too (see [`ROUND_FILL`]); `p3(t)` gives a triangle's 3D corners. The
+/// charts, and for each the index in `charts` of the one it comes from; `None` when no chart
+/// is cut (with `halve_round`, when no round chart is).
+pub(crate) fn cut_elongated(
+    charts: &[FlatChart],
+    p3: &dyn Fn(u32) -> [V3; 3],
+    halve_round: bool,
+) -> Option<(Vec<FlatChart>, Vec<u32>)> {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
     let density_of = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
@@ -50,17 +67,28 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
     let side = boxes.sqrt();
     let mut out = Vec::with_capacity(charts.len());
     let mut origin = Vec::with_capacity(charts.len());
-    let mut cut_any = false;
+    let (mut cut_any, mut halved) = (false, false);
     for (ci, (c, ((cos, sin), lo, e))) in charts.iter().zip(frames).enumerate() {
         let (axis, long, short) = if e[0] >= e[1] { (0, e[0], e[1]) } else { (1, e[1], e[0]) };
         let limit = MAX_SHARE * side / density_of(c);
-        if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= MAX_ASPECT * short || long <= limit {
+        let round = halve_round && long <= MAX_ASPECT * short && c.quality.area_uv.abs() < ROUND_FILL * long * short;
+        if c.triangles.len() < 2
+            || short.is_nan()
+            || short <= 0.0
+            || long <= limit
+            || (long <= MAX_ASPECT * short && !round)
+        {
             out.push(c.clone());
             origin.push(ci as u32);
             continue;
         }
         cut_any = true;
-        let k = ((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES);
+        halved |= round;
+        let k = if round {
+            2
+        } else {
+            ((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES)
+        };
         let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
         let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
         for (&t, q) in c.triangles.iter().zip(&c.uv) {
@@ -77,7 +105,8 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
             origin.push(ci as u32);
         }
     }
-    cut_any.then_some((out, origin))
+    // With `halve_round`, only a cut that halves something is another choice.
+    (cut_any && (halved || !halve_round)).then_some((out, origin))
 }
 
 #[cfg(test)]
@@ -100,7 +129,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new(triangles, uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let (out, origin) = cut_elongated(&[chart], &p3).expect("the strip is cut");
+        let (out, origin) = cut_elongated(&[chart], &p3, false).expect("the strip is cut");
         assert!(origin.iter().all(|&o| o == 0));
         assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
@@ -133,6 +162,33 @@ mod tests {
         assert!(out.iter().all(|c| c.triangles.len() == 4));
     }
 
+    /// A disc (a 64-gon fan of radius 1, alone) fills π/4 of its box: halved only when asked,
+    /// into two pieces of about half its triangles each, (u,v) unchanged.
+    #[test]
+    fn a_disc_is_halved_only_when_asked() {
+        let n = 64;
+        let at = |k: usize| {
+            let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+            [a.cos(), a.sin()]
+        };
+        let uv: Vec<[V2; 3]> = (0..n).map(|k| [[0.0, 0.0], at(k), at(k + 1)]).collect();
+        let area: f64 = uv.iter().map(|q| signed_area2(q[0], q[1], q[2])).sum();
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
+        let chart = FlatChart::new((0..n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
+        let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
+        assert!(cut_elongated(std::slice::from_ref(&chart), &p3, false).is_none());
+        let (out, origin) = cut_elongated(&[chart], &p3, true).expect("the disc is halved");
+        assert_eq!(out.len(), 2);
+        assert_eq!(origin, vec![0, 0]);
+        for c in &out {
+            assert!(c.triangles.len().abs_diff(n / 2) <= 1, "{}", c.triangles.len());
+            assert!((c.quality.area_uv - 0.5 * area).abs() < 0.05 * area);
+            for (&t, q) in c.triangles.iter().zip(&c.uv) {
+                assert_eq!(*q, uv[t as usize]);
+            }
+        }
+    }
+
     /// A 1.4 × 1 rectangle is under the aspect bound: left whole.
     #[test]
     fn a_short_strip_is_not_cut() {
@@ -140,6 +196,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
         let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        assert!(cut_elongated(&[chart], &p3).is_none());
+        assert!(cut_elongated(std::slice::from_ref(&chart), &p3, false).is_none());
+        assert!(cut_elongated(&[chart], &p3, true).is_none());
     }
 }

@@ -258,24 +258,39 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         let used = charts.iter().zip(&placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum();
         Ok((placements, used))
     };
-    let (mut placements, used) = pack_all(&flat)?;
+    // Where the boxes leave much of the square empty, the outlines may pack larger; the
+    // placements kept and the fraction of the square they cover.
+    let by_outline = |charts: &[candidates::FlatChart], boxes: Vec<pack::Placement>| -> (Vec<pack::Placement>, f64) {
+        let placements = pack::pack_outlines(&pack_items(charts), gap, &boxes).unwrap_or(boxes);
+        let used = charts.iter().zip(&placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum();
+        (placements, used)
+    };
+    let (mut placements, mut used) = pack_all(&flat)?;
     // Long charts cut into pieces, kept when that packs tighter.
-    let mut flat = flat;
+    let whole = flat;
+    let mut flat = whole.clone();
     let mut flattened: Vec<u32> = (0..flat.len() as u32).collect();
-    if let Some((cut, origin)) = elongated::cut_elongated(&flat, &p3) {
+    if let Some((cut, origin)) = elongated::cut_elongated(&whole, &p3, false) {
         // More pieces mean more gutters: a cut that does not fit leaves the whole charts, and
         // so does one that packs no more than CUT_GAIN tighter (pieces whose triangles all run
         // the chart's length interleave, each as long as the whole: the same packing up to the
         // bisection's precision, for worse boxes).
-        if let Some((cut_placements, _)) = pack_all(&cut).ok().filter(|c| c.1 > CUT_GAIN * used) {
-            flat = cut;
-            flattened = origin;
-            placements = cut_placements;
+        if let Some((cut_placements, cut_used)) = pack_all(&cut).ok().filter(|c| c.1 > CUT_GAIN * used) {
+            (flat, flattened, placements, used) = (cut, origin, cut_placements, cut_used);
         }
     }
-    // Where the boxes leave much of the square empty, the outlines may pack larger.
-    if let Some(by_outline) = pack::pack_outlines(&pack_items(&flat), gap, &placements) {
-        placements = by_outline;
+    let (by_outlines, used_outline) = by_outline(&flat, placements);
+    let mut placements = by_outlines;
+    // Round charts also cut in halves, where that packs tighter as boxes and then as finally
+    // packed: the whole charts' outlines can nest tighter than the halves' (the torus
+    // fixture's pieces: 0.515 of the square whole, 0.431 halved).
+    if let Some((cut, origin)) = elongated::cut_elongated(&whole, &p3, true) {
+        if let Some((boxes, _)) = pack_all(&cut).ok().filter(|c| c.1 > CUT_GAIN * used) {
+            let (cut_placements, cut_used) = by_outline(&cut, boxes);
+            if cut_used > CUT_GAIN * used_outline {
+                (flat, flattened, placements) = (cut, origin, cut_placements);
+            }
+        }
     }
     let nt = input.triangles.len();
     let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];

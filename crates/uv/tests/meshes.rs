@@ -204,6 +204,27 @@ fn planar_annulus() -> Result<(), UvError> {
     Ok(())
 }
 
+/// Two equal discs, one chart each: whole, two discs at best sit on the square's diagonal
+/// (0.54 of it without gutters; these pack to 0.503 at 4 texels), and their halves side by
+/// side pack to 0.615.
+#[test]
+fn two_discs_pack_in_halves() -> Result<(), UvError> {
+    let (a, b) = (planar_disk(24, 3), planar_disk(24, 4));
+    let n = a.positions.len() as u32;
+    let m = Mesh {
+        positions: a.positions.iter().copied().chain(b.positions.iter().map(|p| [p[0] + 3.0, p[1], 0.0])).collect(),
+        triangles: a.triangles.iter().copied().chain(b.triangles.iter().map(|t| t.map(|v| v + n))).collect(),
+        groups: Some(a.triangles.iter().map(|_| 0).chain(b.triangles.iter().map(|_| 1)).collect()),
+        native_uv: None,
+    };
+    let (atlas, r) = check_gates("two discs", &m, &opts())?;
+    println!("{}", describe("two discs", &atlas, &r));
+    assert_eq!(atlas.flattened_charts(), 2);
+    assert_eq!(atlas.charts.len(), 4);
+    assert!(r.utilisation >= 0.6, "utilisation {}", r.utilisation);
+    Ok(())
+}
+
 #[test]
 fn fillet_chain_groups() -> Result<(), UvError> {
     let m = fillet_chain(6, 8, 10);
