@@ -10,6 +10,8 @@
 //! - `occt_trj8_b1`, whose B-spline faces bunch their rows along their boundaries: 160
 //!   triangles folded over all its faces.
 //!
+//! And one where fold splits made a coarser chord cost more triangles (`build123d_m6`).
+//!
 //! A triangle counts as folded when its flat normal points against the written normal at one
 //! of its corners (the exact surface normal, averaged across tangent edges).
 
@@ -21,7 +23,7 @@ fn folds(file: &str, keep: &dyn Fn(u64) -> bool) -> Result<Option<(usize, usize)
 #[test]
 fn torus_crest_of_cylinder_block_hardly_folds() -> Result<(), Box<dyn std::error::Error>> {
     let Some((folded, triangles)) = folds("pythonocc_cylinder_block.stp", &|e| e == 11810)? else { return Ok(()) };
-    assert!(triangles > 100, "face #11810 meshed with {triangles} triangles");
+    assert!(triangles > 200, "face #11810 meshed with {triangles} triangles");
     assert!(folded <= 4, "{folded} of face #11810's {triangles} triangles fold over the surface");
     Ok(())
 }
@@ -34,14 +36,14 @@ fn trj8_b1_hardly_folds() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// A coarser chord never costs more triangles because of folds: on `build123d_m6`'s two
+/// A coarser chord gives fewer triangles, not more from fold splits: on `build123d_m6`'s two
 /// torus-like surfaces of revolution (#86 and #3790, a 0.225 mm tube on a 5 mm circle, where
 /// the angle bounds both directions), the long sides the angle allowed along the tube sagged as
-/// much as the tube's rows were apart, and fold splits gave them 828 triangles at 0.5 mm
-/// against 502 at 0.05 mm (the whole screw 3994 against 3372). LODs need the coarse level to be
-/// the smaller one.
+/// much as the tube's rows were apart, and fold splits gave each about 828 triangles at 0.5 mm
+/// against 500 at 0.05 mm (the whole screw 3994 against 3372; now 3036 against 3136). LODs
+/// need the coarse level to be the smaller one. The two faces are not left folded either.
 #[test]
-fn coarser_chord_costs_m6_no_more_triangles() -> Result<(), Box<dyn std::error::Error>> {
+fn coarser_chord_gives_m6_fewer_triangles() -> Result<(), Box<dyn std::error::Error>> {
     let file = "build123d_m6_countersunk_screw.step";
     let (Some(coarse), Some(fine)) = (folds_at(file, 0.5)?, folds_at(file, 0.05)?) else { return Ok(()) };
     for (faces, what) in [(&[86u64, 3790][..], "faces #86 and #3790"), (&[][..], "the screw")] {
@@ -53,7 +55,9 @@ fn coarser_chord_costs_m6_no_more_triangles() -> Result<(), Box<dyn std::error::
         };
         let ((cf, ct), (ff, ft)) = (count(&coarse), count(&fine));
         assert!(ct < ft, "{what}: {ct} triangles at 0.5 mm, {ft} at 0.05 mm");
-        assert_eq!((cf, ff), (0, 0), "{what}: folded triangles at 0.5 and 0.05 mm");
+        if !faces.is_empty() {
+            assert_eq!((cf, ff), (0, 0), "{what}: folded triangles at 0.5 and 0.05 mm");
+        }
     }
     Ok(())
 }

@@ -107,16 +107,18 @@ const MAX_ASPECT: f64 = 1000.0;
 /// angle allows along the edge sags 0.076 mm, as much as the 0.079 mm the angle allows across
 /// it, and rows of refinement points beside the crest folded against the long sides: 44 fold
 /// splits in one pass, 828 triangles at 0.5 mm against 502 at 0.05 mm. At 0.25 (a turn of
-/// about 14°, under the angle) that face takes 352 and 384, and the `folds` example's 69
-/// files 441 971 triangles instead of 455 041 at 0.5 mm (688 032 against 691 158 at 0.05),
-/// folded as often.
+/// about 14°, under the default 20°) that face takes 352 and 384, and the `folds` example's
+/// 69 files 441 971 triangles instead of 455 041 at 0.5 mm (688 032 against 691 158 at 0.05),
+/// with 310 folded by its count instead of 314 (34 against 33 at 0.05).
 const CREST_SAG: f64 = 0.25;
 
 /// The scale of the (u,v) plane for the triangulation. Each direction gets its mean metric
 /// length (|S_u|, |S_v|) divided by the spacing its largest normal curvature needs for the chord
 /// (√(8·chord/κ)) and the angle (angle/κ), κ averaged over the boundary and a grid, so that a Delaunay triangulation of the scaled plane
 /// is well shaped relative to what the surface needs: long along a cylinder's axis or a fillet,
-/// round on a sphere. The result is normalised to keep the finer direction in model units.
+/// round on a sphere. Each spacing is also held so that its sides sag at most CREST_SAG of the
+/// other direction's spacing. The result is normalised to keep the finer direction in model
+/// units.
 fn metric(
     polygons: &[Vec<BPoint>],
     bounds: &EdgeBounds,

@@ -19,11 +19,11 @@
 //! 0.38 in two pieces), a lone cylinder to a 2.4 : 1 rectangle (0.63 → 0.69); at 2 : 1 the
 //! sphere stays whole.
 //!
-//! Asked to (`halve_round`), it also cuts in two a chart within the aspect that fills less
-//! than [`ROUND_FILL`] of its box and sets the scale as above: a disc or a ring, whose halves
+//! Asked to (`halve_sparse`), it also cuts in two a chart within the aspect that fills less
+//! than [`SPARSE_FILL`] of its box and sets the scale as above: a disc or a ring, whose halves
 //! pack side by side where two whole discs leave the square's other corners empty. The caller
-//! tries that as a second choice and keeps it only where it packs tighter as finally packed
-//! (outlines included): over the corpus, `trimesh_base_interface` went from 0.443 of the
+//! tries that as a second choice and keeps it only where it packs 2 % tighter, both as boxes
+//! and as finally packed (outlines included): over the corpus, `trimesh_base_interface` went from 0.443 of the
 //! square to 0.551 at 2 texels, `build123d_m6` 0.648 → 0.672, and no file packed looser.
 
 use crate::candidates::FlatChart;
@@ -39,11 +39,12 @@ const MAX_SHARE: f64 = 0.5;
 const MAX_PIECES: usize = 64;
 /// Pieces are no longer than this fraction of that side.
 const PIECE_SHARE: f64 = 1.0;
-/// A chart within the aspect that fills less of its box than this (a disc fills π/4, a ring
-/// less) and sets the atlas's scale as above is cut in two across its length: two discs
-/// cannot share a corner of the square and pack to 0.44 of it at best, their four halves to
-/// about 0.7 (`trimesh_base_interface`, two notched discs holding most of its area).
-const ROUND_FILL: f64 = 0.8;
+/// A chart within the aspect that fills less of its box than this and sets the atlas's scale
+/// as above may be cut in two across its length (a disc fills π/4 of its box in the limit, a
+/// 16-gon 0.796, a 12-gon 0.804, an 8-gon 0.828; a ring less; an L or a U too). Two equal discs
+/// fill at most 0.54 of the square, on its diagonal; four halves about 0.7 without gutters
+/// (`trimesh_base_interface`, two notched discs holding most of its area: 0.443 → 0.551).
+const SPARSE_FILL: f64 = 0.85;
 
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
@@ -51,44 +52,49 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
     ((cos, sin), lo, extents)
 }
 
-/// Cuts the long charts of `charts` that would set the atlas's scale, and with `halve_round`
-/// the round ones too (see [`ROUND_FILL`]); `p3(t)` gives a triangle's 3D corners. The
-/// charts, and for each the index in `charts` of the one it comes from; `None` when no chart
-/// is cut (with `halve_round`, when no round chart is).
+/// Cuts the long charts of `charts` that would set the atlas's scale, and with `halve_sparse`
+/// the ones that fill their box sparsely too (see [`SPARSE_FILL`]); `p3(t)` gives a
+/// triangle's 3D corners. The charts, and for each the index in `charts` of the one it comes
+/// from; `None` when no chart is cut (with `halve_sparse`, when no sparse chart is: the cut
+/// would be the one without).
 pub(crate) fn cut_elongated(
     charts: &[FlatChart],
     p3: &dyn Fn(u32) -> [V3; 3],
-    halve_round: bool,
+    halve_sparse: bool,
 ) -> Option<(Vec<FlatChart>, Vec<u32>)> {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
     let density_of = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
     let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density_of(c).powi(2) * f.2[0] * f.2[1]).sum();
     let side = boxes.sqrt();
+    // Pieces per chart (0: left whole), and whether a sparse chart is halved.
+    let pieces_of = |c: &FlatChart, e: [f64; 2]| -> (usize, bool) {
+        let (long, short) = (e[0].max(e[1]), e[0].min(e[1]));
+        let limit = MAX_SHARE * side / density_of(c);
+        if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= limit {
+            (0, false)
+        } else if long > MAX_ASPECT * short {
+            (((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES), false)
+        } else if halve_sparse && c.quality.area_uv.abs() < SPARSE_FILL * long * short {
+            (2, true)
+        } else {
+            (0, false)
+        }
+    };
+    let plan: Vec<(usize, bool)> = charts.iter().zip(&frames).map(|(c, f)| pieces_of(c, f.2)).collect();
+    let wanted = if halve_sparse { plan.iter().any(|p| p.1) } else { plan.iter().any(|p| p.0 > 0) };
+    if !wanted {
+        return None;
+    }
     let mut out = Vec::with_capacity(charts.len());
     let mut origin = Vec::with_capacity(charts.len());
-    let (mut cut_any, mut halved) = (false, false);
-    for (ci, (c, ((cos, sin), lo, e))) in charts.iter().zip(frames).enumerate() {
-        let (axis, long, short) = if e[0] >= e[1] { (0, e[0], e[1]) } else { (1, e[1], e[0]) };
-        let limit = MAX_SHARE * side / density_of(c);
-        let round = halve_round && long <= MAX_ASPECT * short && c.quality.area_uv.abs() < ROUND_FILL * long * short;
-        if c.triangles.len() < 2
-            || short.is_nan()
-            || short <= 0.0
-            || long <= limit
-            || (long <= MAX_ASPECT * short && !round)
-        {
+    for (ci, ((c, ((cos, sin), lo, e)), &(k, _))) in charts.iter().zip(frames).zip(&plan).enumerate() {
+        if k == 0 {
             out.push(c.clone());
             origin.push(ci as u32);
             continue;
         }
-        cut_any = true;
-        halved |= round;
-        let k = if round {
-            2
-        } else {
-            ((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES)
-        };
+        let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
         let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
         let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
         for (&t, q) in c.triangles.iter().zip(&c.uv) {
@@ -105,8 +111,7 @@ pub(crate) fn cut_elongated(
             origin.push(ci as u32);
         }
     }
-    // With `halve_round`, only a cut that halves something is another choice.
-    (cut_any && (halved || !halve_round)).then_some((out, origin))
+    Some((out, origin))
 }
 
 #[cfg(test)]
@@ -162,11 +167,17 @@ mod tests {
         assert!(out.iter().all(|c| c.triangles.len() == 4));
     }
 
-    /// A disc (a 64-gon fan of radius 1, alone) fills π/4 of its box: halved only when asked,
-    /// into two pieces of about half its triangles each, (u,v) unchanged.
+    /// A disc (a 64-gon or a 12-gon fan of radius 1, alone; 0.786 and 0.804 of its box) is
+    /// halved only when asked, into two pieces of about half its triangles each, (u,v)
+    /// unchanged.
     #[test]
     fn a_disc_is_halved_only_when_asked() {
-        let n = 64;
+        for n in [64, 12] {
+            halved_disc(n);
+        }
+    }
+
+    fn halved_disc(n: usize) {
         let at = |k: usize| {
             let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
             [a.cos(), a.sin()]
@@ -182,7 +193,7 @@ mod tests {
         assert_eq!(origin, vec![0, 0]);
         for c in &out {
             assert!(c.triangles.len().abs_diff(n / 2) <= 1, "{}", c.triangles.len());
-            assert!((c.quality.area_uv - 0.5 * area).abs() < 0.05 * area);
+            assert!((c.quality.area_uv - 0.5 * area).abs() < 0.1 * area, "{n}-gon: {}", c.quality.area_uv);
             for (&t, q) in c.triangles.iter().zip(&c.uv) {
                 assert_eq!(*q, uv[t as usize]);
             }

@@ -67,7 +67,9 @@
 //!    box (rotating calipers; a chart whose box is over 1.5 times longer than wide and longer
 //!    than half the side of a square holding all boxes, a thread's band or a sphere cut at
 //!    cones, is also packed cut across its length into pieces no longer than that side, each
-//!    keeping its (u,v), kept when that packs 2 % tighter), skyline bottom-left and (up to
+//!    keeping its (u,v), kept when that packs 2 % tighter; then a chart that fills under 0.85
+//!    of its box and sets the scale too, a disc or a ring, is tried cut in halves, kept when
+//!    that packs 2 % tighter as boxes and as finally packed), skyline bottom-left and (up to
 //!    400 charts) MaxRects best-short-side-fit packing in four sort orders with both
 //!    orientations per chart, largest global scale by bisection (later orders only when they
 //!    beat the best so far), [`UvOptions::padding`] texels between charts. Where the boxes use
@@ -213,8 +215,14 @@ pub struct Atlas {
     pub charts: Vec<ChartInfo>,
 }
 
-/// Long charts' pieces are kept when they use this much more of the square than the whole.
+/// A cut (long charts' pieces, sparse charts' halves) is kept when it uses this much more of
+/// the square than the charts it was cut from.
 const CUT_GAIN: f64 = 1.02;
+
+/// The fraction of the square that placed charts cover.
+fn used_of(charts: &[candidates::FlatChart], placements: &[pack::Placement]) -> f64 {
+    charts.iter().zip(placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum()
+}
 
 /// What the packer needs of each chart.
 fn pack_items(charts: &[candidates::FlatChart]) -> Vec<pack::PackItem<'_>> {
@@ -255,43 +263,48 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
             }
             other => other,
         })?;
-        let used = charts.iter().zip(&placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum();
+        let used = used_of(charts, &placements);
         Ok((placements, used))
     };
     // Where the boxes leave much of the square empty, the outlines may pack larger; the
     // placements kept and the fraction of the square they cover.
     let by_outline = |charts: &[candidates::FlatChart], boxes: Vec<pack::Placement>| -> (Vec<pack::Placement>, f64) {
         let placements = pack::pack_outlines(&pack_items(charts), gap, &boxes).unwrap_or(boxes);
-        let used = charts.iter().zip(&placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum();
+        let used = used_of(charts, &placements);
         (placements, used)
     };
     let (mut placements, mut used) = pack_all(&flat)?;
-    // Long charts cut into pieces, kept when that packs tighter.
-    let whole = flat;
-    let mut flat = whole.clone();
-    let mut flattened: Vec<u32> = (0..flat.len() as u32).collect();
-    if let Some((cut, origin)) = elongated::cut_elongated(&whole, &p3, false) {
-        // More pieces mean more gutters: a cut that does not fit leaves the whole charts, and
-        // so does one that packs no more than CUT_GAIN tighter (pieces whose triangles all run
-        // the chart's length interleave, each as long as the whole: the same packing up to the
-        // bisection's precision, for worse boxes).
-        if let Some((cut_placements, cut_used)) = pack_all(&cut).ok().filter(|c| c.1 > CUT_GAIN * used) {
-            (flat, flattened, placements, used) = (cut, origin, cut_placements, cut_used);
+    // The charts cut (with the whole chart each piece comes from), when a cut is kept.
+    let mut cut_kept: Option<(Vec<candidates::FlatChart>, Vec<u32>)> = None;
+    // Long charts cut into pieces, kept when that packs tighter. More pieces mean more
+    // gutters: a cut that does not fit leaves the whole charts, and so does one that packs no
+    // more than CUT_GAIN tighter (pieces whose triangles all run the chart's length
+    // interleave, each as long as the whole: the same packing up to the bisection's
+    // precision, for worse boxes).
+    if let Some(cut) = elongated::cut_elongated(&flat, &p3, false) {
+        if let Some((cut_placements, cut_used)) = pack_all(&cut.0).ok().filter(|c| c.1 > CUT_GAIN * used) {
+            (placements, used, cut_kept) = (cut_placements, cut_used, Some(cut));
         }
     }
-    let (by_outlines, used_outline) = by_outline(&flat, placements);
-    let mut placements = by_outlines;
-    // Round charts also cut in halves, where that packs tighter as boxes and then as finally
-    // packed: the whole charts' outlines can nest tighter than the halves' (the torus
-    // fixture's pieces: 0.515 of the square whole, 0.431 halved).
-    if let Some((cut, origin)) = elongated::cut_elongated(&whole, &p3, true) {
-        if let Some((boxes, _)) = pack_all(&cut).ok().filter(|c| c.1 > CUT_GAIN * used) {
-            let (cut_placements, cut_used) = by_outline(&cut, boxes);
+    let (mut placements, used_outline) = by_outline(cut_kept.as_ref().map_or(&flat, |c| &c.0), placements);
+    // Sparse charts (a disc, a ring) also cut in halves, with the long charts cut as above
+    // whether or not that was kept alone: kept where that packs CUT_GAIN tighter as boxes
+    // (which spares the outline packing of most such cuts) and then as finally packed, since
+    // the whole charts' outlines can nest tighter than the halves' (`uv_figures` over the
+    // corpus, at 4 and 2 texels: of 75 atlases whose halves packed tighter as boxes, 12 did
+    // not as finally packed).
+    if let Some(cut) = elongated::cut_elongated(&flat, &p3, true) {
+        if let Some((boxes, _)) = pack_all(&cut.0).ok().filter(|c| c.1 > CUT_GAIN * used) {
+            let (cut_placements, cut_used) = by_outline(&cut.0, boxes);
             if cut_used > CUT_GAIN * used_outline {
-                (flat, flattened, placements) = (cut, origin, cut_placements);
+                (placements, cut_kept) = (cut_placements, Some(cut));
             }
         }
     }
+    let (flat, flattened) = cut_kept.unwrap_or_else(|| {
+        let n = flat.len() as u32;
+        (flat, (0..n).collect())
+    });
     let nt = input.triangles.len();
     let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];
     let mut chart_of_triangle = vec![u32::MAX; nt];

@@ -176,6 +176,8 @@ fn closed_torus() -> Result<(), UvError> {
     let (atlas, r) = check_gates("torus", &m, &opts())?;
     println!("{}", describe("torus", &atlas, &r));
     assert!(r.qc_mean <= 1.1, "qc {}", r.qc_mean);
+    // Its cone-cut pieces fill their boxes sparsely: halved, 0.515 of the square (0.456 whole).
+    assert!(r.utilisation >= 0.5, "utilisation {}", r.utilisation);
     Ok(())
 }
 
