@@ -79,21 +79,46 @@ fn folded_triangles_at(
     stored: &dyn Fn(nurbs::Vec3) -> nurbs::Vec3,
 ) -> (usize, usize) {
     let (mut triangles, mut folded) = (0usize, 0usize);
+    for_each_fold(model, mesh, stored, &mut |entity, is_folded| {
+        if keep(entity) {
+            triangles += 1;
+            folded += usize::from(is_folded);
+        }
+    });
+    (folded, triangles)
+}
+
+/// [`folded_triangles`] of every face at once: (folded, all) by face entity id.
+pub fn folded_triangles_by_face(
+    model: &nurbs::Model,
+    mesh: &mesher::ModelMesh,
+) -> std::collections::BTreeMap<u64, (usize, usize)> {
+    let mut by_face = std::collections::BTreeMap::new();
+    for_each_fold(model, mesh, &|p| p, &mut |entity, is_folded| {
+        let e: &mut (usize, usize) = by_face.entry(entity).or_default();
+        e.0 += usize::from(is_folded);
+        e.1 += 1;
+    });
+    by_face
+}
+
+/// Calls `visit` with every triangle's face entity and whether it is folded (see
+/// [`folded_triangles`]), its flat normal taken from the `stored` positions.
+fn for_each_fold(
+    model: &nurbs::Model,
+    mesh: &mesher::ModelMesh,
+    stored: &dyn Fn(nurbs::Vec3) -> nurbs::Vec3,
+    visit: &mut dyn FnMut(u64, bool),
+) {
     for item in mesh.parts.iter().flat_map(|p| &p.items) {
         let sm = &item.mesh;
         for (t, f) in sm.triangles.iter().zip(&sm.face_of_triangle) {
-            if !keep(model.topology.faces[f.index()].entity.0) {
-                continue;
-            }
-            triangles += 1;
             let [a, b, c] = t.map(|i| stored(sm.positions[i as usize]));
             let flat = (b - a).cross(c - a);
-            if t.iter().any(|&i| flat.dot(sm.normals[i as usize]) < 0.0) {
-                folded += 1;
-            }
+            let folded = t.iter().any(|&i| flat.dot(sm.normals[i as usize]) < 0.0);
+            visit(model.topology.faces[f.index()].entity.0, folded);
         }
     }
-    (folded, triangles)
 }
 
 /// A generated fixture, or `None` after saying why the test skips.

@@ -67,11 +67,6 @@ type ByFace = std::collections::BTreeMap<u64, (usize, usize)>;
 
 /// [`ByFace`] of a corpus file at a chord in millimetres.
 fn folds_at(file: &str, chord_mm: f64) -> Result<Option<ByFace>, Box<dyn std::error::Error>> {
-    let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file(file, chord_mm)? else { return Ok(None) };
-    let mut by_face = std::collections::BTreeMap::new();
-    for f in &m.topology.faces {
-        let e = f.entity.0;
-        by_face.insert(e, cadto3d_tests::folded_triangles(&m, &mesh, &|x| x == e));
-    }
-    Ok(Some(by_face))
+    Ok(cadto3d_tests::mesh_corpus_file(file, chord_mm)?
+        .map(|(m, mesh)| cadto3d_tests::folded_triangles_by_face(&m, &mesh)))
 }
