@@ -88,12 +88,12 @@ fn folded_triangles_at(
     (folded, triangles)
 }
 
-/// [`folded_triangles`] of every face at once: (folded, all) by face entity id.
-pub fn folded_triangles_by_face(
-    model: &nurbs::Model,
-    mesh: &mesher::ModelMesh,
-) -> std::collections::BTreeMap<u64, (usize, usize)> {
-    let mut by_face = std::collections::BTreeMap::new();
+/// Folded and all triangles by face entity id.
+pub type FoldsByFace = std::collections::BTreeMap<u64, (usize, usize)>;
+
+/// [`folded_triangles`] of every face at once.
+pub fn folded_triangles_by_face(model: &nurbs::Model, mesh: &mesher::ModelMesh) -> FoldsByFace {
+    let mut by_face = FoldsByFace::new();
     for_each_fold(model, mesh, &|p| p, &mut |entity, is_folded| {
         let e: &mut (usize, usize) = by_face.entry(entity).or_default();
         e.0 += usize::from(is_folded);

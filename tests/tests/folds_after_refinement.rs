@@ -15,6 +15,8 @@
 //! A triangle counts as folded when its flat normal points against the written normal at one
 //! of its corners (the exact surface normal, averaged across tangent edges).
 
+use cadto3d_tests::FoldsByFace;
+
 /// Folded and all triangles of a corpus file at 0.5 mm, on the faces `keep` picks by entity.
 fn folds(file: &str, keep: &dyn Fn(u64) -> bool) -> Result<Option<(usize, usize)>, Box<dyn std::error::Error>> {
     Ok(cadto3d_tests::mesh_corpus_file(file, 0.5)?.map(|(m, mesh)| cadto3d_tests::folded_triangles(&m, &mesh, keep)))
@@ -47,7 +49,7 @@ fn coarser_chord_gives_m6_fewer_triangles() -> Result<(), Box<dyn std::error::Er
     let file = "build123d_m6_countersunk_screw.step";
     let (Some(coarse), Some(fine)) = (folds_at(file, 0.5)?, folds_at(file, 0.05)?) else { return Ok(()) };
     for (faces, what) in [(&[86u64, 3790][..], "faces #86 and #3790"), (&[][..], "the screw")] {
-        let count = |by_face: &ByFace| -> (usize, usize) {
+        let count = |by_face: &FoldsByFace| -> (usize, usize) {
             by_face
                 .iter()
                 .filter(|(e, _)| faces.is_empty() || faces.contains(e))
@@ -62,11 +64,8 @@ fn coarser_chord_gives_m6_fewer_triangles() -> Result<(), Box<dyn std::error::Er
     Ok(())
 }
 
-/// Folded and all triangles by face entity.
-type ByFace = std::collections::BTreeMap<u64, (usize, usize)>;
-
-/// [`ByFace`] of a corpus file at a chord in millimetres.
-fn folds_at(file: &str, chord_mm: f64) -> Result<Option<ByFace>, Box<dyn std::error::Error>> {
+/// Folded and all triangles by face of a corpus file at a chord in millimetres.
+fn folds_at(file: &str, chord_mm: f64) -> Result<Option<FoldsByFace>, Box<dyn std::error::Error>> {
     Ok(cadto3d_tests::mesh_corpus_file(file, chord_mm)?
         .map(|(m, mesh)| cadto3d_tests::folded_triangles_by_face(&m, &mesh)))
 }

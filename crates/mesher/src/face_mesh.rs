@@ -411,12 +411,13 @@ pub(crate) fn mesh_face(
             cdt.add_constraint(a, b);
         }
     }
-    let normal_at = |verts: &mut Verts, i: usize, q: Point2<f64>| -> Result<Vec3, String> {
-        if let Some(n) = verts.get(i).and_then(|v| v.normal) {
+    // The surface normal at a vertex's (u,v), evaluated once.
+    let normal_at = |verts: &mut Verts, i: usize| -> Result<Vec3, String> {
+        let v = verts.at(i);
+        if let Some(n) = v.normal {
             return Ok(n);
         }
-        let (u, v) = verts.get(i).map_or_else(|| unscale(q), |v| v.uv);
-        let n = eval(u, v)?.normal;
+        let n = eval(v.uv.0, v.uv.1)?.normal;
         verts.set_normal(i, n);
         Ok(n)
     };
@@ -604,10 +605,11 @@ pub(crate) fn mesh_face(
                 }
                 let mut ns = [Vec3::ZERO; 3];
                 for k in 0..3 {
-                    ns[k] = normal_at(&mut verts, vs[k].fix().index(), q[k])?;
+                    ns[k] = normal_at(&mut verts, vs[k].fix().index())?;
                 }
                 // A thin triangle is not asked to turn less than the angle (see THIN_FOR_ANGLE).
                 let thin = is_thin(&p3, bounds.chord);
+                let side = [0, 1, 2].map(|k| (p3[k] - p3[(k + 1) % 3]).length());
                 // Each edge's excess over the bounds (> 1 is out of bounds): its midpoint's
                 // distance to the surface, the turn of the normal along it (not on a thin
                 // triangle), its length. A boundary edge cannot be split (that would leave a
@@ -618,7 +620,7 @@ pub(crate) fn mesh_face(
                     if !splittable[k] {
                         return 0.0;
                     }
-                    let long = bounds.max_edge.map_or(0.0, |m| (p3[k] - p3[j]).length() / m);
+                    let long = bounds.max_edge.map_or(0.0, |m| side[k] / m);
                     let (a, b) = (verts.at(vs[k].fix().index()), verts.at(vs[j].fix().index()));
                     if thin || !held_to_angle(a, b, bounds.chord) {
                         return long;
@@ -636,15 +638,14 @@ pub(crate) fn mesh_face(
                 // triangle's size (a file's loose tolerance), no refinement can unfold it.
                 let flat = (s3[1] - s3[0]).cross(s3[2] - s3[0]);
                 let folded = (0..3).any(|i| !verts.at(vs[i].fix().index()).singular && flat.dot(ns[i]) <= 0.0);
-                let length = |i: usize| (p3[i] - p3[(i + 1) % 3]).length();
                 // One point stands for the triangle's worst: held to the edge sampler's margin.
                 let centre_excess = centre / centre_limit;
                 let within = excess.iter().all(|&x| x <= 1.0) && centre_excess <= 1.0;
                 let mut fold_split = false;
                 if folded && within && unfold {
                     let longest = (0..3)
-                        .filter(|&i| splittable[i] && length(i) >= bounds.chord)
-                        .max_by(|&i, &j| length(i).total_cmp(&length(j)));
+                        .filter(|&i| splittable[i] && side[i] >= bounds.chord)
+                        .max_by(|&i, &j| side[i].total_cmp(&side[j]));
                     if let Some(i) = longest {
                         excess[i] = FOLD_EXCESS;
                         folds += 1;
@@ -775,7 +776,7 @@ pub(crate) fn mesh_face(
     // surface does not evaluate fails the face only if a triangle kept uses it.)
     for t in &raw {
         for &i in t {
-            let _ = normal_at(&mut verts, i, cdt.vertex(FixedVertexHandle::from_index(i)).position());
+            let _ = normal_at(&mut verts, i);
         }
     }
     let verts = verts;
