@@ -69,3 +69,78 @@ fn folds_at(file: &str, chord_mm: f64) -> Result<Option<FoldsByFace>, Box<dyn st
     Ok(cadto3d_tests::mesh_corpus_file(file, chord_mm)?
         .map(|(m, mesh)| cadto3d_tests::folded_triangles_by_face(&m, &mesh)))
 }
+
+/// A triangle corner: its position's index and its (u,v) on the face.
+type Corner = (usize, [f64; 2]);
+
+/// The largest turn (degrees) of the exact surface normal along one face's boundary sides (the
+/// sides of a face's triangles that no other triangle of the face shares) at least `shortest`
+/// long (model units), over the faces `keep` picks by entity, with the side where it is. A
+/// corner where the parametrisation is singular (a pole, an apex) does not count.
+fn boundary_turn(
+    model: &nurbs::Model,
+    mesh: &mesher::ModelMesh,
+    keep: &dyn Fn(u64) -> bool,
+    shortest: f64,
+) -> (f64, String) {
+    use std::collections::BTreeMap;
+    let mut worst = (0.0, String::new());
+    for item in mesh.parts.iter().flat_map(|p| &p.items) {
+        let sm = &item.mesh;
+        // Per face, per side (welded corners): how many triangles use it, and one use's corners
+        // as (position index, (u,v)).
+        let mut sides: BTreeMap<(usize, u32, u32), (usize, [Corner; 2])> = BTreeMap::new();
+        for (ti, (t, f)) in sm.triangles.iter().zip(&sm.face_of_triangle).enumerate() {
+            for k in 0..3 {
+                let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                let (wi, wj) = (sm.welded[i], sm.welded[j]);
+                let key = (f.index(), wi.min(wj), wi.max(wj));
+                let uv = sm.corner_uvs[ti];
+                let e = sides.entry(key).or_insert((0, [(i, uv[k]), (j, uv[(k + 1) % 3])]));
+                e.0 += 1;
+            }
+        }
+        for ((f, _, _), (uses, ends)) in sides {
+            let face = &model.topology.faces[f];
+            let Some(s) = face.surface.filter(|_| uses == 1 && keep(face.entity.0)) else { continue };
+            if (sm.positions[ends[0].0] - sm.positions[ends[1].0]).length() < shortest {
+                continue;
+            }
+            let normal = |uv: [f64; 2]| {
+                let sp = model.geometry.surface_point(s, uv[0], uv[1]).ok()?;
+                let (a, b) = (sp.du.length(), sp.dv.length());
+                (a > 1e-6 * b && b > 1e-6 * a).then_some(sp.normal)
+            };
+            if let (Some(n0), Some(n1)) = (normal(ends[0].1), normal(ends[1].1)) {
+                let turn = n0.cross(n1).length().atan2(n0.dot(n1)).to_degrees();
+                if turn > worst.0 {
+                    worst = (turn, format!("face {} from {:?} to {:?}", face.entity, ends[0].1, ends[1].1));
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// `pythonocc_cylinder_block`'s fillets that taper into corners (#11739, #11744, #11750, #11755,
+/// #11761, #11764, #11788, #11791): their edges run nearly straight while the fillets twist
+/// about them, and the edge sampler, held to the tangent's turn alone, gave one a 3.7 mm side
+/// along which the normal turned 46° at 0.5 mm. The triangle on it leaned across the whole
+/// turn, and the refinement points beside it folded over: 2 folded triangles on each of six of
+/// them. The sampler now holds the normals of the edge's surfaces to the angle too.
+#[test]
+fn tapering_fillets_of_cylinder_block_turn_within_the_angle_along_their_edges() -> Result<(), Box<dyn std::error::Error>>
+{
+    let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("pythonocc_cylinder_block.stp", 0.5)? else { return Ok(()) };
+    let fillets = [11739u64, 11744, 11750, 11755, 11761, 11764, 11788, 11791];
+    // Sides shorter than a tenth of the chord are not held to the angle (crease knots).
+    let (turn, where_) = boundary_turn(&m, &mesh, &|e| fillets.contains(&e), 0.05);
+    assert!(turn <= 20.5, "the normal turns {turn:.1}° along a boundary side: {where_}");
+    let (all, _) = boundary_turn(&m, &mesh, &|_| true, 0.05);
+    assert!(all <= 20.5, "the normal turns {all:.1}° along a boundary side of the block");
+    let by_face = cadto3d_tests::folded_triangles_by_face(&m, &mesh);
+    let folded: usize =
+        [11739u64, 11750, 11761, 11764, 11788, 11791].iter().map(|e| by_face.get(e).map_or(0, |f| f.0)).sum();
+    assert_eq!(folded, 0, "folded triangles on the six fillets that had two each");
+    Ok(())
+}

@@ -6,12 +6,14 @@
 //! direction, a full period for a closed edge on a periodic curve). Sampling starts with one
 //! segment per B-spline knot span (polyline piece, composite segment). A segment is split at
 //! its middle while one of seven probes along it lies farther than the chord from the straight
-//! segment, the tangents at its ends turn by more than the angle, or it is longer than the
-//! maximum edge. The end points are the topological vertices' points exactly.
+//! segment, the tangents at its ends turn by more than the angle, the normals of a surface the
+//! edge lies on turn by more than the angle between its ends (`edge_twist`), or it is longer
+//! than the maximum edge. The end points are the topological vertices' points exactly.
 
 use crate::distance::distance_to_segment;
+use crate::edge_twist::{Twist, MIN_TWIST_PIECE};
 use crate::MeshError;
-use nurbs::{CurveId, EdgeId, Geometry, InversionOptions, Model, Vec3};
+use nurbs::{CurveId, EdgeId, Geometry, InversionOptions, Model, SurfaceId, Vec3};
 
 /// Where a segment is probed against its chord (fractions of its parameter span). Seven probes
 /// keep the measured worst case within the chord on the corpus; three let 3 % through.
@@ -149,9 +151,16 @@ fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64,
     Ok((c, ta, tb, wrap))
 }
 
-/// Discretises one edge to the bounds.
-pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Result<EdgePolyline, MeshError> {
+/// Discretises one edge to the bounds, holding the normals of `surfaces` (the curved surfaces of
+/// its faces: [`crate::edge_surfaces`]) to the angle between neighbouring samples too.
+pub fn discretize_edge(
+    model: &Model,
+    edge: EdgeId,
+    bounds: &EdgeBounds,
+    surfaces: &[SurfaceId],
+) -> Result<EdgePolyline, MeshError> {
     let geo: &Geometry = &model.geometry;
+    let mut twist = Twist::new(geo, surfaces, bounds.chord);
     let e = &model.topology.edges[edge.index()];
     let err = |reason: String| MeshError::Edge { entity: e.entity, reason };
     let (c, ta, tb, wrap) = edge_range_wrapped(model, edge)?;
@@ -186,6 +195,11 @@ pub fn discretize_edge(model: &Model, edge: EdgeId, bounds: &EdgeBounds) -> Resu
                     || (angle_between(c0.d1, c1.d1) > bounds.angle
                         && (c1.point - c0.point).length() >= MIN_TURNING_PIECE * bounds.chord);
                 split = split || bounds.max_edge.is_some_and(|m| (c1.point - c0.point).length() > m);
+                // Nor is the surfaces' (MIN_TWIST_PIECE).
+                split = split
+                    || (!twist.is_empty()
+                        && (c1.point - c0.point).length() >= MIN_TWIST_PIECE * bounds.chord
+                        && twist.turn((t0, c0.point), (t1, c1.point)) > bounds.angle);
             }
             if split {
                 let tm = 0.5 * (t0 + t1);
@@ -265,7 +279,7 @@ mod tests {
     fn circle_segments_meet_chord_and_angle() -> Result<(), MeshError> {
         let m = circle_model(10.0);
         let b = EdgeBounds { chord: 0.01, angle: 0.5, max_edge: None };
-        let full = discretize_edge(&m, EdgeId(0), &b)?;
+        let full = discretize_edge(&m, EdgeId(0), &b, &[])?;
         // A chord of 0.01 on radius 10 needs a segment angle of 2·acos(1 - 0.001) ≈ 0.0894 rad.
         let n = full.points.len() - 1;
         let expected = (std::f64::consts::TAU / (2.0 * (1.0f64 - 0.001).acos())).ceil() as usize;
@@ -275,7 +289,7 @@ mod tests {
             let mid = (w[0] + w[1]) * 0.5;
             assert!(10.0 - mid.length() <= 0.01 + 1e-12);
         }
-        let half = discretize_edge(&m, EdgeId(1), &b)?;
+        let half = discretize_edge(&m, EdgeId(1), &b, &[])?;
         assert!(half.reversed);
         assert_eq!(half.points[0], Vec3::new(-10.0, 0.0, 0.0), "starts at the edge's start vertex");
         assert_eq!(*half.points.last().expect("points"), Vec3::new(10.0, 0.0, 0.0));
@@ -289,12 +303,57 @@ mod tests {
     #[test]
     fn angle_and_max_edge_bound_segments() -> Result<(), MeshError> {
         let m = circle_model(1.0);
-        let coarse = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 0.3, max_edge: None })?;
+        let coarse = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 0.3, max_edge: None }, &[])?;
         for (a, b) in coarse.params.windows(2).map(|w| (w[0], w[1])) {
             assert!(b - a <= 0.3 + 1e-12, "tangent turn {} > 0.3", b - a);
         }
-        let short = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 3.0, max_edge: Some(0.1) })?;
+        let short = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 3.0, max_edge: Some(0.1) }, &[])?;
         assert!(short.points.windows(2).all(|w| (w[1] - w[0]).length() <= 0.1 + 1e-12));
+        Ok(())
+    }
+
+    /// A straight edge along a twisted bilinear patch (corners (0,0,0), (1,0,0), (0,1,0),
+    /// (1,1,1)): its tangent never turns, while the patch's normal turns 45° along it, from
+    /// (0,0,1) to (0,-1,1)/√2.
+    #[test]
+    fn a_straight_edge_on_a_twisted_surface_is_held_to_the_angle() -> Result<(), MeshError> {
+        use nurbs::{BSplineSurface, Surface};
+        let mut m = Model::default();
+        m.geometry.curves.push(Curve::Line { origin: Vec3::ZERO, dir: Vec3::new(1.0, 0.0, 0.0) });
+        m.geometry.curve_entities.push(EntityId(1));
+        let corner = |u: f64, v: f64| Vec3::new(u, v, u * v);
+        m.geometry.surfaces.push(Surface::BSpline(BSplineSurface {
+            degree_u: 1,
+            degree_v: 1,
+            num_u: 2,
+            num_v: 2,
+            control_points: vec![corner(0.0, 0.0), corner(0.0, 1.0), corner(1.0, 0.0), corner(1.0, 1.0)],
+            weights: None,
+            knots_u: vec![0.0, 0.0, 1.0, 1.0],
+            knots_v: vec![0.0, 0.0, 1.0, 1.0],
+            u_closed: None,
+            v_closed: None,
+        }));
+        m.geometry.surface_entities.push(EntityId(2));
+        m.topology.vertices.push(Vertex { entity: EntityId(3), point: Vec3::ZERO });
+        m.topology.vertices.push(Vertex { entity: EntityId(4), point: Vec3::new(1.0, 0.0, 0.0) });
+        m.topology.edges.push(Edge {
+            entity: EntityId(5),
+            start: VertexId(0),
+            end: VertexId(1),
+            curve: Some(CurveId(0)),
+            same_sense: true,
+        });
+        let angle = 20f64.to_radians();
+        let b = EdgeBounds { chord: 0.01, angle, max_edge: None };
+        assert_eq!(discretize_edge(&m, EdgeId(0), &b, &[])?.points.len(), 2, "the line alone is one segment");
+        let p = discretize_edge(&m, EdgeId(0), &b, &[SurfaceId(0)])?;
+        assert!(p.points.len() >= 4, "45° in steps of at most 20°: {} points", p.points.len());
+        // The normal at (x, 0, 0) is (0, -x, 1) normalised.
+        let tilt = |q: Vec3| q.x.atan();
+        for w in p.points.windows(2) {
+            assert!(tilt(w[1]) - tilt(w[0]) <= angle + 1e-9, "{:?} to {:?}", w[0], w[1]);
+        }
         Ok(())
     }
 }

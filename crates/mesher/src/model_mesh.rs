@@ -7,7 +7,7 @@ use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
-use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind};
+use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind, SurfaceId};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -144,18 +144,19 @@ fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ 
     })
 }
 
-/// Discretises edges in parallel, each to its bounds, adding the seconds each took to
-/// `seconds`.
+/// Discretises edges in parallel, each to its bounds and on its surfaces (`surfaces`, by edge
+/// index: [`crate::edge_surfaces`]), adding the seconds each took to `seconds`.
 pub(crate) fn discretize_all(
     model: &Model,
     edges: &[(EdgeId, EdgeBounds)],
+    surfaces: &[Vec<SurfaceId>],
     seconds: &mut BTreeMap<EdgeId, f64>,
 ) -> Vec<Result<EdgePolyline, MeshError>> {
     let timed: Vec<(Result<EdgePolyline, MeshError>, f64)> = edges
         .par_iter()
         .map(|(e, b)| {
             let t = Instant::now();
-            let r = discretize_edge(model, *e, b);
+            let r = discretize_edge(model, *e, b, surfaces.get(e.index()).map_or(&[], |s| s.as_slice()));
             (r, t.elapsed().as_secs_f64())
         })
         .collect();
@@ -278,7 +279,14 @@ pub fn mesh_prepared(
     let mut polylines: Vec<Option<EdgePolyline>> = vec![None; topo.edges.len()];
     let mut out = ModelMesh::default();
     let mut edge_seconds: BTreeMap<EdgeId, f64> = BTreeMap::new();
-    store_polylines(discretize_all(model, &edges, &mut edge_seconds), &mut polylines, &mut out.edge_failures);
+    // The surfaces along every edge of the model, not only of the parts meshed: an edge is
+    // discretised the same whichever of its parts is meshed.
+    let surfaces = crate::edge_surfaces(model);
+    store_polylines(
+        discretize_all(model, &edges, &surfaces, &mut edge_seconds),
+        &mut polylines,
+        &mut out.edge_failures,
+    );
     out.timings.edges_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
@@ -325,7 +333,11 @@ pub fn mesh_prepared(
         }
         let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
         // A failed edge keeps its coarser polyline; the failure is reported.
-        store_polylines(discretize_all(model, &changed, &mut edge_seconds), &mut polylines, &mut out.edge_failures);
+        store_polylines(
+            discretize_all(model, &changed, &surfaces, &mut edge_seconds),
+            &mut polylines,
+            &mut out.edge_failures,
+        );
         let redo: Vec<usize> = (0..faces.len())
             .filter(|&i| edges_of_faces[i].iter().any(|e| changed.binary_search_by_key(e, |c| c.0).is_ok()))
             .collect();
@@ -343,7 +355,12 @@ pub fn mesh_prepared(
             &edges_of_faces,
             &mut given_up,
             &mut meshed,
-            EdgeState { polylines: &mut polylines, bounds: &mut edge_bounds, seconds: &mut edge_seconds },
+            EdgeState {
+                polylines: &mut polylines,
+                bounds: &mut edge_bounds,
+                surfaces: &surfaces,
+                seconds: &mut edge_seconds,
+            },
             &|i, pl| mesh_one(&faces[i], pl),
         );
         if taken == 0 {
