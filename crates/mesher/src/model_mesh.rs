@@ -130,9 +130,10 @@ fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
     v / 6.0
 }
 
-/// How many times the edges of faces whose boundary chords cross are discretised finer (each
-/// time a quarter of the chord and half the angle).
-const CROSSING_RETRIES: usize = 3;
+/// How many times the edges of faces whose boundary chords cross are discretised again: once
+/// without the surfaces' normals, then finer (each time a quarter of the chord and half the
+/// angle).
+const CROSSING_RETRIES: usize = 4;
 /// How many times faces still folded are meshed again on finer edges.
 const FOLD_RETRIES: usize = 2;
 
@@ -281,7 +282,7 @@ pub fn mesh_prepared(
     let mut edge_seconds: BTreeMap<EdgeId, f64> = BTreeMap::new();
     // The surfaces along every edge of the model, not only of the parts meshed: an edge is
     // discretised the same whichever of its parts is meshed.
-    let surfaces = crate::edge_surfaces(model);
+    let mut surfaces = crate::edge_surfaces(model);
     store_polylines(
         discretize_all(model, &edges, &surfaces, &mut edge_seconds),
         &mut polylines,
@@ -322,11 +323,22 @@ pub fn mesh_prepared(
         }
         let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
         for &i in &crossing {
+            // First the face's edges sampled to their curves alone, the surfaces' normals left
+            // out (`edge_twist`): samples added for the turn of a surface can cross a boundary
+            // close beside them (a sliver of `occt_bug32596`'s face #161, a few µm wide, met
+            // none before). Then finer.
+            let plain = edges_of_faces[i].iter().any(|e| surfaces.get(e.index()).is_some_and(|s| !s.is_empty()));
             for &e in &edges_of_faces[i] {
                 if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
                     (edge_bounds.get_mut(&e), changed.entry(e))
                 {
-                    *b = b.refined();
+                    if plain {
+                        if let Some(s) = surfaces.get_mut(e.index()) {
+                            s.clear();
+                        }
+                    } else {
+                        *b = b.refined();
+                    }
                     slot.insert(*b);
                 }
             }
