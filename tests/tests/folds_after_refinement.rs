@@ -163,3 +163,21 @@ fn bug32596_face_161_meshes() -> Result<(), Box<dyn std::error::Error>> {
     }
     Ok(())
 }
+
+/// A fold turned well over (its flat normal more than about 101.5° from a corner's normal) is
+/// split down to 0.3 of the chord, where one nearer edge-on stops at the chord (`SEVERE_FOLD`):
+/// `pythonocc_cylinder_block`'s fillets that taper into corners are meshed in triangles smaller
+/// than the chord, and 22 were left folded at 0.5 mm (this test's count: against the written
+/// normals, averaged across tangent edges); now 15 at 0.5 mm and 4 at 0.05 mm.
+#[test]
+fn cylinder_block_hardly_folds() -> Result<(), Box<dyn std::error::Error>> {
+    for (chord, most) in [(0.5, 16), (0.05, 5)] {
+        let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("pythonocc_cylinder_block.stp", chord)? else {
+            return Ok(());
+        };
+        let (folded, triangles) = cadto3d_tests::folded_triangles(&m, &mesh, &|_| true);
+        eprintln!("{folded} of {triangles} triangles folded at {chord} mm");
+        assert!(folded <= most, "{folded} of {triangles} triangles fold over the surface at {chord} mm");
+    }
+    Ok(())
+}

@@ -33,3 +33,18 @@ fn near_poles_of_trj8_b1_hardly_turn_over_in_f32() -> Result<(), Box<dyn std::er
     assert!(in_f32 <= 5, "{in_f32} of their {triangles} triangles turn over in f32");
     Ok(())
 }
+
+/// A triangle of three nearly collinear points (a plane's boundary points, a cone's along its
+/// rulings) can be thinner than the f32 a GLB holds positions in, and the rounding then turns it
+/// over: `occt_trj4_pm2` had such triangles on planes and cones, 6 of the judge's 7 flipped
+/// triangles at 0.5 mm. Such a triangle's longest side is now swapped where that leaves none
+/// (planar faces included), as a folded one's is.
+#[test]
+fn trj4_pm2_hardly_turns_over_in_f32() -> Result<(), Box<dyn std::error::Error>> {
+    let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("occt_trj4_pm2-ec-214.stp", 0.5)? else { return Ok(()) };
+    let (in_f32, triangles) = cadto3d_tests::folded_triangles_in_f32(&m, &mesh, &|_| true);
+    let (folded, _) = cadto3d_tests::folded_triangles(&m, &mesh, &|_| true);
+    eprintln!("{in_f32} of {triangles} triangles turn over in f32, {folded} in f64");
+    assert!(in_f32 <= folded + 2, "{in_f32} of {triangles} triangles turn over in f32, {folded} in f64");
+    Ok(())
+}
