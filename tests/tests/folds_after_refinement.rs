@@ -106,7 +106,20 @@ fn boundary_turn(
             if (sm.positions[ends[0].0] - sm.positions[ends[1].0]).length() < shortest {
                 continue;
             }
+            // A corner's (u,v) outside the surface's domain (shifted by a closed surface's
+            // period) is not evaluated.
+            let dom = model.geometry.surface_domain(s).ok();
+            let inside = |uv: [f64; 2]| {
+                dom.as_ref().is_some_and(|d| {
+                    let within =
+                        |x: f64, (a, b): (f64, f64)| x >= a - 1e-9 * (b - a).abs() && x <= b + 1e-9 * (b - a).abs();
+                    (d.u_period.is_some() || within(uv[0], d.u)) && (d.v_period.is_some() || within(uv[1], d.v))
+                })
+            };
             let normal = |uv: [f64; 2]| {
+                if !inside(uv) {
+                    return None;
+                }
                 let sp = model.geometry.surface_point(s, uv[0], uv[1]).ok()?;
                 let (a, b) = (sp.du.length(), sp.dv.length());
                 (a > 1e-6 * b && b > 1e-6 * a).then_some(sp.normal)
@@ -134,9 +147,10 @@ fn tapering_fillets_of_cylinder_block_turn_within_the_angle_along_their_edges() 
     let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("pythonocc_cylinder_block.stp", 0.5)? else { return Ok(()) };
     let fillets = [11739u64, 11744, 11750, 11755, 11761, 11764, 11788, 11791];
     // Sides shorter than a tenth of the chord are not held to the angle (crease knots).
-    let (turn, where_) = boundary_turn(&m, &mesh, &|e| fillets.contains(&e), 0.05);
+    let shortest = 0.1 * mesh.parts.iter().map(|p| p.chord).fold(f64::INFINITY, f64::min);
+    let (turn, where_) = boundary_turn(&m, &mesh, &|e| fillets.contains(&e), shortest);
     assert!(turn <= 20.5, "the normal turns {turn:.1}° along a boundary side: {where_}");
-    let (all, _) = boundary_turn(&m, &mesh, &|_| true, 0.05);
+    let (all, _) = boundary_turn(&m, &mesh, &|_| true, shortest);
     assert!(all <= 20.5, "the normal turns {all:.1}° along a boundary side of the block");
     let by_face = cadto3d_tests::folded_triangles_by_face(&m, &mesh);
     let folded: usize =

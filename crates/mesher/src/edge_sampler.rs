@@ -11,7 +11,7 @@
 //! than the maximum edge. The end points are the topological vertices' points exactly.
 
 use crate::distance::distance_to_segment;
-use crate::edge_twist::{Twist, MIN_TWIST_PIECE};
+use crate::edge_twist::{Twist, MIN_TURN_SIDE};
 use crate::MeshError;
 use nurbs::{CurveId, EdgeId, Geometry, InversionOptions, Model, SurfaceId, Vec3};
 
@@ -70,7 +70,8 @@ pub struct EdgePolyline {
     pub reversed: bool,
 }
 
-fn angle_between(a: Vec3, b: Vec3) -> f64 {
+/// The angle between two vectors (radians; 0 when either is zero).
+pub(crate) fn angle_between(a: Vec3, b: Vec3) -> f64 {
     let (la, lb) = (a.length(), b.length());
     if la == 0.0 || lb == 0.0 {
         return 0.0;
@@ -152,7 +153,7 @@ fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64,
 }
 
 /// Discretises one edge to the bounds, holding the normals of `surfaces` (the curved surfaces of
-/// its faces: [`crate::edge_surfaces`]) to the angle between neighbouring samples too.
+/// the faces using it; none for the curve alone) to the angle between neighbouring samples too.
 pub fn discretize_edge(
     model: &Model,
     edge: EdgeId,
@@ -195,10 +196,10 @@ pub fn discretize_edge(
                     || (angle_between(c0.d1, c1.d1) > bounds.angle
                         && (c1.point - c0.point).length() >= MIN_TURNING_PIECE * bounds.chord);
                 split = split || bounds.max_edge.is_some_and(|m| (c1.point - c0.point).length() > m);
-                // Nor is the surfaces' (MIN_TWIST_PIECE).
+                // Nor is the surfaces' (MIN_TURN_SIDE).
                 split = split
                     || (!twist.is_empty()
-                        && (c1.point - c0.point).length() >= MIN_TWIST_PIECE * bounds.chord
+                        && (c1.point - c0.point).length() >= MIN_TURN_SIDE * bounds.chord
                         && twist.turn((t0, c0.point), (t1, c1.point)) > bounds.angle);
             }
             if split {

@@ -7,26 +7,34 @@
 //! the turn between neighbouring samples to the angle on every surface the edge lies on, as it
 //! holds the tangent's.
 
+use crate::edge_sampler::angle_between;
 use nurbs::{Geometry, InversionOptions, Loop, Model, Surface, SurfaceId, Vec3};
 use rustc_hash::FxHashMap;
 
-/// A side shorter than this fraction of the chord is not asked to turn less than the angle: the
-/// faces' refinement holds its sides to the same (`held_to_angle`). Across a crease inside a
-/// B-spline surface (a C0 knot) the normal jumps, and splitting there would pile samples into
-/// the crease.
-pub(crate) const MIN_TWIST_PIECE: f64 = 0.1;
+/// A side shorter than this fraction of the chord is not asked to turn less than the angle, by
+/// the edge sampler against the surfaces (here) and by the faces' refinement (`held_to_angle`):
+/// across a crease inside a B-spline surface (a C0 knot) the normal jumps, and splitting there
+/// would pile samples into the crease.
+pub(crate) const MIN_TURN_SIDE: f64 = 0.1;
 
-/// A foot further than this many chords from the edge's point is not taken for its normal: a
-/// local search can land on another sheet of the surface, and the global one is tried instead.
+/// A foot further than this many chords from the edge's point is not taken for its normal (an
+/// edge lying that far off its surface).
 const FOOT_REACH: f64 = 2.0;
 
+/// Newton's foot from a neighbouring sample's (u,v) is taken when it lies within this fraction
+/// of the chord of the point, or within twice the neighbour's own distance (an edge lying a
+/// file's tolerance off its surface): otherwise it may have landed on another sheet (a thin
+/// fin) or stopped at a closed surface's boundary, and the global search decides.
+const NEWTON_ACCEPT: f64 = 1e-3;
+
 /// A point where one partial derivative is below this fraction of the other is singular (a pole,
-/// an apex): its normal depends on the direction of approach and is not compared.
-const SINGULAR_DERIVATIVE: f64 = 1e-6;
+/// an apex): its normal depends on the direction of approach and is not compared (nor held to
+/// the angle by the faces' refinement).
+pub(crate) const SINGULAR_DERIVATIVE: f64 = 1e-6;
 
 /// For each edge of the model (by index), the curved surfaces of the faces that use it, each
 /// once. Planes are left out: their normal does not turn.
-pub fn edge_surfaces(model: &Model) -> Vec<Vec<SurfaceId>> {
+pub(crate) fn edge_surfaces(model: &Model) -> Vec<Vec<SurfaceId>> {
     let geo = &model.geometry;
     let mut out: Vec<Vec<SurfaceId>> = vec![Vec::new(); model.topology.edges.len()];
     for face in &model.topology.faces {
@@ -49,27 +57,31 @@ pub fn edge_surfaces(model: &Model) -> Vec<Vec<SurfaceId>> {
     out
 }
 
-/// One surface's foot of a sample: its (u,v), and its unit normal where the parametrisation is
-/// regular.
+/// One surface's foot of a sample: its (u,v), its distance from the sample, and its unit normal
+/// where the parametrisation is regular.
 #[derive(Clone, Copy)]
 struct Foot {
     uv: (f64, f64),
+    distance: f64,
     normal: Option<Vec3>,
 }
 
 /// The normals of an edge's surfaces at its samples, each found once (by curve parameter), from
-/// the (u,v) of a neighbouring sample.
+/// the foot of a neighbouring sample.
 pub(crate) struct Twist<'a> {
     geo: &'a Geometry,
     surfaces: &'a [SurfaceId],
-    reach: f64,
+    chord: f64,
     feet: FxHashMap<u64, Vec<Option<Foot>>>,
+    /// Per surface: no foot was found for a sample (the edge lies off it): it is not asked again
+    /// for this edge, each sample of which would otherwise search it whole.
+    lost: Vec<bool>,
 }
 
 impl<'a> Twist<'a> {
     /// For the edge lying on `surfaces`, discretised to `chord` (model units).
     pub fn new(geo: &'a Geometry, surfaces: &'a [SurfaceId], chord: f64) -> Twist<'a> {
-        Twist { geo, surfaces, reach: FOOT_REACH * chord, feet: FxHashMap::default() }
+        Twist { geo, surfaces, chord, feet: FxHashMap::default(), lost: vec![false; surfaces.len()] }
     }
 
     /// True when there is nothing to measure (no curved surface).
@@ -82,25 +94,37 @@ impl<'a> Twist<'a> {
         if let Some(f) = self.feet.get(&t.to_bits()) {
             return f.clone();
         }
-        let hints: Vec<Option<(f64, f64)>> = match self.feet.get(&near.to_bits()) {
-            Some(f) => f.iter().map(|x| x.map(|x| x.uv)).collect(),
+        let hints: Vec<Option<Foot>> = match self.feet.get(&near.to_bits()) {
+            Some(f) => f.clone(),
             None => vec![None; self.surfaces.len()],
         };
         let opts = InversionOptions::default();
+        let (geo, chord) = (self.geo, self.chord);
         let feet: Vec<Option<Foot>> = self
             .surfaces
             .iter()
             .zip(hints)
-            .map(|(&s, hint)| {
-                let local = hint.and_then(|h| self.geo.surface_foot_near(s, p, h, &opts).ok().flatten());
-                let inv = match local {
-                    Some(f) if f.distance <= self.reach => f,
-                    _ => self.geo.invert_surface(s, p, hint, &opts).ok().filter(|f| f.distance <= self.reach)?,
+            .zip(self.lost.iter_mut())
+            .map(|((&s, hint), lost)| {
+                if *lost {
+                    return None;
+                }
+                let local = hint.and_then(|h| {
+                    let accept = (NEWTON_ACCEPT * chord).max(2.0 * h.distance);
+                    geo.surface_foot_near(s, p, h.uv, &opts).ok().flatten().filter(|f| f.distance <= accept)
+                });
+                let found = local.or_else(|| {
+                    let inv = geo.invert_surface(s, p, hint.map(|h| h.uv), &opts).ok();
+                    inv.filter(|f| f.distance <= FOOT_REACH * chord)
+                });
+                let Some(inv) = found else {
+                    *lost = true;
+                    return None;
                 };
-                let sp = self.geo.surface_point(s, inv.u, inv.v).ok()?;
+                let sp = geo.surface_point(s, inv.u, inv.v).ok()?;
                 let (a, b) = (sp.du.length(), sp.dv.length());
                 let regular = a > SINGULAR_DERIVATIVE * b && b > SINGULAR_DERIVATIVE * a;
-                Some(Foot { uv: (inv.u, inv.v), normal: regular.then_some(sp.normal) })
+                Some(Foot { uv: (inv.u, inv.v), distance: inv.distance, normal: regular.then_some(sp.normal) })
             })
             .collect();
         self.feet.insert(t.to_bits(), feet.clone());
@@ -115,9 +139,52 @@ impl<'a> Twist<'a> {
         a.iter()
             .zip(&b)
             .filter_map(|(x, y)| match (x.and_then(|x| x.normal), y.and_then(|y| y.normal)) {
-                (Some(n0), Some(n1)) => Some(n0.cross(n1).length().atan2(n0.dot(n1))),
+                (Some(n0), Some(n1)) => Some(angle_between(n0, n1)),
                 _ => None,
             })
             .fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nurbs::{Bound, EntityId, Face, Frame, OrientedEdge};
+
+    /// A cylinder's face bounded by a seam edge (used twice) and a plane's face sharing another
+    /// edge: the seam lists the cylinder once, and the plane is listed nowhere.
+    #[test]
+    fn edges_list_their_curved_surfaces_once() {
+        let mut m = Model::default();
+        m.geometry.surfaces.push(Surface::Cylinder { frame: Frame::default(), radius: 1.0 });
+        m.geometry.surfaces.push(Surface::Plane { frame: Frame::default() });
+        m.geometry.surface_entities.extend([EntityId(1), EntityId(2)]);
+        for _ in 0..2 {
+            m.topology.edges.push(nurbs::Edge {
+                entity: EntityId(3),
+                start: nurbs::VertexId(0),
+                end: nurbs::VertexId(0),
+                curve: None,
+                same_sense: true,
+            });
+        }
+        let oe = |e: u32, orientation: bool| OrientedEdge { edge: nurbs::EdgeId(e), orientation };
+        let bound = |es: Vec<OrientedEdge>| Bound {
+            entity: EntityId(6),
+            lp: Loop::Edges(es),
+            orientation: true,
+            is_outer: true,
+        };
+        let face = |entity: u64, s: u32, es: Vec<OrientedEdge>| Face {
+            entity: EntityId(entity),
+            name: String::new(),
+            surface: Some(SurfaceId(s)),
+            same_sense: true,
+            bounds: vec![bound(es)],
+            colour: None,
+        };
+        m.topology.faces.push(face(4, 0, vec![oe(0, true), oe(1, true), oe(0, false)]));
+        m.topology.faces.push(face(5, 1, vec![oe(1, false)]));
+        assert_eq!(edge_surfaces(&m), vec![vec![SurfaceId(0)], vec![SurfaceId(0)]]);
     }
 }

@@ -8,7 +8,8 @@
 use crate::distance::{
     circumcentre_weights, distance_to_segment, distance_to_triangle, plane_weights, segment_fraction,
 };
-use crate::edge_sampler::{EdgeBounds, EdgePolyline, CHORD_MARGIN};
+use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, CHORD_MARGIN};
+use crate::edge_twist::{MIN_TURN_SIDE, SINGULAR_DERIVATIVE};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
@@ -92,9 +93,6 @@ fn polygons_say_reversed(polygons: &[Vec<BPoint>]) -> Option<bool> {
 /// A sample whose |S_u| or |S_v| is below this fraction of the face's mean is near a singular
 /// point of the parametrisation, and its curvatures do not count for the metric.
 const SINGULAR_FRACTION: f64 = 0.05;
-/// A point where one partial derivative is below this fraction of the other is a singular point
-/// of the parametrisation.
-const SINGULAR_DERIVATIVE: f64 = 1e-6;
 /// Longest-to-shortest ratio allowed between the sample spacings the curvature asks for in u and
 /// in v (a straight direction, like a cylinder's axis, asks for none).
 const MAX_ASPECT: f64 = 1000.0;
@@ -278,8 +276,9 @@ const EDGE_ON: f64 = 0.1;
 /// A triangle whose height onto its longest side is under this fraction of its largest
 /// coordinate is thinner than a few ulps of the f32 a GLB stores positions in (f32's epsilon is
 /// 1.2e-7): the rounding decides which way it faces, and the judge sees some turned over (a
-/// plane's triangle of three nearly collinear boundary points, `occt_trj4_pm2`). Its longest side
-/// is swapped where that leaves no such triangle, as a folded one's is (planes included).
+/// plane's triangle of three nearly collinear boundary points, `occt_trj4_pm2`). It is mended as a
+/// leaning one is, on planar faces too (`unfold`: a side swapped where the pair it makes leans
+/// fewer times; on curved faces a refinement point of it may be collapsed).
 const THIN_IN_F32: f64 = 8.0 * f32::EPSILON as f64;
 /// Refinement passes (each inserts a point into every triangle still out of bounds).
 const MAX_PASSES: usize = 48;
@@ -331,19 +330,23 @@ impl Verts {
     }
 }
 
-/// Whether the side between two vertices is held to the angle. Not a side shorter than a tenth
-/// of the chord: across a crease inside a B-spline (a C0 knot) the normal jumps, and splitting
-/// there would pile points into the crease down to round-off. Nor one to a singular point,
-/// where the normal depends on the direction of approach.
+/// Whether the side between two vertices is held to the angle. Not a side shorter than
+/// [`MIN_TURN_SIDE`] of the chord: across a crease inside a B-spline (a C0 knot) the normal
+/// jumps, and splitting there would pile points into the crease down to round-off. Nor one to a
+/// singular point, where the normal depends on the direction of approach.
 fn held_to_angle(a: &Vert, b: &Vert, chord: f64) -> bool {
-    (a.pos - b.pos).length() >= 0.1 * chord && !a.singular && !b.singular
+    (a.pos - b.pos).length() >= MIN_TURN_SIDE * chord && !a.singular && !b.singular
 }
 
-/// Whether a triangle is thinner than [`THIN_FOR_ANGLE`] of the chord: its altitude onto its
-/// longest side, in 3D.
-fn is_thin(p: &[Vec3; 3], chord: f64) -> bool {
+/// Whether a triangle's height onto its longest side, in 3D, is under `height`.
+fn thinner_than(p: &[Vec3; 3], height: f64) -> bool {
     let longest = (0..3).map(|k| (p[k] - p[(k + 1) % 3]).length()).fold(0.0, f64::max);
-    (p[1] - p[0]).cross(p[2] - p[0]).length() < THIN_FOR_ANGLE * chord * longest
+    (p[1] - p[0]).cross(p[2] - p[0]).length() < height * longest
+}
+
+/// Whether a triangle is thinner than [`THIN_FOR_ANGLE`] of the chord.
+fn is_thin(p: &[Vec3; 3], chord: f64) -> bool {
+    thinner_than(p, THIN_FOR_ANGLE * chord)
 }
 
 /// The midpoint of a segment in the plane.
@@ -354,10 +357,6 @@ fn midpoint(a: Point2<f64>, b: Point2<f64>) -> Point2<f64> {
 /// The centroid of a triangle in the plane.
 fn centroid(q: &[Point2<f64>; 3]) -> Point2<f64> {
     Point2::new((q[0].x + q[1].x + q[2].x) / 3.0, (q[0].y + q[1].y + q[2].y) / 3.0)
-}
-
-fn angle(a: Vec3, b: Vec3) -> f64 {
-    a.cross(b).length().atan2(a.dot(b))
 }
 
 /// Why a face fails when the chords of its boundary cross in (u,v): nearby curved edges
@@ -643,7 +642,7 @@ pub(crate) fn mesh_face(
                     if thin || !held_to_angle(a, b, bounds.chord) {
                         return long;
                     }
-                    long.max(angle(ns[k], ns[j]) / bounds.angle)
+                    long.max(angle_between(ns[k], ns[j]) / bounds.angle)
                 });
                 // (Both are 0 on a side that may not be split.)
                 let mut excess: [f64; 3] = [0, 1, 2].map(|k| (sags[k] / bounds.chord).max(turn_and_length[k]));
@@ -812,7 +811,7 @@ pub(crate) fn mesh_face(
     // How far a triangle as written leans over: the least cosine between its flat normal and
     // the surface normal at a corner where that is defined or at its (u,v) centroid (near where
     // the judge looks: the foot of the 3D centroid). At most 0 it is folded; within EDGE_ON of
-    // edge-on, unfolding mends it too. Planar faces never lean (their (u,v) is an affine map of
+    // edge-on, unfolding mends it too. Planar faces never fold (their (u,v) is an affine map of
     // the plane), nor do dropped triangles. Each triangle is measured once: the swaps, the
     // collapses and the count in `build` ask again.
     let lean_memo: RefCell<FxHashMap<[usize; 3], f64>> = RefCell::default();
@@ -839,14 +838,14 @@ pub(crate) fn mesh_face(
     let folded = |t: [usize; 3]| lean(t) <= 0.0;
     let thin_in_f32 = |t: [usize; 3]| {
         let p = t.map(|i| verts.at(i).pos);
-        let longest = (0..3).map(|k| (p[k] - p[(k + 1) % 3]).length()).fold(0.0, f64::max);
         let largest = p.iter().map(|q| q.x.abs().max(q.y.abs()).max(q.z.abs())).fold(0.0, f64::max);
-        distinct(t) && (p[1] - p[0]).cross(p[2] - p[0]).length() < THIN_IN_F32 * largest * longest
+        distinct(t) && thinner_than(&p, THIN_IN_F32 * largest)
     };
     let leaning = |t: [usize; 3]| lean(t) <= EDGE_ON || thin_in_f32(t);
     let mut tris = raw.clone();
     let mut collapsed = raw.clone();
-    // Planar faces have no refinement points (nothing to move) and never lean.
+    // Planar faces have no refinement points (nothing to move), and lean only where thinner than
+    // f32 can hold.
     let movable = |v: usize| match verts.get(v) {
         Some(Vert { key: Key::FacePoint(..), normal, .. }) => *normal,
         _ => None,
@@ -872,7 +871,7 @@ pub(crate) fn mesh_face(
                 || (bounds.max_edge.is_none_or(|m| (a.pos - b.pos).length() <= m)
                     && (thin
                         || !held_to_angle(a, b, bounds.chord)
-                        || a.normal.zip(b.normal).is_none_or(|(x, y)| angle(x, y) <= bounds.angle)))
+                        || a.normal.zip(b.normal).is_none_or(|(x, y)| angle_between(x, y) <= bounds.angle)))
         })
     };
     if domain.plane.is_none() {

@@ -43,7 +43,6 @@ mod shell_mesh;
 mod unfold;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
-pub use edge_twist::edge_surfaces;
 pub use error::MeshError;
 pub use model_mesh::{
     mesh_model, mesh_parts, mesh_prepared, ItemMesh, MeshProgress, MeshTimings, ModelMesh, PartMesh, SLOWEST_KEPT,
@@ -74,7 +73,7 @@ pub fn discretize_edges(model: &nurbs::Model, options: &MeshOptions) -> Result<E
     let diagonal = model.model_bbox().diagonal();
     let chord = options.absolute_chord(if diagonal > 0.0 { diagonal } else { 1.0 });
     let bounds = EdgeBounds { chord, angle: options.angle, max_edge: options.max_edge };
-    let surfaces = edge_surfaces(model);
+    let surfaces = edge_twist::edge_surfaces(model);
     let results: Vec<Result<EdgePolyline, MeshError>> = (0..model.topology.edges.len())
         .into_par_iter()
         .map(|i| discretize_edge(model, EdgeId::from_index(i), &bounds, &surfaces[i]))

@@ -146,7 +146,7 @@ fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ 
 }
 
 /// Discretises edges in parallel, each to its bounds and on its surfaces (`surfaces`, by edge
-/// index: [`crate::edge_surfaces`]), adding the seconds each took to `seconds`.
+/// index: `edge_twist::edge_surfaces`), adding the seconds each took to `seconds`.
 pub(crate) fn discretize_all(
     model: &Model,
     edges: &[(EdgeId, EdgeBounds)],
@@ -282,7 +282,7 @@ pub fn mesh_prepared(
     let mut edge_seconds: BTreeMap<EdgeId, f64> = BTreeMap::new();
     // The surfaces along every edge of the model, not only of the parts meshed: an edge is
     // discretised the same whichever of its parts is meshed.
-    let mut surfaces = crate::edge_surfaces(model);
+    let mut surfaces = prepared.edge_surfaces(model).into_owned();
     store_polylines(
         discretize_all(model, &edges, &surfaces, &mut edge_seconds),
         &mut polylines,
@@ -321,24 +321,26 @@ pub fn mesh_prepared(
         if crossing.is_empty() {
             break;
         }
+        // First the face's edges sampled to their curves alone, the surfaces' normals left out
+        // (`edge_twist`): samples added for the turn of a surface can cross a boundary close
+        // beside them (a sliver of `occt_bug32596`'s face #161, a few µm wide, met none before).
+        // Then finer. Which faces take which is decided before any edge changes.
+        let curved = |e: &EdgeId| surfaces.get(e.index()).is_some_and(|s| !s.is_empty());
+        let plain: Vec<bool> = crossing.iter().map(|&i| edges_of_faces[i].iter().any(curved)).collect();
         let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
-        for &i in &crossing {
-            // First the face's edges sampled to their curves alone, the surfaces' normals left
-            // out (`edge_twist`): samples added for the turn of a surface can cross a boundary
-            // close beside them (a sliver of `occt_bug32596`'s face #161, a few µm wide, met
-            // none before). Then finer.
-            let plain = edges_of_faces[i].iter().any(|e| surfaces.get(e.index()).is_some_and(|s| !s.is_empty()));
+        for (&i, &plain) in crossing.iter().zip(&plain) {
             for &e in &edges_of_faces[i] {
-                if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
+                if plain {
+                    if let (Some(b), Some(s)) = (edge_bounds.get(&e), surfaces.get_mut(e.index())) {
+                        if !s.is_empty() {
+                            s.clear();
+                            changed.entry(e).or_insert(*b);
+                        }
+                    }
+                } else if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
                     (edge_bounds.get_mut(&e), changed.entry(e))
                 {
-                    if plain {
-                        if let Some(s) = surfaces.get_mut(e.index()) {
-                            s.clear();
-                        }
-                    } else {
-                        *b = b.refined();
-                    }
+                    *b = b.refined();
                     slot.insert(*b);
                 }
             }

@@ -1,9 +1,11 @@
 //! What meshing needs that does not depend on the tolerances, built once per model and reused by
 //! every re-tessellation: per part its shells (faces with the flips the items use them with), its
-//! faces and its size; per face its surface's parameter domain, poles and closed directions.
+//! faces and its size; per face its surface's parameter domain, poles and closed directions; per
+//! edge the curved surfaces it lies on.
 
+use crate::edge_twist::edge_surfaces;
 use crate::face_domain::{surface_prep, SurfacePrep};
-use nurbs::{FaceId, Model, PartId, ShapeKind};
+use nurbs::{FaceId, Model, PartId, ShapeKind, SurfaceId};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -68,6 +70,8 @@ impl PartPrep {
 pub struct Prepared {
     parts: BTreeMap<PartId, PartPrep>,
     faces: BTreeMap<FaceId, (f64, Result<SurfacePrep, String>)>,
+    /// Per edge (by index), the curved surfaces of the faces using it, over the whole model.
+    edge_surfaces: Vec<Vec<SurfaceId>>,
 }
 
 impl Prepared {
@@ -90,7 +94,7 @@ impl Prepared {
         }
         let scale: Vec<(FaceId, f64)> = scale.into_iter().collect();
         let faces = scale.par_iter().map(|&(f, s)| (f, (s, surface_prep(model, f, s)))).collect();
-        Prepared { parts, faces }
+        Prepared { parts, faces, edge_surfaces: edge_surfaces(model) }
     }
 
     /// True when the part was prepared.
@@ -103,6 +107,16 @@ impl Prepared {
         match self.parts.get(&part) {
             Some(p) => std::borrow::Cow::Borrowed(p),
             None => std::borrow::Cow::Owned(PartPrep::new(model, part)),
+        }
+    }
+
+    /// Per edge (by index), the curved surfaces it lies on, found now when not prepared (a
+    /// default `Prepared`, or one of another model).
+    pub(crate) fn edge_surfaces(&self, model: &Model) -> std::borrow::Cow<'_, [Vec<SurfaceId>]> {
+        if self.edge_surfaces.len() == model.topology.edges.len() {
+            std::borrow::Cow::Borrowed(&self.edge_surfaces)
+        } else {
+            std::borrow::Cow::Owned(edge_surfaces(model))
         }
     }
 
