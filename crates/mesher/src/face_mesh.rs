@@ -659,12 +659,13 @@ pub(crate) fn mesh_face(
                 let centre_excess = centre / centre_limit;
                 let within = excess.iter().all(|&x| x <= 1.0) && centre_excess <= 1.0;
                 let mut fold_split = false;
-                // Its sides are split down to the chord, those of one turned well over (see
-                // SEVERE_FOLD) down to SEVERE_FOLD_SIDE of it.
-                let unit = flat.try_normalize().unwrap_or(Vec3::ZERO);
-                let severe = (0..3).any(|i| !verts.at(vs[i].fix().index()).singular && unit.dot(ns[i]) < -SEVERE_FOLD);
-                let shortest = if severe { SEVERE_FOLD_SIDE * bounds.chord } else { bounds.chord };
                 if folded && within && unfold {
+                    // Its sides are split down to the chord, those of one turned well over (see
+                    // SEVERE_FOLD) down to SEVERE_FOLD_SIDE of it.
+                    let unit = flat.try_normalize().unwrap_or(Vec3::ZERO);
+                    let severe =
+                        (0..3).any(|i| !verts.at(vs[i].fix().index()).singular && unit.dot(ns[i]) < -SEVERE_FOLD);
+                    let shortest = if severe { SEVERE_FOLD_SIDE * bounds.chord } else { bounds.chord };
                     let longest = (0..3)
                         .filter(|&i| splittable[i] && side[i] >= shortest)
                         .max_by(|&i, &j| side[i].total_cmp(&side[j]));
