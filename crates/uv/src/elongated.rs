@@ -19,11 +19,11 @@
 //! 0.38 in two pieces), a lone cylinder to a 2.4 : 1 rectangle (0.63 → 0.69); at 2 : 1 the
 //! sphere stays whole.
 //!
-//! Asked to (`halve_sparse`), it also cuts in two a chart within the aspect that fills less
-//! than [`SPARSE_FILL`] of its box and sets the scale as above: a disc or a ring, whose halves
-//! pack side by side where two whole discs leave the square's other corners empty. The caller
-//! tries that as a second choice and keeps it only where it packs 2 % tighter, both as boxes
-//! and as finally packed (outlines included): over the corpus, `trimesh_base_interface` went from 0.443 of the
+//! As a second choice (`Cuts::with_halves`), it also cuts in two a chart within the aspect
+//! that fills less than [`SPARSE_FILL`] of its box and sets the scale as above: a disc or a
+//! ring, whose halves pack side by side where two whole discs leave the square's other corners
+//! empty. The caller keeps that only where it packs 2 % tighter, both as boxes and as finally
+//! packed (outlines included): over the corpus, `trimesh_base_interface` went from 0.443 of the
 //! square to 0.551 at 2 texels, `build123d_m6` 0.648 → 0.672, and no file packed looser.
 
 use crate::candidates::FlatChart;
@@ -52,22 +52,29 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
     ((cos, sin), lo, extents)
 }
 
-/// Cuts the long charts of `charts` that would set the atlas's scale, and with `halve_sparse`
-/// the ones that fill their box sparsely too (see [`SPARSE_FILL`]); `p3(t)` gives a
-/// triangle's 3D corners. The charts, and for each the index in `charts` of the one it comes
-/// from; `None` when no chart is cut (with `halve_sparse`, when no sparse chart is: the cut
-/// would be the one without).
-pub(crate) fn cut_elongated(
-    charts: &[FlatChart],
-    p3: &dyn Fn(u32) -> [V3; 3],
-    halve_sparse: bool,
-) -> Option<(Vec<FlatChart>, Vec<u32>)> {
+/// Charts after a cut, and for each the index of the chart it comes from.
+pub(crate) type Cut = (Vec<FlatChart>, Vec<u32>);
+
+/// The two cuts [`cut_elongated`] offers.
+pub(crate) struct Cuts {
+    /// The long charts that would set the atlas's scale cut into pieces; `None` when there is
+    /// no such chart.
+    pub long: Option<Cut>,
+    /// The same, with the charts that fill their box sparsely and set the scale cut in halves
+    /// too (see [`SPARSE_FILL`]); `None` when there is no such chart (it would be `long`).
+    pub with_halves: Option<Cut>,
+}
+
+/// Cuts the long charts of `charts` that would set the atlas's scale, and in a second choice
+/// the ones that fill their box sparsely too; `p3(t)` gives a triangle's 3D corners. Each
+/// chart's box and pieces are found once for both.
+pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Cuts {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
     let density_of = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
     let boxes: f64 = charts.iter().zip(&frames).map(|(c, f)| density_of(c).powi(2) * f.2[0] * f.2[1]).sum();
     let side = boxes.sqrt();
-    // Pieces per chart (0: left whole), and whether a sparse chart is halved.
+    // Pieces per chart (0: left whole), and whether it is a sparse chart halved.
     let pieces_of = |c: &FlatChart, e: [f64; 2]| -> (usize, bool) {
         let (long, short) = (e[0].max(e[1]), e[0].min(e[1]));
         let limit = MAX_SHARE * side / density_of(c);
@@ -75,43 +82,68 @@ pub(crate) fn cut_elongated(
             (0, false)
         } else if long > MAX_ASPECT * short {
             (((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES), false)
-        } else if halve_sparse && c.quality.area_uv.abs() < SPARSE_FILL * long * short {
+        } else if c.quality.area_uv.abs() < SPARSE_FILL * long * short {
             (2, true)
         } else {
             (0, false)
         }
     };
     let plan: Vec<(usize, bool)> = charts.iter().zip(&frames).map(|(c, f)| pieces_of(c, f.2)).collect();
-    let wanted = if halve_sparse { plan.iter().any(|p| p.1) } else { plan.iter().any(|p| p.0 > 0) };
-    if !wanted {
-        return None;
+    let (any_long, any_sparse) = (plan.iter().any(|p| p.0 > 0 && !p.1), plan.iter().any(|p| p.1));
+    if !any_long && !any_sparse {
+        return Cuts { long: None, with_halves: None };
     }
-    let mut out = Vec::with_capacity(charts.len());
-    let mut origin = Vec::with_capacity(charts.len());
-    for (ci, ((c, ((cos, sin), lo, e)), &(k, _))) in charts.iter().zip(frames).zip(&plan).enumerate() {
-        if k == 0 {
-            out.push(c.clone());
-            origin.push(ci as u32);
-            continue;
+    // Each chart cut, or `None` when it stays whole.
+    let cut: Vec<Option<Vec<FlatChart>>> =
+        charts.iter().zip(frames).zip(&plan).map(|((c, f), &(k, _))| (k > 0).then(|| pieces(c, f, k, p3))).collect();
+    // The charts with those `take` picks cut.
+    let assemble = |take: &dyn Fn(usize) -> bool| -> Cut {
+        let mut out = Vec::with_capacity(charts.len());
+        let mut origin = Vec::with_capacity(charts.len());
+        for (ci, (c, pieces)) in charts.iter().zip(&cut).enumerate() {
+            match pieces.as_ref().filter(|_| take(ci)) {
+                Some(ps) => {
+                    out.extend(ps.iter().cloned());
+                    origin.extend(std::iter::repeat_n(ci as u32, ps.len()));
+                }
+                None => {
+                    out.push(c.clone());
+                    origin.push(ci as u32);
+                }
+            }
         }
-        let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
-        let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
-        let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
-        for (&t, q) in c.triangles.iter().zip(&c.uv) {
-            let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
-            let i = (((centre[axis] - lo[axis]) / long * k as f64) as usize).min(k - 1);
-            pieces[i].0.push(t);
-            pieces[i].1.push(*q);
-        }
-        for (triangles, uv) in pieces.into_iter().filter(|p| !p.0.is_empty()) {
+        (out, origin)
+    };
+    Cuts { long: any_long.then(|| assemble(&|ci| !plan[ci].1)), with_halves: any_sparse.then(|| assemble(&|_| true)) }
+}
+
+/// A chart cut across the length of its box (`frame`) into `k` pieces by triangle centroid,
+/// each keeping its (u,v); empty pieces are left out.
+fn pieces(
+    c: &FlatChart,
+    ((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2]),
+    k: usize,
+    p3: &dyn Fn(u32) -> [V3; 3],
+) -> Vec<FlatChart> {
+    let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
+    let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
+    let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
+    for (&t, q) in c.triangles.iter().zip(&c.uv) {
+        let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
+        let i = (((centre[axis] - lo[axis]) / long * k as f64) as usize).min(k - 1);
+        pieces[i].0.push(t);
+        pieces[i].1.push(*q);
+    }
+    pieces
+        .into_iter()
+        .filter(|p| !p.0.is_empty())
+        .map(|(triangles, uv)| {
             let area_3d: f64 = triangles.iter().map(|&t| p3(t)).map(|p| area3(p[0], p[1], p[2])).sum();
             let area_uv: f64 = uv.iter().map(|q| signed_area2(q[0], q[1], q[2])).sum();
             let quality = Quality { area_3d, area_uv, ..c.quality };
-            out.push(FlatChart::new(triangles, uv, c.candidate, quality, c.split_level));
-            origin.push(ci as u32);
-        }
-    }
-    Some((out, origin))
+            FlatChart::new(triangles, uv, c.candidate, quality, c.split_level)
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -134,7 +166,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new(triangles, uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let (out, origin) = cut_elongated(&[chart], &p3, false).expect("the strip is cut");
+        let (out, origin) = cut_elongated(&[chart], &p3).long.expect("the strip is cut");
         assert!(origin.iter().all(|&o| o == 0));
         assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
@@ -187,8 +219,9 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new((0..n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        assert!(cut_elongated(std::slice::from_ref(&chart), &p3, false).is_none());
-        let (out, origin) = cut_elongated(&[chart], &p3, true).expect("the disc is halved");
+        let cuts = cut_elongated(&[chart], &p3);
+        assert!(cuts.long.is_none());
+        let (out, origin) = cuts.with_halves.expect("the disc is halved");
         assert_eq!(out.len(), 2);
         assert_eq!(origin, vec![0, 0]);
         for c in &out {
@@ -207,7 +240,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
         let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        assert!(cut_elongated(std::slice::from_ref(&chart), &p3, false).is_none());
-        assert!(cut_elongated(&[chart], &p3, true).is_none());
+        let cuts = cut_elongated(&[chart], &p3);
+        assert!(cuts.long.is_none() && cuts.with_halves.is_none());
     }
 }

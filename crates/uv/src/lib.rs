@@ -275,13 +275,14 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     };
     let (mut placements, mut used) = pack_all(&flat)?;
     // The charts cut (with the whole chart each piece comes from), when a cut is kept.
-    let mut cut_kept: Option<(Vec<candidates::FlatChart>, Vec<u32>)> = None;
+    let mut cut_kept: Option<elongated::Cut> = None;
     // Long charts cut into pieces, kept when that packs tighter. More pieces mean more
     // gutters: a cut that does not fit leaves the whole charts, and so does one that packs no
     // more than CUT_GAIN tighter (pieces whose triangles all run the chart's length
     // interleave, each as long as the whole: the same packing up to the bisection's
     // precision, for worse boxes).
-    if let Some(cut) = elongated::cut_elongated(&flat, &p3, false) {
+    let cuts = elongated::cut_elongated(&flat, &p3);
+    if let Some(cut) = cuts.long {
         if let Some((cut_placements, cut_used)) = pack_all(&cut.0).ok().filter(|c| c.1 > CUT_GAIN * used) {
             (placements, used, cut_kept) = (cut_placements, cut_used, Some(cut));
         }
@@ -293,7 +294,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     // the whole charts' outlines can nest tighter than the halves' (`uv_figures` over the
     // corpus, at 4 and 2 texels: of 75 atlases whose halves packed tighter as boxes, 12 did
     // not as finally packed).
-    if let Some(cut) = elongated::cut_elongated(&flat, &p3, true) {
+    if let Some(cut) = cuts.with_halves {
         if let Some((boxes, _)) = pack_all(&cut.0).ok().filter(|c| c.1 > CUT_GAIN * used) {
             let (cut_placements, cut_used) = by_outline(&cut.0, boxes);
             if cut_used > CUT_GAIN * used_outline {
