@@ -252,6 +252,17 @@ mod tests {
     use super::*;
     use nurbs::{Curve, Edge, EntityId, Frame, Vertex, VertexId};
 
+    /// An edge on curve 0 between two vertices, with its entity id.
+    fn edge_on_curve_0(entity: u64, start: u32, end: u32, same_sense: bool) -> Edge {
+        Edge {
+            entity: EntityId(entity),
+            start: VertexId(start),
+            end: VertexId(end),
+            curve: Some(CurveId(0)),
+            same_sense,
+        }
+    }
+
     fn circle_model(radius: f64) -> Model {
         let mut m = Model::default();
         m.geometry.curves.push(Curve::Circle { frame: Frame::default(), radius });
@@ -259,20 +270,8 @@ mod tests {
         m.topology.vertices.push(Vertex { entity: EntityId(2), point: Vec3::new(radius, 0.0, 0.0) });
         m.topology.vertices.push(Vertex { entity: EntityId(3), point: Vec3::new(-radius, 0.0, 0.0) });
         // A full circle and a half circle run backwards.
-        m.topology.edges.push(Edge {
-            entity: EntityId(4),
-            start: VertexId(0),
-            end: VertexId(0),
-            curve: Some(CurveId(0)),
-            same_sense: true,
-        });
-        m.topology.edges.push(Edge {
-            entity: EntityId(5),
-            start: VertexId(1),
-            end: VertexId(0),
-            curve: Some(CurveId(0)),
-            same_sense: false,
-        });
+        m.topology.edges.push(edge_on_curve_0(4, 0, 0, true));
+        m.topology.edges.push(edge_on_curve_0(5, 1, 0, false));
         m
     }
 
@@ -338,13 +337,7 @@ mod tests {
         m.geometry.surface_entities.push(EntityId(2));
         m.topology.vertices.push(Vertex { entity: EntityId(3), point: Vec3::ZERO });
         m.topology.vertices.push(Vertex { entity: EntityId(4), point: Vec3::new(1.0, 0.0, 0.0) });
-        m.topology.edges.push(Edge {
-            entity: EntityId(5),
-            start: VertexId(0),
-            end: VertexId(1),
-            curve: Some(CurveId(0)),
-            same_sense: true,
-        });
+        m.topology.edges.push(edge_on_curve_0(5, 0, 1, true));
         let angle = 20f64.to_radians();
         let b = EdgeBounds { chord: 0.01, angle, max_edge: None };
         assert_eq!(discretize_edge(&m, EdgeId(0), &b, &[])?.points.len(), 2, "the line alone is one segment");
