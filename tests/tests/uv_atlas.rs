@@ -8,8 +8,9 @@
 //!   measured on the written f32 (u,v) with the unwrap's own charts).
 //!
 //! (Determinism is asserted by the uv crate's tests and by `cli/tests/convert.rs`.) The median
-//! area-weighted QC and utilisation are printed; the QC median is asserted loosely, the issue's
-//! full bar is measured by `examples/uv_figures.rs`.
+//! area-weighted QC and utilisation are printed; the QC median is asserted loosely, and every
+//! mesh's QC is held to the bound for the worst file (1.05); the full bar is
+//! measured by `examples/uv_figures.rs`.
 
 use cadto3d_tests::{corpus_dir, fixtures_dir, mesh_atlas, step_files};
 use uv::metrics;
@@ -25,6 +26,7 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
     let (mut meshes, mut triangles) = (0usize, 0usize);
     let mut qcs = Vec::new();
     let mut utils = Vec::new();
+    let mut worst_qc: Vec<String> = Vec::new();
     for path in files {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let bytes = std::fs::read(&path)?;
@@ -66,7 +68,11 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
                     "{what}: {flipped} flipped, {outside} corners outside, {overlap} overlapping texels"
                 ));
             }
-            qcs.push(metrics::qc_mean(&positions, &tris, &corner_uvs));
+            let qc = metrics::qc_mean(&positions, &tris, &corner_uvs);
+            if qc > 1.05 {
+                worst_qc.push(format!("{what}: QC {qc:.4}"));
+            }
+            qcs.push(qc);
             utils.push(metrics::utilisation(&corner_uvs));
         }
     }
@@ -86,5 +92,7 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
     }
     assert!(failures.is_empty(), "{} atlases fail the hard gates", failures.len());
     assert!(qc <= 1.05, "median QC {qc}");
+    // The bound for the worst file holds for every mesh.
+    assert!(worst_qc.is_empty(), "QC over 1.05: {worst_qc:?}");
     Ok(())
 }

@@ -252,6 +252,40 @@ pub(crate) fn unwrap_chart(ctx: &Context, tris: &[u32], level: u32) -> Vec<FlatC
     out
 }
 
+/// Per-corner (u,v) of a disk flattening (`uvv`, per disk vertex) of the chart `topo` (3D
+/// corners `p3`) and its quality; a flattening with a few folds (3D slivers) is untangled first.
+fn judge(topo: &Topology, p3: &[[V3; 3]], prep: &crate::disk::Prepared, mut uvv: Vec<V2>) -> (Vec<[V2; 3]>, Quality) {
+    let n = topo.triangles.len();
+    let corners_of = |uvv: &[V2]| -> Vec<[V2; 3]> {
+        (0..n).map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize])).collect()
+    };
+    let uv = corners_of(&uvv);
+    let q = evaluate(topo, p3, &uv);
+    if !q.valid && untangle(&prep.disk, n, &mut uvv) {
+        let fixed = corners_of(&uvv);
+        let qf = evaluate(topo, p3, &fixed);
+        if qf.valid {
+            return (fixed, qf);
+        }
+    }
+    (uv, q)
+}
+
+/// The least-squares conformal map of the triangles `tris` alone, when they make one disk
+/// without degenerate triangles and the map is valid ([`Candidate::Conformal`]).
+pub(crate) fn conformal_alone(ctx: &Context, tris: &[u32], level: u32) -> Option<FlatChart> {
+    if tris.iter().any(|&t| is_degenerate(ctx.welded[t as usize])) {
+        return None;
+    }
+    let local: Vec<[u32; 3]> = tris.iter().map(|&t| ctx.welded[t as usize]).collect();
+    let topo = Topology::build(&local, &|_, _| false).ok().filter(Topology::is_disk)?;
+    let positions: Vec<V3> = topo.vertex_source.iter().map(|&v| ctx.positions[v as usize]).collect();
+    let p3: Vec<[V3; 3]> = topo.triangles.iter().map(|t| t.map(|v| positions[v as usize])).collect();
+    let prep = prepare(&topo, &positions, Diskify::AsIs).ok().flatten()?;
+    let (uv, q) = judge(&topo, &p3, &prep, lscm(&prep.disk).ok()?);
+    q.valid.then(|| FlatChart::new(tris.to_vec(), uv, Candidate::Conformal, q, level))
+}
+
 fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec<FlatChart> {
     let positions: Vec<V3> = topo.vertex_source.iter().map(|&v| ctx.positions[v as usize]).collect();
     let p3: Vec<[V3; 3]> = topo.triangles.iter().map(|t| t.map(|v| positions[v as usize])).collect();
@@ -286,23 +320,7 @@ fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) ->
     }
     let mut results: Vec<Flattening> = Vec::new();
     let mut preps = Vec::new();
-    // Per-corner (u,v) of a disk flattening and its quality; a flattening with a few folds
-    // (3D slivers) is untangled first.
-    let judge = |prep: &crate::disk::Prepared, mut uvv: Vec<V2>| -> (Vec<[V2; 3]>, Quality) {
-        let corners_of = |uvv: &[V2]| -> Vec<[V2; 3]> {
-            (0..tris.len()).map(|t| [0, 1, 2].map(|k| uvv[prep.chart_corner[3 * t + k] as usize])).collect()
-        };
-        let uv = corners_of(&uvv);
-        let q = evaluate(topo, &p3, &uv);
-        if !q.valid && untangle(&prep.disk, tris.len(), &mut uvv) {
-            let fixed = corners_of(&uvv);
-            let qf = evaluate(topo, &p3, &fixed);
-            if qf.valid {
-                return (fixed, qf);
-            }
-        }
-        (uv, q)
-    };
+    let judge = |prep: &crate::disk::Prepared, uvv: Vec<V2>| judge(topo, &p3, prep, uvv);
     for (cand, how) in plans {
         let Ok(Some(prep)) = prepare(topo, &positions, how) else { continue };
         let first = results.len();

@@ -106,6 +106,12 @@ pub(crate) fn evaluate(topo: &Topology, p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quali
     q
 }
 
+/// Distortion and areas of `uv` against `p3`, without the validity check (`valid` is true):
+/// for (u,v) already known valid, such as a piece of a valid chart.
+pub(crate) fn distortion(p3: &[[V3; 3]], uv: &[[V2; 3]]) -> Quality {
+    measure(p3, uv).0
+}
+
 /// Distortion and areas of `uv` against `p3` (no validity check: `valid` is true), and the
 /// 3D area of the collapsed triangles (thinned by more than [`MAX_THINNING`]) and the (u,v)
 /// area of the inflated ones (by more than [`MAX_INFLATION`]).

@@ -5,9 +5,10 @@
 //! a square holding every chart's box (at one texel density) is cut across its length into
 //! pieces no longer than [`PIECE_SHARE`] of that side (at most [`MAX_PIECES`]), by the
 //! triangles' centroids. Each piece keeps its (u,v), so it stays flip-free and injective; only
-//! the packing sees separate charts. Long charts that do not set the atlas's scale (a fillet's
-//! strip on a large part) stay whole, and the caller keeps the pieces only when they pack
-//! tighter.
+//! the packing sees separate charts. A piece whose QC is poor is flattened again alone, and
+//! takes that flattening where it is much better ([`REFLATTEN_QC`]). Long charts that do not
+//! set the atlas's scale (a fillet's strip on a large part) stay whole, and the caller keeps
+//! the pieces only when they pack tighter.
 //!
 //! A lone strip k times longer than wide needs about √k pieces to stack into a square: pieces
 //! as long as the square's side give that, where half the side (the first choice) gave twice
@@ -27,9 +28,11 @@
 //! square to 0.551 at 2 texels, `build123d_m6` 0.648 → 0.672, and no file packed looser.
 
 use crate::candidates::FlatChart;
-use crate::chart_quality::Quality;
-use crate::geom::{area3, signed_area2, V2, V3};
+use crate::chart_quality::{distortion, Quality};
+use crate::geom::{V2, V3};
 use crate::pack::{density, obb};
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 /// Charts longer than this (box length over width) may be cut.
 const MAX_ASPECT: f64 = 1.5;
@@ -45,6 +48,21 @@ const PIECE_SHARE: f64 = 1.0;
 /// fill at most 0.54 of the square, on its diagonal; four halves about 0.7 without gutters
 /// (`trimesh_base_interface`, two notched discs holding most of its area: 0.443 → 0.551).
 const SPARSE_FILL: f64 = 0.85;
+/// A piece whose kept (u,v) have a QC over this gets its own least-squares conformal map, and
+/// takes it where that is much better (see [`REFLATTEN_GAIN`]). A long chart's map spreads the
+/// angle defects of its whole length; a piece alone has more free boundary. `occt_bug29715`'s
+/// one B-spline strip (a mesh of needles along its rulings, with angle defects up to 0.036
+/// rad) flattens at QC 1.052 whole, and at 1.023 as four pieces mapped one by one, for 0.583
+/// of the square instead of 0.641. Minimising the MIPS energy over the whole strip instead
+/// (σ₁/σ₂ + σ₂/σ₁, 4 % less of it) left the QC at 1.052. Running every candidate on a piece
+/// instead of the conformal map alone cost 4.7 s over the corpus (415 pieces).
+const REFLATTEN_QC: f64 = 1.01;
+/// ... where that takes its QC's excess over 1 below this fraction of the kept (u,v)'s. The
+/// pieces' own flattenings curve where the chart's run straight, and pack looser: with every
+/// candidate tried, `occt_pr1sy`'s two strips went from QC 1.0227 to 1.0200, and from 0.604 of
+/// the square to 0.551. `occt_bug29715`'s four pieces keep between 0.34 and 0.65 of their
+/// excess.
+const REFLATTEN_GAIN: f64 = 0.75;
 
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
@@ -66,9 +84,14 @@ pub(crate) struct Cuts {
 }
 
 /// Cuts the long charts of `charts` that would set the atlas's scale, and in a second choice
-/// the ones that fill their box sparsely too; `p3(t)` gives a triangle's 3D corners. Each
-/// chart's box and pieces are found once for both.
-pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -> Cuts {
+/// the ones that fill their box sparsely too; `p3(t)` gives a triangle's 3D corners, and
+/// `reflatten` may flatten a piece again on its own (see [`REFLATTEN_QC`]). Each chart's box
+/// and pieces are found once for both.
+pub(crate) fn cut_elongated(
+    charts: &[FlatChart],
+    p3: &(dyn Fn(u32) -> [V3; 3] + Sync),
+    reflatten: &(dyn Fn(&FlatChart) -> Option<FlatChart> + Sync),
+) -> Cuts {
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
     let density_of = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
@@ -94,8 +117,12 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
         return Cuts { long: None, with_halves: None };
     }
     // Each chart cut, or `None` when it stays whole.
-    let cut: Vec<Option<Vec<FlatChart>>> =
-        charts.iter().zip(frames).zip(&plan).map(|((c, f), &(k, _))| (k > 0).then(|| pieces(c, f, k, p3))).collect();
+    let cut: Vec<Option<Vec<FlatChart>>> = charts
+        .par_iter()
+        .zip(frames)
+        .zip(&plan)
+        .map(|((c, f), &(k, _))| (k > 0).then(|| pieces(c, f, k, p3, reflatten)))
+        .collect();
     // The charts with those `take` picks cut.
     let assemble = |take: &dyn Fn(usize) -> bool| -> Cut {
         let mut out = Vec::with_capacity(charts.len());
@@ -118,19 +145,56 @@ pub(crate) fn cut_elongated(charts: &[FlatChart], p3: &dyn Fn(u32) -> [V3; 3]) -
 }
 
 /// A chart cut across the length of its box (`frame`) into `k` pieces by triangle centroid,
-/// each keeping its (u,v); empty pieces are left out.
+/// each keeping its (u,v) and measured alone; empty pieces are left out. Where a piece's QC is
+/// over [`REFLATTEN_QC`], the cuts are smoothed ([`smooth_cuts`]) and each piece over it takes
+/// its own flattening (`reflatten`) where that has a lower QC.
 fn pieces(
     c: &FlatChart,
     ((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2]),
     k: usize,
     p3: &dyn Fn(u32) -> [V3; 3],
+    reflatten: &dyn Fn(&FlatChart) -> Option<FlatChart>,
 ) -> Vec<FlatChart> {
     let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
     let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
+    let mut piece_of: Vec<usize> =
+        c.uv.iter()
+            .map(|q| {
+                let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
+                (((centre[axis] - lo[axis]) / long * k as f64) as usize).min(k - 1)
+            })
+            .collect();
+    let plain = split_by(c, &piece_of, k, p3);
+    if plain.iter().all(|p| p.quality.qc <= REFLATTEN_QC) {
+        return plain;
+    }
+    smooth_cuts(&c.uv, &mut piece_of);
+    let mut taken = false;
+    let smoothed: Vec<FlatChart> = split_by(c, &piece_of, k, p3)
+        .into_iter()
+        .map(|piece| {
+            let excess = piece.quality.qc - 1.0;
+            match (excess > REFLATTEN_QC - 1.0).then(|| reflatten(&piece)).flatten() {
+                Some(alone) if alone.quality.qc - 1.0 < REFLATTEN_GAIN * excess => {
+                    taken = true;
+                    alone
+                }
+                _ => piece,
+            }
+        })
+        .collect();
+    if taken {
+        smoothed
+    } else {
+        plain
+    }
+}
+
+/// The non-empty pieces of `c` by `piece_of` (per triangle, below `k`), each keeping its (u,v),
+/// measured alone.
+fn split_by(c: &FlatChart, piece_of: &[usize], k: usize, p3: &dyn Fn(u32) -> [V3; 3]) -> Vec<FlatChart> {
     let mut pieces: Vec<(Vec<u32>, Vec<[V2; 3]>)> = vec![(Vec::new(), Vec::new()); k];
-    for (&t, q) in c.triangles.iter().zip(&c.uv) {
-        let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
-        let i = (((centre[axis] - lo[axis]) / long * k as f64) as usize).min(k - 1);
+    for ((&t, q), &i) in c.triangles.iter().zip(&c.uv).zip(piece_of) {
         pieces[i].0.push(t);
         pieces[i].1.push(*q);
     }
@@ -138,17 +202,76 @@ fn pieces(
         .into_iter()
         .filter(|p| !p.0.is_empty())
         .map(|(triangles, uv)| {
-            let area_3d: f64 = triangles.iter().map(|&t| p3(t)).map(|p| area3(p[0], p[1], p[2])).sum();
-            let area_uv: f64 = uv.iter().map(|q| signed_area2(q[0], q[1], q[2])).sum();
-            let quality = Quality { area_3d, area_uv, ..c.quality };
+            let corners: Vec<[V3; 3]> = triangles.iter().map(|&t| p3(t)).collect();
+            let quality = Quality { valid: c.quality.valid, ..distortion(&corners, &uv) };
             FlatChart::new(triangles, uv, c.candidate, quality, c.split_level)
         })
         .collect()
 }
 
+/// Passes of [`smooth_cuts`].
+const SMOOTHING_PASSES: usize = 4;
+
+/// Moves each triangle that juts into a neighbouring piece (two of its sides shared with that
+/// piece) into it, in triangle order, [`SMOOTHING_PASSES`] times. Cutting by centroid leaves
+/// such teeth along a cut wherever the triangles are long; a tooth's tip, free on two sides,
+/// made the pieces' own flattenings cross their boundaries. Sides are found by their corners'
+/// (u,v), which neighbouring triangles of a flattened chart share exactly.
+fn smooth_cuts(uv: &[[V2; 3]], piece_of: &mut [usize]) {
+    let key = |p: V2| (p[0].to_bits(), p[1].to_bits());
+    let side = |q: &[V2; 3], i: usize| {
+        let (a, b) = (key(q[i]), key(q[(i + 1) % 3]));
+        if a <= b {
+            (a, b)
+        } else {
+            (b, a)
+        }
+    };
+    let mut by_side: FxHashMap<_, [u32; 2]> = FxHashMap::default();
+    for (t, q) in uv.iter().enumerate() {
+        for i in 0..3 {
+            let e = by_side.entry(side(q, i)).or_insert([u32::MAX; 2]);
+            e[usize::from(e[0] != u32::MAX)] = t as u32;
+        }
+    }
+    let neighbours: Vec<[u32; 3]> = uv
+        .iter()
+        .enumerate()
+        .map(|(t, q)| {
+            [0, 1, 2].map(|i| {
+                let pair = by_side[&side(q, i)];
+                if pair[0] == t as u32 {
+                    pair[1]
+                } else {
+                    pair[0]
+                }
+            })
+        })
+        .collect();
+    for _ in 0..SMOOTHING_PASSES {
+        let mut moved = false;
+        for t in 0..uv.len() {
+            let other: Vec<usize> = neighbours[t]
+                .iter()
+                .filter(|&&n| n != u32::MAX)
+                .map(|&n| piece_of[n as usize])
+                .filter(|&p| p != piece_of[t])
+                .collect();
+            if let Some(&p) = other.iter().find(|&&p| other.iter().filter(|&&q| q == p).count() >= 2) {
+                piece_of[t] = p;
+                moved = true;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::signed_area2;
 
     /// A `n` × 1 strip of unit squares (two triangles each), alone, cut: the pieces, checked
     /// to hold every triangle once with its (u,v) unchanged.
@@ -166,7 +289,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new(triangles, uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let (out, origin) = cut_elongated(&[chart], &p3).long.expect("the strip is cut");
+        let (out, origin) = cut_elongated(&[chart], &p3, &|_| None).long.expect("the strip is cut");
         assert!(origin.iter().all(|&o| o == 0));
         assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
@@ -176,6 +299,27 @@ mod tests {
             }
         }
         out
+    }
+
+    /// A row of six triangles, each sharing a side with the next: the third, in piece 1
+    /// between two of piece 0, goes to piece 0; then the fourth has one neighbour in each
+    /// piece and stays.
+    #[test]
+    fn a_triangle_jutting_into_a_piece_joins_it() {
+        let top = |i: usize| [i as f64, 1.0];
+        let bottom = |i: usize| [i as f64, 0.0];
+        let uv: Vec<[V2; 3]> = (0..6)
+            .map(|t| {
+                if t % 2 == 0 {
+                    [bottom(t / 2), bottom(t / 2 + 1), top(t / 2)]
+                } else {
+                    [bottom(t / 2 + 1), top(t / 2 + 1), top(t / 2)]
+                }
+            })
+            .collect();
+        let mut piece_of = vec![0, 0, 1, 0, 1, 1];
+        smooth_cuts(&uv, &mut piece_of);
+        assert_eq!(piece_of, vec![0, 0, 0, 0, 1, 1]);
     }
 
     /// A 40 × 1 strip (the square holding its box has side √40 ≈ 6.3) becomes 7 pieces, none
@@ -219,7 +363,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new((0..n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let cuts = cut_elongated(&[chart], &p3);
+        let cuts = cut_elongated(&[chart], &p3, &|_| None);
         assert!(cuts.long.is_none());
         let (out, origin) = cuts.with_halves.expect("the disc is halved");
         assert_eq!(out.len(), 2);
@@ -240,7 +384,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
         let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let cuts = cut_elongated(&[chart], &p3);
+        let cuts = cut_elongated(&[chart], &p3, &|_| None);
         assert!(cuts.long.is_none() && cuts.with_halves.is_none());
     }
 }

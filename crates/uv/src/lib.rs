@@ -191,7 +191,8 @@ pub struct ChartInfo {
     /// How many times the input chart was split in two to get this one (0: not split).
     pub split_level: u32,
     /// Which flattened chart this is or is a piece of: a long chart cut across its length for
-    /// packing gives pieces with the same number (numbered from 0, in chart order).
+    /// packing gives pieces with the same number (numbered from 0, in chart order), also when a
+    /// piece was flattened again on its own.
     pub flattened: u32,
 }
 
@@ -281,7 +282,13 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     // more than CUT_GAIN tighter (pieces whose triangles all run the chart's length
     // interleave, each as long as the whole: the same packing up to the bisection's
     // precision, for worse boxes).
-    let cuts = elongated::cut_elongated(&flat, &p3);
+    // A piece's own conformal map, where that is valid and within the area bound.
+    let reflatten = |piece: &candidates::FlatChart| {
+        let bound = piece.quality.area_distortion.max(ctx.max_area_distortion);
+        candidates::conformal_alone(&ctx, &piece.triangles, piece.split_level)
+            .filter(|alone| alone.quality.area_distortion <= bound)
+    };
+    let cuts = elongated::cut_elongated(&flat, &p3, &reflatten);
     if let Some(cut) = cuts.long {
         if let Some((cut_placements, cut_used)) = pack_all(&cut.0).ok().filter(|c| c.1 > CUT_GAIN * used) {
             (placements, used, cut_kept) = (cut_placements, cut_used, Some(cut));
