@@ -9,7 +9,9 @@
 //! ```text
 //! cargo run --release -p cadto3d --example retessellate -- FILE... [--chord-rel 0.0005] [--repeat 3] [--verbose]
 //! ```
-//! Each timing is the median of `--repeat` runs. Parts whose share is under 1 ms are not timed
+//! Each timing is the median of `--repeat` runs; the whole-model ratio is the median over the
+//! runs of each run's ratio, the file's read and tessellation followed by the re-tessellation
+//! (the same file's mesh time moved by up to 1.45× between runs a minute apart). Parts whose share is under 1 ms are not timed
 //! alone (their time would be the call's fixed cost); `timed` counts the others. `--verbose`
 //! prints each timed part's figures.
 
@@ -60,13 +62,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for file in &files {
         let bytes = std::fs::read(file)?;
         let name = std::path::Path::new(file).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        // From the file: read + prepare + tessellate, as a fresh conversion does.
+        // From the file (read + prepare + tessellate, as a fresh conversion does), then the whole
+        // model again from that document, in pairs: the ratio is the median of the pairs'
+        // ratios, so that a slow minute of a shared machine weighs on both sides of a pair.
         let mut from_file = Vec::new();
         let mut reads = Vec::new();
         let mut preps = Vec::new();
         let mut meshes = Vec::new();
-        let mut doc = None;
-        let mut full = None;
+        let mut again = Vec::new();
+        let mut pairs = Vec::new();
+        let mut kept = None;
         for _ in 0..repeat {
             let (d, t_open) = time(|| Document::open(&bytes, &cadto3d::ReadOptions::default()));
             let d = d?;
@@ -77,19 +82,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             preps.push(p);
             meshes.push(t_mesh);
             from_file.push(t_open + t_mesh);
-            doc = Some(d);
-            full = Some(t);
-        }
-        let (Some(doc), Some(full)) = (doc, full) else { continue };
-        // The whole model again, from the document.
-        let mut again = Vec::new();
-        for _ in 0..repeat {
-            let (t, s) = time(|| doc.tessellate(None, &settings, &|_| {}));
-            t?;
+            let (t2, s) = time(|| d.tessellate(None, &settings, &|_| {}));
+            t2?;
             again.push(s);
+            pairs.push(s / (t_open + t_mesh));
+            kept = Some((d, t));
         }
+        let Some((doc, full)) = kept else { continue };
         let (t_file, t_again, t_full) = (median(from_file), median(again), median(meshes.clone()));
-        let whole = t_again / t_file;
+        let whole = median(pairs);
         whole_ratios.push(whole);
         // Each part alone, against its share of the full tessellation.
         let total_cpu: f64 = full.meshed().map(|p| p.seconds).sum();
