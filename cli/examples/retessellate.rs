@@ -7,13 +7,16 @@
 //!   target ≤ 1.5.
 //!
 //! ```text
-//! cargo run --release -p cadto3d --example retessellate -- FILE... [--chord-rel 0.0005] [--repeat 3] [--verbose]
+//! cargo run --release -p cadto3d --example retessellate -- \
+//!     FILE... [--chord-rel 0.0005] [--repeat 3] [--verbose]
 //! ```
-//! Each timing is the median of `--repeat` runs; the whole-model ratio is the median over the
-//! runs of each run's ratio, the file's read and tessellation followed by the re-tessellation
-//! (the same file's mesh time moved by up to 1.45× between runs a minute apart). Parts whose share is under 1 ms are not timed
-//! alone (their time would be the call's fixed cost); `timed` counts the others. `--verbose`
-//! prints each timed part's figures.
+//! Each timing is the median of `--repeat` runs, after one untimed run of each file. The
+//! whole-model ratio (`whole`) is the median over the runs of each run's own ratio, the file's
+//! read and tessellation followed by the re-tessellation, so it need not equal `remesh_s` over
+//! `file_s` of its row: the same file's mesh time moved by up to 1.45× between runs a minute
+//! apart on this shared machine. Parts whose share is under 1 ms are not timed alone (their
+//! time would be the call's fixed cost); `timed` counts the others. `--verbose` prints each
+//! timed part's figures.
 
 use cadto3d::{ChordSetting, Document, PartSettings, Settings};
 use std::time::Instant;
@@ -62,6 +65,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for file in &files {
         let bytes = std::fs::read(file)?;
         let name = std::path::Path::new(file).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        // Untimed: the first run of a file pays for the thread pool and the first page faults.
+        Document::open(&bytes, &cadto3d::ReadOptions::default())?.tessellate(None, &settings, &|_| {})?;
         // From the file (read + prepare + tessellate, as a fresh conversion does), then the whole
         // model again from that document, in pairs: the ratio is the median of the pairs'
         // ratios, so that a slow minute of a shared machine weighs on both sides of a pair.

@@ -69,7 +69,7 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
                 ));
             }
             let qc = metrics::qc_mean(&positions, &tris, &corner_uvs);
-            if qc > 1.05 {
+            if qc.is_nan() || qc > 1.05 {
                 worst_qc.push(format!("{what}: QC {qc:.4}"));
             }
             qcs.push(qc);

@@ -5,8 +5,9 @@
 //! a square holding every chart's box (at one texel density) is cut across its length into
 //! pieces no longer than [`PIECE_SHARE`] of that side (at most [`MAX_PIECES`]), by the
 //! triangles' centroids. Each piece keeps its (u,v), so it stays flip-free and injective; only
-//! the packing sees separate charts. A piece whose QC is poor is flattened again alone, and
-//! takes that flattening where it is much better ([`REFLATTEN_QC`]). Long charts that do not
+//! the packing sees separate charts. A piece whose QC is poor gets its own conformal map, taken
+//! where it is much better and valid ([`REFLATTEN_QC`]), with the plain pieces as a second
+//! choice for the caller. Long charts that do not
 //! set the atlas's scale (a fillet's strip on a large part) stay whole, and the caller keeps
 //! the pieces only when they pack tighter.
 //!
@@ -73,11 +74,17 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
 /// Charts after a cut, and for each the index of the chart it comes from.
 pub(crate) type Cut = (Vec<FlatChart>, Vec<u32>);
 
-/// The two cuts [`cut_elongated`] offers.
+/// A chart's pieces keeping its (u,v), and the same where some take their own maps.
+type Pieces = (Vec<FlatChart>, Option<Vec<FlatChart>>);
+
+/// The cuts [`cut_elongated`] offers.
 pub(crate) struct Cuts {
     /// The long charts that would set the atlas's scale cut into pieces; `None` when there is
     /// no such chart.
     pub long: Option<Cut>,
+    /// `long` with every piece keeping the chart's (u,v), when some piece in `long` has its own
+    /// map ([`REFLATTEN_QC`]): a second choice, as own maps may pack looser.
+    pub long_plain: Option<Cut>,
     /// The same, with the charts that fill their box sparsely and set the scale cut in halves
     /// too (see [`SPARSE_FILL`]); `None` when there is no such chart (it would be `long`).
     pub with_halves: Option<Cut>,
@@ -114,21 +121,26 @@ pub(crate) fn cut_elongated(
     let plan: Vec<(usize, bool)> = charts.iter().zip(&frames).map(|(c, f)| pieces_of(c, f.2)).collect();
     let (any_long, any_sparse) = (plan.iter().any(|p| p.0 > 0 && !p.1), plan.iter().any(|p| p.1));
     if !any_long && !any_sparse {
-        return Cuts { long: None, with_halves: None };
+        return Cuts { long: None, long_plain: None, with_halves: None };
     }
     // Each chart cut, or `None` when it stays whole.
-    let cut: Vec<Option<Vec<FlatChart>>> = charts
+    let cut: Vec<Option<Pieces>> = charts
         .par_iter()
         .zip(frames)
         .zip(&plan)
         .map(|((c, f), &(k, _))| (k > 0).then(|| pieces(c, f, k, p3, reflatten)))
         .collect();
-    // The charts with those `take` picks cut.
-    let assemble = |take: &dyn Fn(usize) -> bool| -> Cut {
+    // The charts with those `take` picks cut, into the pieces with their own maps where there
+    // are such (`own`), else into the plain pieces.
+    let assemble = |take: &dyn Fn(usize) -> bool, own: bool| -> Cut {
         let mut out = Vec::with_capacity(charts.len());
         let mut origin = Vec::with_capacity(charts.len());
         for (ci, (c, pieces)) in charts.iter().zip(&cut).enumerate() {
-            match pieces.as_ref().filter(|_| take(ci)) {
+            let chosen = pieces.as_ref().filter(|_| take(ci)).map(|(plain, mapped)| match mapped {
+                Some(m) if own => m,
+                _ => plain,
+            });
+            match chosen {
                 Some(ps) => {
                     out.extend(ps.iter().cloned());
                     origin.extend(std::iter::repeat_n(ci as u32, ps.len()));
@@ -141,20 +153,27 @@ pub(crate) fn cut_elongated(
         }
         (out, origin)
     };
-    Cuts { long: any_long.then(|| assemble(&|ci| !plan[ci].1)), with_halves: any_sparse.then(|| assemble(&|_| true)) }
+    let long = |ci: usize| !plan[ci].1;
+    let any_own = cut.iter().enumerate().any(|(ci, p)| long(ci) && p.as_ref().is_some_and(|p| p.1.is_some()));
+    Cuts {
+        long: any_long.then(|| assemble(&long, true)),
+        long_plain: (any_long && any_own).then(|| assemble(&long, false)),
+        with_halves: any_sparse.then(|| assemble(&|_| true, true)),
+    }
 }
 
 /// A chart cut across the length of its box (`frame`) into `k` pieces by triangle centroid,
-/// each keeping its (u,v) and measured alone; empty pieces are left out. Where a piece's QC is
-/// over [`REFLATTEN_QC`], the cuts are smoothed ([`smooth_cuts`]) and each piece over it takes
-/// its own flattening (`reflatten`) where that has a lower QC.
+/// each keeping its (u,v) and measured alone; empty pieces are left out. Second, where a
+/// piece's QC is over [`REFLATTEN_QC`]: the cuts smoothed ([`smooth_cuts`]), and each piece
+/// over it with its own map (`reflatten`) where that leaves under [`REFLATTEN_GAIN`] of its
+/// QC's excess; `None` when no piece takes its own map.
 fn pieces(
     c: &FlatChart,
     ((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2]),
     k: usize,
     p3: &dyn Fn(u32) -> [V3; 3],
     reflatten: &dyn Fn(&FlatChart) -> Option<FlatChart>,
-) -> Vec<FlatChart> {
+) -> Pieces {
     let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
     let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
     let mut piece_of: Vec<usize> =
@@ -166,28 +185,22 @@ fn pieces(
             .collect();
     let plain = split_by(c, &piece_of, k, p3);
     if plain.iter().all(|p| p.quality.qc <= REFLATTEN_QC) {
-        return plain;
+        return (plain, None);
     }
     smooth_cuts(&c.uv, &mut piece_of);
     let mut taken = false;
-    let smoothed: Vec<FlatChart> = split_by(c, &piece_of, k, p3)
-        .into_iter()
-        .map(|piece| {
-            let excess = piece.quality.qc - 1.0;
-            match (excess > REFLATTEN_QC - 1.0).then(|| reflatten(&piece)).flatten() {
-                Some(alone) if alone.quality.qc - 1.0 < REFLATTEN_GAIN * excess => {
-                    taken = true;
-                    alone
-                }
-                _ => piece,
+    let mut own = Vec::with_capacity(plain.len());
+    for piece in split_by(c, &piece_of, k, p3) {
+        let excess = piece.quality.qc - 1.0;
+        match (excess > REFLATTEN_QC - 1.0).then(|| reflatten(&piece)).flatten() {
+            Some(alone) if alone.quality.qc - 1.0 < REFLATTEN_GAIN * excess => {
+                taken = true;
+                own.push(alone);
             }
-        })
-        .collect();
-    if taken {
-        smoothed
-    } else {
-        plain
+            _ => own.push(piece),
+        }
     }
+    (plain, taken.then_some(own))
 }
 
 /// The non-empty pieces of `c` by `piece_of` (per triangle, below `k`), each keeping its (u,v),
@@ -216,7 +229,8 @@ const SMOOTHING_PASSES: usize = 4;
 /// piece) into it, in triangle order, [`SMOOTHING_PASSES`] times. Cutting by centroid leaves
 /// such teeth along a cut wherever the triangles are long; a tooth's tip, free on two sides,
 /// made the pieces' own flattenings cross their boundaries. Sides are found by their corners'
-/// (u,v), which neighbouring triangles of a flattened chart share exactly.
+/// (u,v), which neighbouring triangles of a flattened chart share exactly (not those of a
+/// native (u,v) chart across its faces' borders, where nothing moves).
 fn smooth_cuts(uv: &[[V2; 3]], piece_of: &mut [usize]) {
     let key = |p: V2| (p[0].to_bits(), p[1].to_bits());
     let side = |q: &[V2; 3], i: usize| {
@@ -227,13 +241,22 @@ fn smooth_cuts(uv: &[[V2; 3]], piece_of: &mut [usize]) {
             (b, a)
         }
     };
-    let mut by_side: FxHashMap<_, [u32; 2]> = FxHashMap::default();
+    // Per side, its triangles and how many use it; a side not used by exactly two distinct
+    // triangles (a chart's boundary, a sliver's collapsed side) joins none.
+    let mut by_side: FxHashMap<_, ([u32; 2], u32)> = FxHashMap::default();
     for (t, q) in uv.iter().enumerate() {
         for i in 0..3 {
-            let e = by_side.entry(side(q, i)).or_insert([u32::MAX; 2]);
-            e[usize::from(e[0] != u32::MAX)] = t as u32;
+            let (pair, uses) = by_side.entry(side(q, i)).or_insert(([u32::MAX; 2], 0));
+            if *uses < 2 {
+                pair[*uses as usize] = t as u32;
+            }
+            *uses += 1;
         }
     }
+    let by_side: FxHashMap<_, [u32; 2]> = by_side
+        .into_iter()
+        .map(|(k, (pair, uses))| (k, if uses == 2 && pair[0] != pair[1] { pair } else { [u32::MAX; 2] }))
+        .collect();
     let neighbours: Vec<[u32; 3]> = uv
         .iter()
         .enumerate()
@@ -332,6 +355,43 @@ mod tests {
             let (_, _, e) = frame(c);
             let long = e[0].max(e[1]);
             assert!(long <= PIECE_SHARE * 40f64.sqrt() + 1.0 + 1e-9, "{long}");
+        }
+    }
+
+    /// A sheared 8 × 1 strip (QC 1.35 in its (u,v)): its pieces take their own maps when
+    /// those are much better, with the plain pieces offered second, and keep the chart's (u,v)
+    /// when the maps are barely better.
+    #[test]
+    fn poor_pieces_take_their_own_maps_only_when_much_better() {
+        let n = 8;
+        let mut uv = Vec::new();
+        for i in 0..n {
+            let x = i as f64;
+            uv.push([[x, 0.0], [x + 1.0, 0.0], [x + 1.0, 1.0]]);
+            uv.push([[x, 0.0], [x + 1.0, 1.0], [x, 1.0]]);
+        }
+        let area = n as f64;
+        let q = Quality { valid: true, qc: 1.35, area_distortion: 1.0, area_3d: area, area_uv: area };
+        let chart = FlatChart::new((0..2 * n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
+        let p3 = |t: u32| uv[t as usize].map(|p| [p[0] + 0.3 * p[1], p[1], 0.0]);
+        let with_qc = |qc: f64| {
+            move |piece: &FlatChart| {
+                let mut own = piece.clone();
+                own.quality.qc = qc;
+                Some(own)
+            }
+        };
+        let much = cut_elongated(std::slice::from_ref(&chart), &p3, &with_qc(1.01));
+        let (own, _) = much.long.expect("cut");
+        assert!(own.iter().all(|p| p.quality.qc == 1.01), "every piece takes its map");
+        let (plain, _) = much.long_plain.expect("the plain pieces too");
+        assert!(plain.iter().all(|p| p.quality.qc > 1.1), "measured alone, sheared");
+        let barely = cut_elongated(&[chart], &p3, &with_qc(1.3));
+        assert!(barely.long_plain.is_none());
+        let (kept, _) = barely.long.expect("cut");
+        assert!(kept.iter().all(|p| p.quality.qc > 1.1));
+        for (c, plain) in kept.iter().zip(&plain) {
+            assert_eq!(c.triangles, plain.triangles, "the plain cut, not the smoothed one");
         }
     }
 

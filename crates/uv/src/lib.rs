@@ -220,6 +220,10 @@ pub struct Atlas {
 /// the square than the charts it was cut from.
 const CUT_GAIN: f64 = 1.02;
 
+/// A long chart's piece takes its own conformal map only where that map's area distortion is
+/// at most this over the piece's kept (u,v) (the QC is what it is taken for).
+const REFLATTEN_AREA_SLACK: f64 = 1e-2;
+
 /// The fraction of the square that placed charts cover.
 fn used_of(charts: &[candidates::FlatChart], placements: &[pack::Placement]) -> f64 {
     charts.iter().zip(placements).map(|(c, p)| c.quality.area_uv * p.scale * p.scale).sum()
@@ -282,14 +286,19 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     // more than CUT_GAIN tighter (pieces whose triangles all run the chart's length
     // interleave, each as long as the whole: the same packing up to the bisection's
     // precision, for worse boxes).
-    // A piece's own conformal map, where that is valid and within the area bound.
+    // A piece's own conformal map, where that is valid and distorts area hardly more.
     let reflatten = |piece: &candidates::FlatChart| {
-        let bound = piece.quality.area_distortion.max(ctx.max_area_distortion);
+        let bound = piece.quality.area_distortion + REFLATTEN_AREA_SLACK;
         candidates::conformal_alone(&ctx, &piece.triangles, piece.split_level)
             .filter(|alone| alone.quality.area_distortion <= bound)
     };
     let cuts = elongated::cut_elongated(&flat, &p3, &reflatten);
-    if let Some(cut) = cuts.long {
+    // Pieces with their own maps first, then the plain ones (the same cut, each piece keeping
+    // the chart's (u,v)), which may pack tighter.
+    for cut in [cuts.long, cuts.long_plain].into_iter().flatten() {
+        if cut_kept.is_some() {
+            break;
+        }
         if let Some((cut_placements, cut_used)) = pack_all(&cut.0).ok().filter(|c| c.1 > CUT_GAIN * used) {
             (placements, used, cut_kept) = (cut_placements, cut_used, Some(cut));
         }
