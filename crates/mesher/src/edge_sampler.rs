@@ -11,6 +11,7 @@
 //! than the maximum edge. The end points are the topological vertices' points exactly.
 
 use crate::distance::distance_to_segment;
+use crate::edge_prep::{EdgePrep, EdgeRange};
 use crate::edge_twist::{Twist, MIN_TURN_SIDE};
 use crate::MeshError;
 use nurbs::{CurveId, EdgeId, Geometry, InversionOptions, Model, SurfaceId, Vec3};
@@ -106,11 +107,11 @@ fn breakpoints(geo: &Geometry, c: CurveId, ta: f64, tb: f64, wrap: f64) -> Vec<f
 /// crosses the start of a closed, non-periodic curve (a closed B-spline), the end lies past the
 /// curve's domain by the domain's length: see [`EdgePolyline::params`].
 pub fn edge_range(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64), MeshError> {
-    edge_range_wrapped(model, edge).map(|(c, a, b, _)| (c, a, b))
+    edge_range_wrapped(model, edge).map(|r| (r.curve, r.start, r.end))
 }
 
 /// [`edge_range`] and the length to subtract from parameters past the domain's end (0 if none).
-fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64, f64), MeshError> {
+pub(crate) fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<EdgeRange, MeshError> {
     let topo = &model.topology;
     let geo = &model.geometry;
     let e = &topo.edges[edge.index()];
@@ -123,7 +124,7 @@ fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64,
     let finite = dom.start.is_finite() && dom.end.is_finite();
     let closed_edge = e.start == e.end;
     if closed_edge && finite && dom.period.is_none() {
-        return Ok((c, dom.start, dom.end, 0.0));
+        return Ok(EdgeRange { curve: c, start: dom.start, end: dom.end, wrap: 0.0 });
     }
     let hint_a = finite.then_some(dom.start);
     let ta = geo.invert_curve(c, from, hint_a, &opts).map_err(|x| err(x.to_string()))?.t;
@@ -149,7 +150,7 @@ fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<(CurveId, f64, f64,
     if !ta.is_finite() || !tb.is_finite() || tb <= ta {
         return Err(err(format!("empty parameter range [{ta}, {tb}]")));
     }
-    Ok((c, ta, tb, wrap))
+    Ok(EdgeRange { curve: c, start: ta, end: tb, wrap })
 }
 
 /// Discretises one edge to the bounds, holding the normals of `surfaces` (the curved surfaces of
@@ -160,11 +161,30 @@ pub fn discretize_edge(
     bounds: &EdgeBounds,
     surfaces: &[SurfaceId],
 ) -> Result<EdgePolyline, MeshError> {
+    discretize_prepared(model, edge, bounds, &EdgePrep::new(model, edge, surfaces.to_vec()), true)
+}
+
+/// [`discretize_edge`] from the edge's preparation, on its surfaces when `on_surfaces` (else on
+/// its curve alone).
+pub(crate) fn discretize_prepared(
+    model: &Model,
+    edge: EdgeId,
+    bounds: &EdgeBounds,
+    prep: &EdgePrep,
+    on_surfaces: bool,
+) -> Result<EdgePolyline, MeshError> {
     let geo: &Geometry = &model.geometry;
-    let mut twist = Twist::new(geo, surfaces, bounds.chord);
     let e = &model.topology.edges[edge.index()];
     let err = |reason: String| MeshError::Edge { entity: e.entity, reason };
-    let (c, ta, tb, wrap) = edge_range_wrapped(model, edge)?;
+    let range = match &prep.range {
+        Some(r) => r.clone(),
+        None => edge_range_wrapped(model, edge),
+    };
+    let EdgeRange { curve: c, start: ta, end: tb, wrap } = range?;
+    let mut twist = match on_surfaces {
+        true => Twist::new(geo, &prep.surfaces, bounds.chord).starting_at(ta, &prep.start_feet),
+        false => Twist::new(geo, &[], bounds.chord),
+    };
     let dom_end = geo.curve_domain(c).map_or(f64::INFINITY, |d| d.end);
     let eval = |t: f64| {
         let t = if wrap > 0.0 && t > dom_end { t - wrap } else { t };
@@ -317,6 +337,44 @@ mod tests {
     /// (0,0,1) to (0,-1,1)/√2.
     #[test]
     fn a_straight_edge_on_a_twisted_surface_is_held_to_the_angle() -> Result<(), MeshError> {
+        let m = twisted_patch_model();
+        let angle = 20f64.to_radians();
+        let b = EdgeBounds { chord: 0.01, angle, max_edge: None };
+        assert_eq!(discretize_edge(&m, EdgeId(0), &b, &[])?.points.len(), 2, "the line alone is one segment");
+        let p = discretize_edge(&m, EdgeId(0), &b, &[SurfaceId(0)])?;
+        assert!(p.points.len() >= 4, "45° in steps of at most 20°: {} points", p.points.len());
+        // The normal at (x, 0, 0) is (0, -x, 1) normalised.
+        let tilt = |q: Vec3| q.x.atan();
+        for w in p.points.windows(2) {
+            assert!(tilt(w[1]) - tilt(w[0]) <= angle + 1e-9, "{:?} to {:?}", w[0], w[1]);
+        }
+        Ok(())
+    }
+
+    /// The prepared start feet are the global search's, and an edge sampled from its
+    /// preparation comes out as one prepared with its surfaces only (its range and feet found
+    /// while sampling).
+    #[test]
+    fn a_prepared_edge_samples_as_one_not_prepared() -> Result<(), MeshError> {
+        let m = twisted_patch_model();
+        let prep = EdgePrep::new(&m, EdgeId(0), vec![SurfaceId(0)]);
+        let p = m.geometry.curve_point(CurveId(0), prep.range.clone().expect("prepared")?.start).map(|c| c.point);
+        let search =
+            m.geometry.invert_surface(SurfaceId(0), p.expect("on the line"), None, &InversionOptions::default());
+        assert_eq!(prep.start_feet, vec![search.ok()]);
+        for chord in [0.1, 0.01, 0.001] {
+            let b = EdgeBounds { chord, angle: 10f64.to_radians(), max_edge: None };
+            let bare = EdgePrep::surfaces_only(vec![SurfaceId(0)]);
+            assert_eq!(
+                discretize_prepared(&m, EdgeId(0), &b, &prep, true)?,
+                discretize_prepared(&m, EdgeId(0), &b, &bare, true)?
+            );
+        }
+        Ok(())
+    }
+
+    /// The edge from (0,0,0) to (1,0,0) on the bilinear patch z = u·v over the unit square.
+    fn twisted_patch_model() -> Model {
         use nurbs::{BSplineSurface, Surface};
         let mut m = Model::default();
         m.geometry.curves.push(Curve::Line { origin: Vec3::ZERO, dir: Vec3::new(1.0, 0.0, 0.0) });
@@ -338,16 +396,6 @@ mod tests {
         m.topology.vertices.push(Vertex { entity: EntityId(3), point: Vec3::ZERO });
         m.topology.vertices.push(Vertex { entity: EntityId(4), point: Vec3::new(1.0, 0.0, 0.0) });
         m.topology.edges.push(edge_on_curve_0(5, 0, 1, true));
-        let angle = 20f64.to_radians();
-        let b = EdgeBounds { chord: 0.01, angle, max_edge: None };
-        assert_eq!(discretize_edge(&m, EdgeId(0), &b, &[])?.points.len(), 2, "the line alone is one segment");
-        let p = discretize_edge(&m, EdgeId(0), &b, &[SurfaceId(0)])?;
-        assert!(p.points.len() >= 4, "45° in steps of at most 20°: {} points", p.points.len());
-        // The normal at (x, 0, 0) is (0, -x, 1) normalised.
-        let tilt = |q: Vec3| q.x.atan();
-        for w in p.points.windows(2) {
-            assert!(tilt(w[1]) - tilt(w[0]) <= angle + 1e-9, "{:?} to {:?}", w[0], w[1]);
-        }
-        Ok(())
+        m
     }
 }

@@ -8,7 +8,7 @@
 //! holds the tangent's.
 
 use crate::edge_sampler::angle_between;
-use nurbs::{Geometry, InversionOptions, Loop, Model, Surface, SurfaceId, Vec3};
+use nurbs::{Geometry, InversionOptions, Loop, Model, Surface, SurfaceId, SurfaceInversion, Vec3};
 use rustc_hash::FxHashMap;
 
 /// A side shorter than this fraction of the chord is not asked to turn less than the angle, by
@@ -76,12 +76,24 @@ pub(crate) struct Twist<'a> {
     /// Per surface: no foot was found for a sample (the edge lies off it): it is not asked again
     /// for this edge, each sample of which would otherwise search it whole.
     lost: Vec<bool>,
+    /// The curve parameter where the edge starts, and per surface the global search's foot of
+    /// the point there, found beforehand (`crate::edge_prep`).
+    start: Option<(f64, &'a [Option<SurfaceInversion>])>,
 }
 
 impl<'a> Twist<'a> {
     /// For the edge lying on `surfaces`, discretised to `chord` (model units).
     pub fn new(geo: &'a Geometry, surfaces: &'a [SurfaceId], chord: f64) -> Twist<'a> {
-        Twist { geo, surfaces, chord, feet: FxHashMap::default(), lost: vec![false; surfaces.len()] }
+        Twist { geo, surfaces, chord, feet: FxHashMap::default(), lost: vec![false; surfaces.len()], start: None }
+    }
+
+    /// Takes the feet at parameter `t`, per surface, from `feet` (the global search's, as
+    /// [`Geometry::invert_surface`] without a hint gives them) instead of searching again.
+    pub fn starting_at(mut self, t: f64, feet: &'a [Option<SurfaceInversion>]) -> Twist<'a> {
+        if feet.len() == self.surfaces.len() {
+            self.start = Some((t, feet));
+        }
+        self
     }
 
     /// True when there is nothing to measure (no curved surface).
@@ -100,12 +112,15 @@ impl<'a> Twist<'a> {
         };
         let opts = InversionOptions::default();
         let (geo, chord) = (self.geo, self.chord);
+        // The feet found beforehand where the edge starts, which a search without a hint gives.
+        let known = self.start.filter(|(at, _)| *at == t).map(|(_, f)| f);
         let feet: Vec<Option<Foot>> = self
             .surfaces
             .iter()
             .zip(hints)
             .zip(self.lost.iter_mut())
-            .map(|((&s, hint), lost)| {
+            .enumerate()
+            .map(|(i, ((&s, hint), lost))| {
                 if *lost {
                     return None;
                 }
@@ -114,7 +129,10 @@ impl<'a> Twist<'a> {
                     geo.surface_foot_near(s, p, h.uv, &opts).ok().flatten().filter(|f| f.distance <= accept)
                 });
                 let found = local.or_else(|| {
-                    let inv = geo.invert_surface(s, p, hint.map(|h| h.uv), &opts).ok();
+                    let inv = match (hint, known) {
+                        (None, Some(k)) => k[i],
+                        _ => geo.invert_surface(s, p, hint.map(|h| h.uv), &opts).ok(),
+                    };
                     inv.filter(|f| f.distance <= FOOT_REACH * chord)
                 });
                 let Some(inv) = found else {

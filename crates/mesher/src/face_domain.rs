@@ -18,7 +18,8 @@ use crate::natural_boundary::{
     is_closed_surface, outer_rectangle, shift_holes_into_window, signed_area, window_clear_of,
 };
 use nurbs::{
-    EdgeId, FaceId, Geometry, InversionOptions, Loop, Model, Surface, SurfaceDomain, SurfaceId, Vec3, VertexId,
+    EdgeId, FaceId, Geometry, InversionOptions, Loop, Model, Surface, SurfaceDomain, SurfaceId, SurfaceInversion, Vec3,
+    VertexId,
 };
 
 /// Topological identity of a mesh vertex.
@@ -296,6 +297,10 @@ pub(crate) struct SurfacePrep {
     periods: [Option<f64>; 2],
     poles: Vec<Pole>,
     wrap: Wrap,
+    /// Per bound of the face, the point its polygon starts at when that is a vertex (a bound
+    /// used forwards), and that point's foot on the surface as the global search finds it
+    /// (`None` where it failed): the search a loop's first point needs, done once.
+    loop_starts: Vec<Option<(Vec3, Option<SurfaceInversion>)>>,
 }
 
 /// The tolerance below which two points of a surface are the same point when looking for poles
@@ -339,7 +344,31 @@ pub(crate) fn surface_prep(model: &Model, face: FaceId, scale: f64) -> Result<Su
             }
         }
     }
-    Ok(SurfacePrep { surface: s, plane, dom, periods, poles, wrap })
+    let loop_starts = match plane {
+        Some(_) => Vec::new(),
+        None => f.bounds.iter().map(|b| loop_start(model, b).map(|p| (p, loop_start_foot(geo, s, p)))).collect(),
+    };
+    Ok(SurfacePrep { surface: s, plane, dom, periods, poles, wrap, loop_starts })
+}
+
+/// The point a bound's polygon starts at ([`loop_points`]) when that is a vertex: the first
+/// edge's first vertex in the loop's direction, for a bound used forwards.
+fn loop_start(model: &Model, b: &nurbs::Bound) -> Option<Vec3> {
+    let topo = &model.topology;
+    match &b.lp {
+        Loop::Edges(oes) if b.orientation => {
+            let oe = oes.first()?;
+            let e = &topo.edges[oe.edge.index()];
+            let v = if oe.orientation || e.start == e.end { e.start } else { e.end };
+            Some(topo.vertices[v.index()].point)
+        }
+        _ => None,
+    }
+}
+
+/// A loop's first point's foot, as [`face_domain`] searches it (no hint yet).
+fn loop_start_foot(geo: &Geometry, s: SurfaceId, p: Vec3) -> Option<SurfaceInversion> {
+    geo.invert_surface(s, p, None, &InversionOptions::default()).ok()
 }
 
 /// Builds the (u,v) polygons of a face from its prepared surface and its edges' polylines.
@@ -365,7 +394,8 @@ pub(crate) fn face_domain(
 
     let mut loops: Vec<UvLoop> = Vec::new();
     let mut vertex_loops: Vec<(Key, Vec3)> = Vec::new();
-    for b in &f.bounds {
+    for (bi, b) in f.bounds.iter().enumerate() {
+        let start = prep.loop_starts.get(bi).copied().flatten();
         let mut pts = loop_points(model, &b.lp, polylines)?;
         if !b.orientation {
             pts.reverse();
@@ -394,7 +424,12 @@ pub(crate) fn face_domain(
                 }
                 None => {
                     let opts = InversionOptions::default().with_accept(on_surface.max(GAP_BAND * searched_gap));
-                    let mut inv = geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?;
+                    // Without a hint, `accept` plays no part: the search done beforehand is this one.
+                    let known = start.filter(|(q, _)| hint.is_none() && q == p).and_then(|(_, inv)| inv);
+                    let mut inv = match known {
+                        Some(inv) => inv,
+                        None => geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?,
+                    };
                     if !inv.searched && inv.distance > on_surface && inv.distance * GAP_BAND < searched_gap {
                         inv =
                             geo.invert_surface(s, *p, hint, &InversionOptions::default()).map_err(|e| e.to_string())?;

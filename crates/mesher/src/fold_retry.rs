@@ -14,11 +14,12 @@
 //! times in all, every face of it that meshed before meshes again, and none of its finer edges
 //! failed to discretise; otherwise it keeps what it had, and is not tried again.
 
+use crate::edge_prep::EdgePrep;
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
 use crate::face_mesh::FaceMesh;
 use crate::model_mesh::discretize_all;
 use crate::MeshError;
-use nurbs::{EdgeId, Model, SurfaceId};
+use nurbs::{EdgeId, Model};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -26,11 +27,13 @@ use std::collections::{BTreeMap, BTreeSet};
 pub(crate) type MeshOne<'a> = dyn Fn(usize, &[Option<EdgePolyline>]) -> (Result<FaceMesh, MeshError>, f64) + Sync + 'a;
 
 /// The model's edges as meshing has them: polylines by edge index, the bounds each was
-/// discretised to, the surfaces along each (by edge index), and the seconds spent on each.
+/// discretised to, each one's preparation and whether it is sampled to its curve alone (by edge
+/// index), and the seconds spent on each.
 pub(crate) struct EdgeState<'a> {
     pub polylines: &'a mut [Option<EdgePolyline>],
     pub bounds: &'a mut BTreeMap<EdgeId, EdgeBounds>,
-    pub surfaces: &'a [Vec<SurfaceId>],
+    pub preps: &'a [EdgePrep],
+    pub plain: &'a [bool],
     pub seconds: &'a mut BTreeMap<EdgeId, f64>,
 }
 
@@ -52,7 +55,7 @@ pub(crate) fn retry_folded(
     edges: EdgeState,
     mesh_one: &MeshOne,
 ) -> usize {
-    let EdgeState { polylines, bounds: edge_bounds, surfaces, seconds: edge_seconds } = edges;
+    let EdgeState { polylines, bounds: edge_bounds, preps, plain, seconds: edge_seconds } = edges;
     let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
     for (i, r) in meshed.iter().enumerate() {
         if !given_up.contains(&i) && r.0.as_ref().is_ok_and(|m| m.folds > 0) {
@@ -91,7 +94,7 @@ pub(crate) fn retry_folded(
     let edges: Vec<(EdgeId, EdgeBounds)> = changed.iter().map(|(e, b)| (*e, *b)).collect();
     let mut trial = polylines.to_vec();
     let mut edge_failed: BTreeSet<EdgeId> = BTreeSet::new();
-    for ((e, _), r) in edges.iter().zip(discretize_all(model, &edges, surfaces, edge_seconds)) {
+    for ((e, _), r) in edges.iter().zip(discretize_all(model, &edges, preps, plain, edge_seconds)) {
         match r {
             Ok(p) => trial[e.index()] = Some(p),
             Err(_) => {

@@ -28,6 +28,7 @@
 
 mod distance;
 mod edge_collapse;
+mod edge_prep;
 mod edge_sampler;
 mod edge_twist;
 mod error;
@@ -73,10 +74,11 @@ pub fn discretize_edges(model: &nurbs::Model, options: &MeshOptions) -> Result<E
     let diagonal = model.model_bbox().diagonal();
     let chord = options.absolute_chord(if diagonal > 0.0 { diagonal } else { 1.0 });
     let bounds = EdgeBounds { chord, angle: options.angle, max_edge: options.max_edge };
-    let surfaces = edge_twist::edge_surfaces(model);
-    let results: Vec<Result<EdgePolyline, MeshError>> = (0..model.topology.edges.len())
-        .into_par_iter()
-        .map(|i| discretize_edge(model, EdgeId::from_index(i), &bounds, &surfaces[i]))
+    let preps = edge_prep::edge_preps(model, &vec![true; model.topology.edges.len()]);
+    let results: Vec<Result<EdgePolyline, MeshError>> = preps
+        .par_iter()
+        .enumerate()
+        .map(|(i, prep)| edge_sampler::discretize_prepared(model, EdgeId::from_index(i), &bounds, prep, true))
         .collect();
     let mut out = EdgeDiscretization { chord, ..Default::default() };
     for r in results {

@@ -1,13 +1,14 @@
 //! Meshing a whole model, or some of its parts: edges first (once each, in parallel), then every
 //! face in parallel, then one welded mesh per shape item.
 
-use crate::edge_sampler::{discretize_edge, EdgeBounds, EdgePolyline};
+use crate::edge_prep::EdgePrep;
+use crate::edge_sampler::{discretize_edge, discretize_prepared, EdgeBounds, EdgePolyline};
 use crate::face_mesh::{FaceMesh, CROSSING};
 use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
-use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind, SurfaceId};
+use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -145,19 +146,25 @@ fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ 
     })
 }
 
-/// Discretises edges in parallel, each to its bounds and on its surfaces (`surfaces`, by edge
-/// index: `edge_twist::edge_surfaces`), adding the seconds each took to `seconds`.
+/// Discretises edges in parallel, each to its bounds from its preparation (`preps`, by edge
+/// index), on its surfaces unless `plain` (by edge index), adding the seconds each took to
+/// `seconds`.
 pub(crate) fn discretize_all(
     model: &Model,
     edges: &[(EdgeId, EdgeBounds)],
-    surfaces: &[Vec<SurfaceId>],
+    preps: &[EdgePrep],
+    plain: &[bool],
     seconds: &mut BTreeMap<EdgeId, f64>,
 ) -> Vec<Result<EdgePolyline, MeshError>> {
     let timed: Vec<(Result<EdgePolyline, MeshError>, f64)> = edges
         .par_iter()
         .map(|(e, b)| {
             let t = Instant::now();
-            let r = discretize_edge(model, *e, b, surfaces.get(e.index()).map_or(&[], |s| s.as_slice()));
+            let on_surfaces = !plain.get(e.index()).copied().unwrap_or(false);
+            let r = match preps.get(e.index()) {
+                Some(prep) => discretize_prepared(model, *e, b, prep, on_surfaces),
+                None => discretize_edge(model, *e, b, &[]),
+            };
             (r, t.elapsed().as_secs_f64())
         })
         .collect();
@@ -282,9 +289,11 @@ pub fn mesh_prepared(
     let mut edge_seconds: BTreeMap<EdgeId, f64> = BTreeMap::new();
     // The surfaces along every edge of the model, not only of the parts meshed: an edge is
     // discretised the same whichever of its parts is meshed.
-    let mut surfaces = prepared.edge_surfaces(model).into_owned();
+    let preps = prepared.edges(model);
+    // Per edge, sampled to its curve alone (see the crossing retries below).
+    let mut plain_edges = vec![false; topo.edges.len()];
     store_polylines(
-        discretize_all(model, &edges, &surfaces, &mut edge_seconds),
+        discretize_all(model, &edges, &preps, &plain_edges, &mut edge_seconds),
         &mut polylines,
         &mut out.edge_failures,
     );
@@ -325,17 +334,17 @@ pub fn mesh_prepared(
         // (`edge_twist`): samples added for the turn of a surface can cross a boundary close
         // beside them (a sliver of `occt_bug32596`'s face #161, a few µm wide, met none before).
         // Then finer. Which faces take which is decided before any edge changes.
-        let curved = |e: &EdgeId| surfaces.get(e.index()).is_some_and(|s| !s.is_empty());
+        let curved = |e: &EdgeId| {
+            !plain_edges.get(e.index()).copied().unwrap_or(true)
+                && preps.get(e.index()).is_some_and(|p| !p.surfaces.is_empty())
+        };
         let plain: Vec<bool> = crossing.iter().map(|&i| edges_of_faces[i].iter().any(curved)).collect();
         let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
         for (&i, &plain) in crossing.iter().zip(&plain) {
             for &e in &edges_of_faces[i] {
                 if plain {
-                    if let (Some(b), Some(s)) = (edge_bounds.get(&e), surfaces.get_mut(e.index())) {
-                        if !s.is_empty() {
-                            s.clear();
-                            changed.entry(e).or_insert(*b);
-                        }
+                    if let (true, Some(b)) = (curved(&e), edge_bounds.get(&e)) {
+                        changed.entry(e).or_insert(*b);
                     }
                 } else if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
                     (edge_bounds.get_mut(&e), changed.entry(e))
@@ -345,10 +354,17 @@ pub fn mesh_prepared(
                 }
             }
         }
+        for (&i, _) in crossing.iter().zip(&plain).filter(|(_, &p)| p) {
+            for &e in &edges_of_faces[i] {
+                if let Some(p) = plain_edges.get_mut(e.index()) {
+                    *p = true;
+                }
+            }
+        }
         let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
         // A failed edge keeps its coarser polyline; the failure is reported.
         store_polylines(
-            discretize_all(model, &changed, &surfaces, &mut edge_seconds),
+            discretize_all(model, &changed, &preps, &plain_edges, &mut edge_seconds),
             &mut polylines,
             &mut out.edge_failures,
         );
@@ -372,7 +388,8 @@ pub fn mesh_prepared(
             EdgeState {
                 polylines: &mut polylines,
                 bounds: &mut edge_bounds,
-                surfaces: &surfaces,
+                preps: &preps,
+                plain: &plain_edges,
                 seconds: &mut edge_seconds,
             },
             &|i, pl| mesh_one(&faces[i], pl),

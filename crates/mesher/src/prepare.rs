@@ -1,11 +1,12 @@
 //! What meshing needs that does not depend on the tolerances, built once per model and reused by
 //! every re-tessellation: per part its shells (faces with the flips the items use them with), its
 //! faces and its size; per face its surface's parameter domain, poles and closed directions; per
-//! edge the curved surfaces it lies on.
+//! edge the curved surfaces it lies on, its parameter range and its start's feet on those
+//! surfaces (`edge_prep`).
 
-use crate::edge_twist::edge_surfaces;
+use crate::edge_prep::{edge_preps, EdgePrep};
 use crate::face_domain::{surface_prep, SurfacePrep};
-use nurbs::{FaceId, Model, PartId, ShapeKind, SurfaceId};
+use nurbs::{FaceId, Loop, Model, PartId, ShapeKind};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -70,8 +71,8 @@ impl PartPrep {
 pub struct Prepared {
     parts: BTreeMap<PartId, PartPrep>,
     faces: BTreeMap<FaceId, (f64, Result<SurfacePrep, String>)>,
-    /// Per edge (by index), the curved surfaces of the faces using it, over the whole model.
-    edge_surfaces: Vec<Vec<SurfaceId>>,
+    /// Per edge (by index), over the whole model: its surfaces, range and start's feet.
+    edges: Vec<EdgePrep>,
 }
 
 impl Prepared {
@@ -94,7 +95,20 @@ impl Prepared {
         }
         let scale: Vec<(FaceId, f64)> = scale.into_iter().collect();
         let faces = scale.par_iter().map(|&(f, s)| (f, (s, surface_prep(model, f, s)))).collect();
-        Prepared { parts, faces, edge_surfaces: edge_surfaces(model) }
+        // The edges of those faces.
+        let mut wanted = vec![false; model.topology.edges.len()];
+        for &(f, _) in &scale {
+            for b in &model.topology.faces[f.index()].bounds {
+                if let Loop::Edges(es) = &b.lp {
+                    for oe in es {
+                        if let Some(w) = wanted.get_mut(oe.edge.index()) {
+                            *w = true;
+                        }
+                    }
+                }
+            }
+        }
+        Prepared { parts, faces, edges: edge_preps(model, &wanted) }
     }
 
     /// True when the part was prepared.
@@ -110,13 +124,13 @@ impl Prepared {
         }
     }
 
-    /// Per edge (by index), the curved surfaces it lies on, found now when not prepared (a
-    /// default `Prepared`, or one of another model).
-    pub(crate) fn edge_surfaces(&self, model: &Model) -> std::borrow::Cow<'_, [Vec<SurfaceId>]> {
-        if self.edge_surfaces.len() == model.topology.edges.len() {
-            std::borrow::Cow::Borrowed(&self.edge_surfaces)
+    /// Per edge (by index), its preparation, made now when not prepared (a default `Prepared`,
+    /// or one of another model).
+    pub(crate) fn edges(&self, model: &Model) -> std::borrow::Cow<'_, [EdgePrep]> {
+        if self.edges.len() == model.topology.edges.len() {
+            std::borrow::Cow::Borrowed(&self.edges)
         } else {
-            std::borrow::Cow::Owned(edge_surfaces(model))
+            std::borrow::Cow::Owned(edge_preps(model, &[]))
         }
     }
 
