@@ -103,7 +103,9 @@ def one(step, args, occt_ref, cadto3d):
         "triangles": rep["triangles_placed"],
         "faces": rep["faces"],
         "faces_meshed": rep["faces_meshed"],
-        "mesh_s": t["edges_s"] + t["faces_s"] + t["weld_s"],
+        # The preparation (surfaces' domains, edges' ranges and start feet) is meshing work
+        # done once per model; OpenCascade's BRepMesh time holds all of its own.
+        "mesh_s": t.get("prepare_s", 0.0) + t["edges_s"] + t["faces_s"] + t["weld_s"],
         "total_s": wall,
     }
     row["ours"].update(judge(occt_ref, ours_glb, step, out / "cadto3d.check.json", args))
