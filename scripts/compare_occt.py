@@ -6,7 +6,9 @@ BRepMesh) at the same nominal linear and angular deflection, then `occt_ref chec
 outputs. Prints one row per file and a summary: triangles, max and mean deviation from the exact
 B-rep (as a multiple of the chord), watertightness (exact weld and manifold3d), flipped
 triangles, area and volume error, and time (mesh, and the whole conversion against OCCT's read
-plus mesh), with the ratios.
+plus mesh), with the ratios. Our mesh time is the report's prepare + edges + faces + weld; the
+preparation (surfaces' domains, edges' ranges and start feet) was left out before stop 23, when
+it held little, so mesh-time ratios from before then are not comparable.
 
 Both meshes are judged with the same `--boundary-tests` cap on the judge's classifications near
 face edges.

@@ -369,8 +369,8 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         r.triangles,
         r.triangles_placed,
         ti.read_s + ti.prepare_s + ti.edges_s + ti.faces_s + ti.weld_s + ti.scene_s + ti.write_s,
-        ti.read_s + ti.prepare_s,
-        ti.edges_s + ti.faces_s + ti.weld_s,
+        ti.read_s,
+        ti.prepare_s + ti.edges_s + ti.faces_s + ti.weld_s,
         ti.uv_s,
         ti.scene_s - ti.uv_s + ti.write_s
     );

@@ -1,7 +1,7 @@
 //! What discretising an edge needs that does not depend on the tolerances, found once per model
 //! ([`crate::Prepared`]) and reused by every re-tessellation: the curved surfaces it lies on, its
 //! curve's parameter range (its vertices inverted onto the curve), and the foot on each of those
-//! surfaces of the curve's point where the edge starts (a global search: the first sample has no
+//! surfaces of the curve's point at the range's start (a global search: the first sample has no
 //! neighbour to start Newton from). On `occt_trj8_b1`, a B-spline part without pcurves, those
 //! first searches were 1851 of the 7307 global surface searches of a tessellation, and the
 //! vertices' inversions onto their curves a tenth of `occt_as1`'s mesh time.

@@ -181,9 +181,10 @@ pub(crate) fn discretize_prepared(
         None => edge_range_wrapped(model, edge),
     };
     let EdgeRange { curve: c, start: ta, end: tb, wrap } = range?;
-    let mut twist = match on_surfaces {
-        true => Twist::new(geo, &prep.surfaces, bounds.chord).starting_at(ta, &prep.start_feet),
-        false => Twist::new(geo, &[], bounds.chord),
+    let mut twist = if on_surfaces {
+        Twist::new(geo, &prep.surfaces, bounds.chord).starting_at(ta, &prep.start_feet)
+    } else {
+        Twist::new(geo, &[], bounds.chord)
     };
     let dom_end = geo.curve_domain(c).map_or(f64::INFINITY, |d| d.end);
     let eval = |t: f64| {

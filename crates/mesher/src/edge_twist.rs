@@ -76,8 +76,8 @@ pub(crate) struct Twist<'a> {
     /// Per surface: no foot was found for a sample (the edge lies off it): it is not asked again
     /// for this edge, each sample of which would otherwise search it whole.
     lost: Vec<bool>,
-    /// The curve parameter where the edge starts, and per surface the global search's foot of
-    /// the point there, found beforehand (`crate::edge_prep`).
+    /// The curve parameter at the start of the edge's range, and per surface the global
+    /// search's foot of the point there, found beforehand (`crate::edge_prep`).
     start: Option<(f64, &'a [Option<SurfaceInversion>])>,
 }
 
@@ -112,8 +112,8 @@ impl<'a> Twist<'a> {
         };
         let opts = InversionOptions::default();
         let (geo, chord) = (self.geo, self.chord);
-        // The feet found beforehand where the edge starts, which a search without a hint gives.
-        let known = self.start.filter(|(at, _)| *at == t).map(|(_, f)| f);
+        // The feet found beforehand at the range's start, which a search without a hint gives.
+        let known = self.start.filter(|(at, _)| at.to_bits() == t.to_bits()).map(|(_, f)| f);
         let feet: Vec<Option<Foot>> = self
             .surfaces
             .iter()

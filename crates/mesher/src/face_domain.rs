@@ -358,9 +358,9 @@ fn loop_start(model: &Model, b: &nurbs::Bound) -> Option<Vec3> {
     match &b.lp {
         Loop::Edges(oes) if b.orientation => {
             let oe = oes.first()?;
-            let e = &topo.edges[oe.edge.index()];
+            let e = topo.edges.get(oe.edge.index())?;
             let v = if oe.orientation || e.start == e.end { e.start } else { e.end };
-            Some(topo.vertices[v.index()].point)
+            topo.vertices.get(v.index()).map(|v| v.point)
         }
         _ => None,
     }

@@ -33,7 +33,7 @@ pub(crate) struct EdgeState<'a> {
     pub polylines: &'a mut [Option<EdgePolyline>],
     pub bounds: &'a mut BTreeMap<EdgeId, EdgeBounds>,
     pub preps: &'a [EdgePrep],
-    pub plain: &'a [bool],
+    pub plain_edges: &'a [bool],
     pub seconds: &'a mut BTreeMap<EdgeId, f64>,
 }
 
@@ -55,7 +55,7 @@ pub(crate) fn retry_folded(
     edges: EdgeState,
     mesh_one: &MeshOne,
 ) -> usize {
-    let EdgeState { polylines, bounds: edge_bounds, preps, plain, seconds: edge_seconds } = edges;
+    let EdgeState { polylines, bounds: edge_bounds, preps, plain_edges, seconds: edge_seconds } = edges;
     let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
     for (i, r) in meshed.iter().enumerate() {
         if !given_up.contains(&i) && r.0.as_ref().is_ok_and(|m| m.folds > 0) {
@@ -94,7 +94,7 @@ pub(crate) fn retry_folded(
     let edges: Vec<(EdgeId, EdgeBounds)> = changed.iter().map(|(e, b)| (*e, *b)).collect();
     let mut trial = polylines.to_vec();
     let mut edge_failed: BTreeSet<EdgeId> = BTreeSet::new();
-    for ((e, _), r) in edges.iter().zip(discretize_all(model, &edges, preps, plain, edge_seconds)) {
+    for ((e, _), r) in edges.iter().zip(discretize_all(model, &edges, preps, plain_edges, edge_seconds)) {
         match r {
             Ok(p) => trial[e.index()] = Some(p),
             Err(_) => {

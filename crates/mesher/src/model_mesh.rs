@@ -147,20 +147,20 @@ fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ 
 }
 
 /// Discretises edges in parallel, each to its bounds from its preparation (`preps`, by edge
-/// index), on its surfaces unless `plain` (by edge index), adding the seconds each took to
-/// `seconds`.
+/// index), on its surfaces unless `plain_edges` (by edge index), adding the seconds each took
+/// to `seconds`.
 pub(crate) fn discretize_all(
     model: &Model,
     edges: &[(EdgeId, EdgeBounds)],
     preps: &[EdgePrep],
-    plain: &[bool],
+    plain_edges: &[bool],
     seconds: &mut BTreeMap<EdgeId, f64>,
 ) -> Vec<Result<EdgePolyline, MeshError>> {
     let timed: Vec<(Result<EdgePolyline, MeshError>, f64)> = edges
         .par_iter()
         .map(|(e, b)| {
             let t = Instant::now();
-            let on_surfaces = !plain.get(e.index()).copied().unwrap_or(false);
+            let on_surfaces = !plain_edges.get(e.index()).copied().unwrap_or(false);
             let r = match preps.get(e.index()) {
                 Some(prep) => discretize_prepared(model, *e, b, prep, on_surfaces),
                 None => discretize_edge(model, *e, b, &[]),
@@ -247,8 +247,8 @@ pub fn mesh_parts(
     Ok(out)
 }
 
-/// [`mesh_parts`] with the tolerance-independent work already done ([`Prepared`]): the result
-/// is the same as `mesh_parts` gives, and what `prepared` holds is not redone.
+/// [`mesh_parts`] with the tolerance-independent work already done ([`Prepared`], made from this
+/// model): the result is the same as `mesh_parts` gives, and what `prepared` holds is not redone.
 pub fn mesh_prepared(
     model: &Model,
     prepared: &Prepared,
@@ -287,8 +287,8 @@ pub fn mesh_prepared(
     let mut polylines: Vec<Option<EdgePolyline>> = vec![None; topo.edges.len()];
     let mut out = ModelMesh::default();
     let mut edge_seconds: BTreeMap<EdgeId, f64> = BTreeMap::new();
-    // The surfaces along every edge of the model, not only of the parts meshed: an edge is
-    // discretised the same whichever of its parts is meshed.
+    // Every edge's preparation, with its surfaces over the whole model, not only over the parts
+    // meshed: an edge is discretised the same whichever of its parts is meshed.
     let preps = prepared.edges(model);
     // Per edge, sampled to its curve alone (see the crossing retries below).
     let mut plain_edges = vec![false; topo.edges.len()];
@@ -338,11 +338,11 @@ pub fn mesh_prepared(
             !plain_edges.get(e.index()).copied().unwrap_or(true)
                 && preps.get(e.index()).is_some_and(|p| !p.surfaces.is_empty())
         };
-        let plain: Vec<bool> = crossing.iter().map(|&i| edges_of_faces[i].iter().any(curved)).collect();
+        let to_curves: Vec<bool> = crossing.iter().map(|&i| edges_of_faces[i].iter().any(curved)).collect();
         let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
-        for (&i, &plain) in crossing.iter().zip(&plain) {
+        for (&i, &to_curve) in crossing.iter().zip(&to_curves) {
             for &e in &edges_of_faces[i] {
-                if plain {
+                if to_curve {
                     if let (true, Some(b)) = (curved(&e), edge_bounds.get(&e)) {
                         changed.entry(e).or_insert(*b);
                     }
@@ -354,7 +354,7 @@ pub fn mesh_prepared(
                 }
             }
         }
-        for (&i, _) in crossing.iter().zip(&plain).filter(|(_, &p)| p) {
+        for (&i, _) in crossing.iter().zip(&to_curves).filter(|(_, &p)| p) {
             for &e in &edges_of_faces[i] {
                 if let Some(p) = plain_edges.get_mut(e.index()) {
                     *p = true;
@@ -389,7 +389,7 @@ pub fn mesh_prepared(
                 polylines: &mut polylines,
                 bounds: &mut edge_bounds,
                 preps: &preps,
-                plain: &plain_edges,
+                plain_edges: &plain_edges,
                 seconds: &mut edge_seconds,
             },
             &|i, pl| mesh_one(&faces[i], pl),

@@ -40,6 +40,12 @@ pub(crate) fn shell_groups(model: &Model, kind: ShapeKind) -> Vec<ShellGroup> {
     }
 }
 
+/// The counts of a model's edges, vertices, curves and surfaces.
+fn shape_of(model: &Model) -> [usize; 4] {
+    let (t, g) = (&model.topology, &model.geometry);
+    [t.edges.len(), t.vertices.len(), g.curves.len(), g.surfaces.len()]
+}
+
 /// One part, prepared.
 #[derive(Clone, Debug)]
 pub(crate) struct PartPrep {
@@ -73,6 +79,9 @@ pub struct Prepared {
     faces: BTreeMap<FaceId, (f64, Result<SurfacePrep, String>)>,
     /// Per edge (by index), over the whole model: its surfaces, range and start's feet.
     edges: Vec<EdgePrep>,
+    /// The model's counts of edges, vertices, curves and surfaces: a `Prepared` of another
+    /// model is not taken for this one's (its edges' ranges would be on other curves).
+    shape: [usize; 4],
 }
 
 impl Prepared {
@@ -108,7 +117,7 @@ impl Prepared {
                 }
             }
         }
-        Prepared { parts, faces, edges: edge_preps(model, &wanted) }
+        Prepared { parts, faces, edges: edge_preps(model, &wanted), shape: shape_of(model) }
     }
 
     /// True when the part was prepared.
@@ -125,9 +134,9 @@ impl Prepared {
     }
 
     /// Per edge (by index), its preparation, made now when not prepared (a default `Prepared`,
-    /// or one of another model).
+    /// or one of a model of other counts of edges, vertices, curves or surfaces).
     pub(crate) fn edges(&self, model: &Model) -> std::borrow::Cow<'_, [EdgePrep]> {
-        if self.edges.len() == model.topology.edges.len() {
+        if self.shape == shape_of(model) && self.edges.len() == model.topology.edges.len() {
             std::borrow::Cow::Borrowed(&self.edges)
         } else {
             std::borrow::Cow::Owned(edge_preps(model, &[]))

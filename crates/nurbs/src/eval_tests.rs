@@ -245,7 +245,10 @@ fn an_inversion_says_whether_it_searched_the_grid() -> Result<(), EvalError> {
     let searched = g.invert_surface(bspline, off, hint, &accept(0.005))?;
     assert!(searched.searched && (searched.distance - 0.01).abs() < 1e-9, "{searched:?}");
     // Without a hint, or without an acceptance, the grid is searched; closed forms never search.
-    assert!(g.invert_surface(bspline, off, None, &accept(0.02))?.searched);
+    // Without a hint the acceptance plays no part: the mesher's preparation relies on that.
+    let unhinted = g.invert_surface(bspline, off, None, &accept(0.02))?;
+    assert!(unhinted.searched);
+    assert_eq!(unhinted, g.invert_surface(bspline, off, None, &InversionOptions::default())?);
     assert!(g.invert_surface(bspline, off, hint, &InversionOptions::default())?.searched);
     let on_cylinder = g.surface_point(cylinder, 1.0, 0.5)?.point;
     assert!(!g.invert_surface(cylinder, on_cylinder, None, &InversionOptions::default())?.searched);
