@@ -4,7 +4,8 @@
 //!   tessellating it (what a fresh `convert` does), target ≤ 0.8;
 //! - one part: re-tessellating one part alone, against that part's share of a full tessellation
 //!   (the full wall time × the part's share of the summed CPU time of edges, faces and welding),
-//!   target ≤ 1.5.
+//!   target ≤ 1.5. Each round re-tessellates the whole model and then each part alone, and a
+//!   part's ratio is the median over the rounds of its time against that round's whole.
 //!
 //! ```text
 //! cargo run --release -p cadto3d --example retessellate -- \
@@ -97,28 +98,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (t_file, t_again, t_full) = (median(from_file), median(again), median(meshes.clone()));
         let whole = median(pairs);
         whole_ratios.push(whole);
-        // Each part alone, against its share of the full tessellation.
+        // Each part alone, against its share of the full tessellation, in rounds: a whole-model
+        // re-tessellation, then each part alone right after it, each run's ratio taken against
+        // that round's whole (the median over the rounds is the part's ratio).
         let total_cpu: f64 = full.meshed().map(|p| p.seconds).sum();
-        let mut ratios = Vec::new();
-        for mp in full.meshed() {
-            let share = t_full * mp.seconds / total_cpu.max(1e-12);
-            if mp.mesh.items.is_empty() || share < 1e-3 {
-                continue;
-            }
-            let mut one = Vec::new();
-            for _ in 0..repeat {
+        let timed: Vec<(&cadto3d::MeshedPart, f64)> = full
+            .meshed()
+            .map(|mp| (mp, mp.seconds / total_cpu.max(1e-12)))
+            .filter(|(mp, share)| !mp.mesh.items.is_empty() && t_full * share >= 1e-3)
+            .collect();
+        let mut rounds: Vec<Vec<(f64, f64)>> = vec![Vec::new(); timed.len()];
+        for _ in 0..repeat {
+            let (t, s_whole) = time(|| doc.tessellate(None, &settings, &|_| {}));
+            t?;
+            for ((mp, share), runs) in timed.iter().zip(&mut rounds) {
                 let (t, s) = time(|| doc.tessellate(Some(&[mp.mesh.part]), &settings, &|_| {}));
                 t?;
-                one.push(s);
+                runs.push((s, s / (s_whole * share)));
             }
-            let alone = median(one);
-            let ratio = alone / share;
+        }
+        let mut ratios = Vec::new();
+        for ((mp, share), runs) in timed.iter().zip(rounds) {
+            let alone = median(runs.iter().map(|r| r.0).collect());
+            let ratio = median(runs.iter().map(|r| r.1).collect());
             if verbose {
                 let part = &doc.model().parts[mp.mesh.part.index()];
                 let tris = mp.mesh.triangle_count();
                 println!(
                     "  part {:<36} {tris:>8} triangles  share {:.4} s  alone {:.4} s  {ratio:.2}",
-                    part.name, share, alone
+                    part.name,
+                    t_again * share,
+                    alone
                 );
             }
             ratios.push(ratio);
