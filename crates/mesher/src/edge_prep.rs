@@ -29,8 +29,8 @@ pub(crate) struct EdgePrep {
     /// The curved surfaces of the faces using it (planes left out), each once.
     pub surfaces: Vec<SurfaceId>,
     /// Its parameter range, or why it has none; `None` when not prepared (an edge of no part
-    /// prepared), found when it is discretised.
-    pub range: Option<Result<EdgeRange, MeshError>>,
+    /// prepared): [`EdgePrep::range`] finds it then.
+    range: Option<Result<EdgeRange, MeshError>>,
     /// Per surface of `surfaces`, the foot of the curve's point at the range's start found by
     /// the global search (`None` where the search failed); empty when not prepared.
     pub start_feet: Vec<Option<SurfaceInversion>>,
@@ -50,6 +50,15 @@ impl EdgePrep {
             Err(_) => vec![None; surfaces.len()],
         };
         EdgePrep { surfaces, range: Some(range), start_feet }
+    }
+
+    /// The edge's parameter range (`edge` is the edge prepared): the one prepared, else found
+    /// now.
+    pub fn range(&self, model: &Model, edge: EdgeId) -> Result<EdgeRange, MeshError> {
+        match &self.range {
+            Some(r) => r.clone(),
+            None => edge_range_wrapped(model, edge),
+        }
     }
 
     /// An edge not prepared: its surfaces only.

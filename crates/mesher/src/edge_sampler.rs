@@ -176,11 +176,7 @@ pub(crate) fn discretize_prepared(
     let geo: &Geometry = &model.geometry;
     let e = &model.topology.edges[edge.index()];
     let err = |reason: String| MeshError::Edge { entity: e.entity, reason };
-    let range = match &prep.range {
-        Some(r) => r.clone(),
-        None => edge_range_wrapped(model, edge),
-    };
-    let EdgeRange { curve: c, start: ta, end: tb, wrap } = range?;
+    let EdgeRange { curve: c, start: ta, end: tb, wrap } = prep.range(model, edge)?;
     let mut twist = if on_surfaces {
         Twist::new(geo, &prep.surfaces, bounds.chord).starting_at(ta, &prep.start_feet)
     } else {
@@ -359,7 +355,7 @@ mod tests {
     fn a_prepared_edge_samples_as_one_not_prepared() -> Result<(), MeshError> {
         let m = twisted_patch_model();
         let prep = EdgePrep::new(&m, EdgeId(0), vec![SurfaceId(0)]);
-        let p = m.geometry.curve_point(CurveId(0), prep.range.clone().expect("prepared")?.start).map(|c| c.point);
+        let p = m.geometry.curve_point(CurveId(0), prep.range(&m, EdgeId(0))?.start).map(|c| c.point);
         let search =
             m.geometry.invert_surface(SurfaceId(0), p.expect("on the line"), None, &InversionOptions::default());
         assert_eq!(prep.start_feet, vec![search.ok()]);
