@@ -55,9 +55,10 @@ const SPARSE_FILL: f64 = 0.85;
 /// one B-spline strip (a mesh of needles along its rulings, with angle defects up to 0.036
 /// rad) flattens at QC 1.052 whole, and at 1.023 as four pieces mapped one by one, for 0.583
 /// of the square instead of 0.641. Minimising the MIPS energy over the whole strip instead
-/// (σ₁/σ₂ + σ₂/σ₁, area-weighted: its excess over twice the area fell 4 %) left the QC at 1.052. Running every candidate on a piece
-/// instead of the conformal map alone cost 4.7 s over the corpus (415 pieces). From 1.01, 277
-/// more pieces (873 000 triangles over the corpus) were mapped, and none took its map.
+/// (σ₁/σ₂ + σ₂/σ₁, area-weighted: its excess over twice the area fell 4 %) left the QC at
+/// 1.052. Running every candidate on a piece instead of the conformal map alone cost 4.7 s
+/// over the corpus (415 pieces). From 1.01, 277 more pieces (873 000 triangles over the
+/// corpus) were mapped, and none took its map.
 const REFLATTEN_QC: f64 = 1.02;
 /// ... where that takes its QC's excess over 1 below this fraction of the kept (u,v)'s. The
 /// pieces' own flattenings curve where the chart's run straight, and pack looser: with every
