@@ -8,7 +8,7 @@
 //! holds the tangent's.
 
 use crate::edge_sampler::angle_between;
-use nurbs::{Geometry, InversionOptions, Loop, Model, Surface, SurfaceId, SurfaceInversion, Vec3};
+use nurbs::{FaceId, Geometry, InversionOptions, Model, Surface, SurfaceId, SurfaceInversion, Vec3};
 use rustc_hash::FxHashMap;
 
 /// A side shorter than this fraction of the chord is not asked to turn less than the angle, by
@@ -37,19 +37,15 @@ pub(crate) const SINGULAR_DERIVATIVE: f64 = 1e-6;
 pub(crate) fn edge_surfaces(model: &Model) -> Vec<Vec<SurfaceId>> {
     let geo = &model.geometry;
     let mut out: Vec<Vec<SurfaceId>> = vec![Vec::new(); model.topology.edges.len()];
-    for face in &model.topology.faces {
+    for (i, face) in model.topology.faces.iter().enumerate() {
         let Some(s) = face.surface else { continue };
         if matches!(geo.surfaces.get(geo.basis_surface(s).index()), Some(Surface::Plane { .. }) | None) {
             continue;
         }
-        for b in &face.bounds {
-            if let Loop::Edges(es) = &b.lp {
-                for oe in es {
-                    if let Some(list) = out.get_mut(oe.edge.index()) {
-                        if !list.contains(&s) {
-                            list.push(s);
-                        }
-                    }
+        for e in model.topology.face_edges(FaceId::from_index(i)) {
+            if let Some(list) = out.get_mut(e.index()) {
+                if !list.contains(&s) {
+                    list.push(s);
                 }
             }
         }
@@ -167,7 +163,7 @@ impl<'a> Twist<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nurbs::{Bound, EntityId, Face, Frame, OrientedEdge};
+    use nurbs::{Bound, EntityId, Face, Frame, Loop, OrientedEdge};
 
     /// A cylinder's face bounded by a seam edge (used twice) and a plane's face sharing another
     /// edge: the seam lists the cylinder once, and the plane is listed nowhere.

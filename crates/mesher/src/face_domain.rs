@@ -13,7 +13,7 @@
 //! - a face bounded by its natural boundary gets the domain's rectangle, with periodic sides
 //!   identified and collapsed sides reduced to one key.
 
-use crate::edge_sampler::{EdgeBounds, EdgePolyline, MIN_TURNING_PIECE};
+use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, MIN_TURNING_PIECE};
 use crate::natural_boundary::{
     is_closed_surface, outer_rectangle, shift_holes_into_window, signed_area, window_clear_of,
 };
@@ -213,7 +213,6 @@ impl Synth<'_> {
         let at = |t: f64| (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
         let mut out = Vec::new();
         let mut stack = vec![(0.0f64, 1.0f64, 0u32)];
-        let ang = |x: Vec3, y: Vec3| x.cross(y).length().atan2(x.dot(y));
         while let Some((t0, t1, depth)) = stack.pop() {
             let (p0, p1) = (self.point(at(t0))?, self.point(at(t1))?);
             let pm = self.point(at(0.5 * (t0 + t1)))?;
@@ -222,7 +221,7 @@ impl Synth<'_> {
             // Coarse pieces are split regardless, so a sag test cannot be fooled by symmetry. The
             // normal's turn is not asked of a very short piece (as for edges: across a crease of
             // the surface it jumps).
-            let turns = ang(p0.normal, p1.normal) > self.bounds.angle
+            let turns = angle_between(p0.normal, p1.normal) > self.bounds.angle
                 && (p1.point - p0.point).length() >= MIN_TURNING_PIECE * self.bounds.chord;
             let bad = depth < 2 || sag > 0.9 * self.bounds.chord || turns || long;
             if bad && depth < 24 {
@@ -260,12 +259,11 @@ impl Synth<'_> {
         let n0 = ((span / full) * std::f64::consts::TAU / angle).ceil().clamp(1.0, 256.0) as usize;
         let at = |t: f64| (a.0 + (b.0 - a.0) * t, a.1 + (b.1 - a.1) * t);
         let normal = |t: f64| self.point(at(t)).map(|p| p.normal).unwrap_or(Vec3::ZERO);
-        let ang = |x: Vec3, y: Vec3| x.cross(y).length().atan2(x.dot(y));
         let mut ts: Vec<f64> = (0..=n0).map(|i| i as f64 / n0 as f64).collect();
         for _ in 0..8 {
             let mut next = vec![ts[0]];
             for w in ts.windows(2) {
-                if ang(normal(w[0]), normal(w[1])) > angle && next.len() < 4096 {
+                if angle_between(normal(w[0]), normal(w[1])) > angle && next.len() < 4096 {
                     next.push(0.5 * (w[0] + w[1]));
                 }
                 next.push(w[1]);

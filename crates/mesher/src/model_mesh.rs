@@ -8,7 +8,7 @@ use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
-use nurbs::{EdgeId, FaceId, Loop, Model, PartId, ShapeKind};
+use nurbs::{EdgeId, FaceId, Model, PartId, ShapeKind};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -137,14 +137,6 @@ fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
 const CROSSING_RETRIES: usize = 4;
 /// How many times faces still folded are meshed again on finer edges.
 const FOLD_RETRIES: usize = 2;
-
-/// The edges bounding a face.
-fn face_edges(model: &Model, face: FaceId) -> impl Iterator<Item = EdgeId> + '_ {
-    model.topology.faces[face.index()].bounds.iter().flat_map(|b| match &b.lp {
-        Loop::Edges(es) => es.iter().map(|oe| oe.edge).collect::<Vec<_>>(),
-        _ => Vec::new(),
-    })
-}
 
 /// Discretises edges in parallel, each to its bounds from its preparation (`preps`, by edge
 /// index), on its surfaces unless `plain_edges` (by edge index), adding the seconds each took
@@ -277,7 +269,7 @@ pub fn mesh_prepared(
     }
     let mut edge_bounds: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
     for (f, (b, _)) in &face_bounds {
-        for e in face_edges(model, *f) {
+        for e in topo.face_edges(*f) {
             let eb = edge_bounds.entry(e).or_insert(*b);
             *eb = finer(*eb, *b);
         }
@@ -322,7 +314,7 @@ pub fn mesh_prepared(
         .collect();
     // Faces whose boundary chords cross in (u,v): their edges are discretised finer and every
     // face using one of them is meshed again, so that shared edges stay shared.
-    let edges_of_faces: Vec<Vec<EdgeId>> = faces.iter().map(|(f, _)| face_edges(model, *f).collect()).collect();
+    let edges_of_faces: Vec<Vec<EdgeId>> = faces.iter().map(|(f, _)| topo.face_edges(*f).collect()).collect();
     for _ in 0..CROSSING_RETRIES {
         let crossing: Vec<usize> = (0..faces.len())
             .filter(|&i| matches!(&meshed[i].0, Err(MeshError::Face { reason, .. }) if reason == CROSSING))
@@ -340,11 +332,13 @@ pub fn mesh_prepared(
         };
         let to_curves: Vec<bool> = crossing.iter().map(|&i| edges_of_faces[i].iter().any(curved)).collect();
         let mut changed: BTreeMap<EdgeId, EdgeBounds> = BTreeMap::new();
+        let mut to_plain: Vec<EdgeId> = Vec::new();
         for (&i, &to_curve) in crossing.iter().zip(&to_curves) {
             for &e in &edges_of_faces[i] {
                 if to_curve {
                     if let (true, Some(b)) = (curved(&e), edge_bounds.get(&e)) {
                         changed.entry(e).or_insert(*b);
+                        to_plain.push(e);
                     }
                 } else if let (Some(b), std::collections::btree_map::Entry::Vacant(slot)) =
                     (edge_bounds.get_mut(&e), changed.entry(e))
@@ -354,12 +348,8 @@ pub fn mesh_prepared(
                 }
             }
         }
-        for (&i, _) in crossing.iter().zip(&to_curves).filter(|(_, &p)| p) {
-            for &e in &edges_of_faces[i] {
-                if let Some(p) = plain_edges.get_mut(e.index()) {
-                    *p = true;
-                }
-            }
+        for e in to_plain {
+            plain_edges[e.index()] = true;
         }
         let changed: Vec<(EdgeId, EdgeBounds)> = changed.into_iter().collect();
         // A failed edge keeps its coarser polyline; the failure is reported.
@@ -414,7 +404,7 @@ pub fn mesh_prepared(
             let mut faces: Vec<FaceId> = prep.faces().collect();
             faces.sort();
             faces.dedup();
-            let mut edges: Vec<EdgeId> = faces.iter().flat_map(|f| face_edges(model, *f)).collect();
+            let mut edges: Vec<EdgeId> = faces.iter().flat_map(|f| model.topology.face_edges(*f)).collect();
             edges.sort();
             edges.dedup();
             faces.iter().filter_map(|f| face_seconds.get(f)).sum::<f64>()

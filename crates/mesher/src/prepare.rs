@@ -6,7 +6,7 @@
 
 use crate::edge_prep::{edge_preps, EdgePrep};
 use crate::face_domain::{surface_prep, SurfacePrep};
-use nurbs::{FaceId, Loop, Model, PartId, ShapeKind};
+use nurbs::{FaceId, Model, PartId, ShapeKind};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
@@ -106,15 +106,9 @@ impl Prepared {
         let faces = scale.par_iter().map(|&(f, s)| (f, (s, surface_prep(model, f, s)))).collect();
         // The edges of those faces.
         let mut wanted = vec![false; model.topology.edges.len()];
-        for &(f, _) in &scale {
-            for b in &model.topology.faces[f.index()].bounds {
-                if let Loop::Edges(es) = &b.lp {
-                    for oe in es {
-                        if let Some(w) = wanted.get_mut(oe.edge.index()) {
-                            *w = true;
-                        }
-                    }
-                }
+        for e in scale.iter().flat_map(|&(f, _)| model.topology.face_edges(f)) {
+            if let Some(w) = wanted.get_mut(e.index()) {
+                *w = true;
             }
         }
         Prepared { parts, faces, edges: edge_preps(model, &wanted), shape: shape_of(model) }
@@ -136,7 +130,7 @@ impl Prepared {
     /// Per edge (by index), its preparation, made now when not prepared (a default `Prepared`,
     /// or one of a model of other counts of edges, vertices, curves or surfaces).
     pub(crate) fn edges(&self, model: &Model) -> std::borrow::Cow<'_, [EdgePrep]> {
-        if self.shape == shape_of(model) && self.edges.len() == model.topology.edges.len() {
+        if self.shape == shape_of(model) {
             std::borrow::Cow::Borrowed(&self.edges)
         } else {
             std::borrow::Cow::Owned(edge_preps(model, &[]))

@@ -177,4 +177,16 @@ impl Topology {
     pub fn shell_faces(&self, s: ShellId) -> &[ShellFace] {
         &self.shells[s.index()].faces
     }
+
+    /// The edges bounding a face, loop by loop in loop order (a seam edge comes twice; vertex
+    /// and poly loops have none).
+    pub fn face_edges(&self, f: FaceId) -> impl Iterator<Item = EdgeId> + '_ {
+        self.faces[f.index()].bounds.iter().flat_map(|b| {
+            let edges: &[OrientedEdge] = match &b.lp {
+                Loop::Edges(es) => es,
+                _ => &[],
+            };
+            edges.iter().map(|oe| oe.edge)
+        })
+    }
 }
