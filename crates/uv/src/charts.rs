@@ -18,7 +18,7 @@ pub(crate) struct Segmentation {
 }
 
 /// Welds vertices with bit-identical positions; returns the representative of each vertex.
-fn weld(positions: &[V3]) -> Vec<u32> {
+pub(crate) fn weld(positions: &[V3]) -> Vec<u32> {
     let mut first: FxHashMap<[u64; 3], u32> = FxHashMap::with_capacity_and_hasher(positions.len(), Default::default());
     positions
         .iter()

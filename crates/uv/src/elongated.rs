@@ -30,8 +30,9 @@
 
 use crate::candidates::FlatChart;
 use crate::chart_quality::{distortion, Quality};
-use crate::geom::{V2, V3};
+use crate::geom::{signed_area2, V2, V3};
 use crate::pack::{density, obb};
+use crate::refine::EdgeSplit;
 use rayon::prelude::*;
 use rustc_hash::FxHashMap;
 
@@ -67,6 +68,16 @@ const REFLATTEN_QC: f64 = 1.02;
 /// excess.
 const REFLATTEN_GAIN: f64 = 0.75;
 
+/// A long chart's triangle side that runs along the chart's length for more than this fraction
+/// of a piece gets points where the cuts between pieces cross it ([`crate::refine`]) ...
+const LONG_SIDE_SHARE: f64 = 0.5;
+/// ... where the triangles with such a side hold more than this fraction of the chart's (u,v)
+/// area (fewer are left to the cut by centroid, which smoothing mends).
+const LONG_AREA_SHARE: f64 = 0.25;
+/// A cut that crosses a side closer to its end than this fraction of the side adds no point
+/// there (the end is as good), nor one this close to another point.
+const END_SHARE: f64 = 1e-3;
+
 /// A chart's minimum-area box: the rotation into it, its low corner and its extents.
 fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
     let (cos, sin, lo, extents) = obb(&c.hull);
@@ -90,15 +101,19 @@ pub(crate) struct Cuts {
     /// The same, with the charts that fill their box sparsely and set the scale cut in halves
     /// too (see [`SPARSE_FILL`]); `None` when there is no such chart (it would be `long`).
     pub with_halves: Option<Cut>,
+    /// Points on the edges of long charts whose triangles run across the cuts between their
+    /// pieces ([`LONG_SIDE_SHARE`]), where the cuts cross them; by edge, sorted.
+    pub splits: Vec<EdgeSplit>,
 }
 
 /// Cuts the long charts of `charts` that would set the atlas's scale, and in a second choice
-/// the ones that fill their box sparsely too; `p3(t)` gives a triangle's 3D corners, and
-/// `reflatten` may flatten a piece again on its own (see [`REFLATTEN_QC`]). Each chart's box
-/// and pieces are found once for both.
+/// the ones that fill their box sparsely too; `p3(t)` gives a triangle's 3D corners,
+/// `welded` its corners' welded vertices, and `reflatten` may flatten a piece again on its own
+/// (see [`REFLATTEN_QC`]). Each chart's box and pieces are found once for both.
 pub(crate) fn cut_elongated(
     charts: &[FlatChart],
     p3: &(dyn Fn(u32) -> [V3; 3] + Sync),
+    welded: &[[u32; 3]],
     reflatten: &(dyn Fn(&FlatChart) -> Option<FlatChart> + Sync),
 ) -> Cuts {
     let frames: Vec<_> = charts.iter().map(frame).collect();
@@ -123,8 +138,25 @@ pub(crate) fn cut_elongated(
     let plan: Vec<(usize, bool)> = charts.iter().zip(&frames).map(|(c, f)| pieces_of(c, f.2)).collect();
     let (any_long, any_sparse) = (plan.iter().any(|p| p.0 > 0 && !p.1), plan.iter().any(|p| p.1));
     if !any_long && !any_sparse {
-        return Cuts { long: None, long_plain: None, with_halves: None };
+        return Cuts { long: None, long_plain: None, with_halves: None, splits: Vec::new() };
     }
+    let mut by_edge: FxHashMap<(u32, u32), Vec<f64>> = FxHashMap::default();
+    for ((c, f), &(k, sparse)) in charts.iter().zip(&frames).zip(&plan) {
+        if k > 0 && !sparse {
+            splits_of(c, *f, k, welded, &mut by_edge);
+        }
+    }
+    let mut splits: Vec<EdgeSplit> = by_edge
+        .into_iter()
+        .map(|((a, b), mut at)| {
+            // One point per cut: the copies of a side (a seam's two sides in the chart) give
+            // parameters a rounding apart, and cuts are at least 1/MAX_PIECES of a side apart.
+            at.sort_by(f64::total_cmp);
+            at.dedup_by(|t, kept| *t - *kept < END_SHARE);
+            EdgeSplit { a, b, at }
+        })
+        .collect();
+    splits.sort_by_key(|s| (s.a, s.b));
     // Each chart cut, or `None` when it stays whole.
     let cut: Vec<Option<Pieces>> = charts
         .par_iter()
@@ -161,6 +193,55 @@ pub(crate) fn cut_elongated(
         long: any_long.then(|| assemble(&long, true)),
         long_plain: (any_long && any_own).then(|| assemble(&long, false)),
         with_halves: any_sparse.then(|| assemble(&|_| true, true)),
+        splits,
+    }
+}
+
+/// Adds to `by_edge` the points where the cuts of `c` into `k` pieces across the length of its
+/// box (`frame`) cross its triangles' long sides, when the triangles with such sides hold much
+/// of it ([`LONG_SIDE_SHARE`], [`LONG_AREA_SHARE`]). Points are keyed by the side's welded
+/// ends, lower first, with parameters from that end: triangles sharing a side in the chart
+/// share its corners' (u,v) and give the same parameters.
+fn splits_of(
+    c: &FlatChart,
+    ((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2]),
+    k: usize,
+    welded: &[[u32; 3]],
+    by_edge: &mut FxHashMap<(u32, u32), Vec<f64>>,
+) {
+    let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
+    let piece = long / k as f64;
+    let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]][axis] - lo[axis];
+    let long_side = |a: f64, b: f64| (a - b).abs() > LONG_SIDE_SHARE * piece;
+    let (mut long_area, mut area) = (0.0, 0.0);
+    for q in &c.uv {
+        let x = q.map(along);
+        let a = signed_area2(q[0], q[1], q[2]).abs();
+        area += a;
+        if (0..3).any(|i| long_side(x[i], x[(i + 1) % 3])) {
+            long_area += a;
+        }
+    }
+    if long_area <= LONG_AREA_SHARE * area {
+        return;
+    }
+    for (&t, q) in c.triangles.iter().zip(&c.uv) {
+        let (x, w) = (q.map(along), welded[t as usize]);
+        for i in 0..3 {
+            let j = (i + 1) % 3;
+            if w[i] == w[j] || !long_side(x[i], x[j]) {
+                continue;
+            }
+            let ((ra, xa), (rb, xb)) =
+                if w[i] < w[j] { ((w[i], x[i]), (w[j], x[j])) } else { ((w[j], x[j]), (w[i], x[i])) };
+            let at = by_edge.entry((ra, rb)).or_default();
+            for m in 1..k {
+                let s = (m as f64 * piece - xa) / (xb - xa);
+                if s > END_SHARE && s < 1.0 - END_SHARE {
+                    at.push(s);
+                }
+            }
+        }
     }
 }
 
@@ -296,7 +377,11 @@ fn smooth_cuts(uv: &[[V2; 3]], piece_of: &mut [usize]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::signed_area2;
+
+    /// Welded corners for triangles that share no vertex.
+    fn unshared(n: usize) -> Vec<[u32; 3]> {
+        (0..n as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect()
+    }
 
     /// A `n` × 1 strip of unit squares (two triangles each), alone, cut: the pieces, checked
     /// to hold every triangle once with its (u,v) unchanged.
@@ -314,7 +399,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new(triangles, uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let (out, origin) = cut_elongated(&[chart], &p3, &|_| None).long.expect("the strip is cut");
+        let (out, origin) = cut_elongated(&[chart], &p3, &unshared(2 * n), &|_| None).long.expect("the strip is cut");
         assert!(origin.iter().all(|&o| o == 0));
         assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
@@ -383,12 +468,12 @@ mod tests {
                 Some(own)
             }
         };
-        let much = cut_elongated(std::slice::from_ref(&chart), &p3, &with_qc(1.01));
+        let much = cut_elongated(std::slice::from_ref(&chart), &p3, &unshared(2 * n), &with_qc(1.01));
         let (own, _) = much.long.expect("cut");
         assert!(own.iter().all(|p| p.quality.qc == 1.01), "every piece takes its map");
         let (plain, _) = much.long_plain.expect("the plain pieces too");
         assert!(plain.iter().all(|p| p.quality.qc > 1.1), "measured alone, sheared");
-        let barely = cut_elongated(&[chart], &p3, &with_qc(1.3));
+        let barely = cut_elongated(&[chart], &p3, &unshared(2 * n), &with_qc(1.3));
         assert!(barely.long_plain.is_none());
         let (kept, _) = barely.long.expect("cut");
         assert!(kept.iter().all(|p| p.quality.qc > 1.1));
@@ -425,7 +510,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new((0..n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let cuts = cut_elongated(&[chart], &p3, &|_| None);
+        let cuts = cut_elongated(&[chart], &p3, &unshared(n), &|_| None);
         assert!(cuts.long.is_none());
         let (out, origin) = cuts.with_halves.expect("the disc is halved");
         assert_eq!(out.len(), 2);
@@ -446,7 +531,47 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
         let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let cuts = cut_elongated(&[chart], &p3, &|_| None);
+        let cuts = cut_elongated(&[chart], &p3, &unshared(2), &|_| None);
         assert!(cuts.long.is_none() && cuts.with_halves.is_none());
+    }
+
+    /// A 16 × 1 strip of two needles from end to end (a rod's cylinder): the cut into 4
+    /// pieces crosses both long sides and the diagonal at 1/4, 1/2 and 3/4, and asks for
+    /// points there, once per edge; a strip of unit squares asks for none.
+    #[test]
+    fn needles_from_end_to_end_ask_for_points_where_the_cuts_cross_them() {
+        let uv: Vec<[V2; 3]> = vec![[[0.0, 0.0], [16.0, 0.0], [16.0, 1.0]], [[0.0, 0.0], [16.0, 1.0], [0.0, 1.0]]];
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 16.0, area_uv: 16.0 };
+        let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
+        let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
+        // Corners 0 (0,0), 1 (16,0), 2 (16,1), 3 (0,1).
+        let welded = [[0, 1, 2], [0, 2, 3]];
+        let cuts = cut_elongated(&[chart], &p3, &welded, &|_| None);
+        let edges: Vec<(u32, u32)> = cuts.splits.iter().map(|s| (s.a, s.b)).collect();
+        assert_eq!(edges, vec![(0, 1), (0, 2), (2, 3)]);
+        let near = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+        assert!(near(&cuts.splits[0].at, &[0.25, 0.5, 0.75]), "{:?}", cuts.splits[0].at);
+        assert!(near(&cuts.splits[1].at, &[0.25, 0.5, 0.75]));
+        // From corner 2 at x = 16 to corner 3 at x = 0.
+        assert!(near(&cuts.splits[2].at, &[0.25, 0.5, 0.75]));
+        assert!(cut_strip_splits(16).is_empty());
+    }
+
+    fn cut_strip_splits(n: usize) -> Vec<EdgeSplit> {
+        let mut uv = Vec::new();
+        let mut welded = Vec::new();
+        for i in 0..n {
+            let x = i as f64;
+            let v = 2 * i as u32;
+            uv.push([[x, 0.0], [x + 1.0, 0.0], [x + 1.0, 1.0]]);
+            uv.push([[x, 0.0], [x + 1.0, 1.0], [x, 1.0]]);
+            welded.push([v, v + 2, v + 3]);
+            welded.push([v, v + 3, v + 1]);
+        }
+        let area = n as f64;
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
+        let chart = FlatChart::new((0..2 * n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
+        let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
+        cut_elongated(&[chart], &p3, &welded, &|_| None).splits
     }
 }

@@ -67,7 +67,10 @@
 //!    box (rotating calipers; a chart whose box is over 1.5 times longer than wide and longer
 //!    than half the side of a square holding all boxes, a thread's band or a sphere cut at
 //!    cones, is also packed cut across its length into pieces no longer than that side, each
-//!    keeping its (u,v), kept when that packs 2 % tighter; then a chart that fills under 0.85
+//!    keeping its (u,v), kept when that packs 2 % tighter; where such a chart's triangles run
+//!    across the cuts (a rod's needles from end to end) and the atlas uses under half of the
+//!    square, [`Atlas::splits`] gives the points where the cuts cross them, for the caller to
+//!    insert with [`refine`] and unwrap again; then a chart that fills under 0.85
 //!    of its box and sets the scale too, a disc or a ring, is tried cut in halves, kept when
 //!    that packs 2 % tighter as boxes and as finally packed), skyline bottom-left and (up to
 //!    400 charts) MaxRects best-short-side-fit packing in four sort orders with both
@@ -124,6 +127,7 @@ mod options;
 mod pack;
 mod paths;
 mod raster_pack;
+mod refine;
 mod segments;
 mod split;
 mod union_find;
@@ -133,6 +137,7 @@ use rayon::prelude::*;
 
 pub use error::UvError;
 pub use options::{UvInput, UvOptions};
+pub use refine::{refine, EdgeSplit, Refined, SidePoint};
 
 /// The group of triangles that belong to no group: charts among them are split at normal
 /// creases, as without groups.
@@ -214,6 +219,11 @@ pub struct Atlas {
     pub chart_of_triangle: Vec<u32>,
     /// Per chart figures.
     pub charts: Vec<ChartInfo>,
+    /// Points to insert on edges, where a long chart's triangles run across the cuts between
+    /// the pieces it should be packed in (a rod's needles from end to end); empty when there
+    /// are none. The atlas is complete without them; a caller that inserts them ([`refine`])
+    /// and unwraps the refined mesh again gets pieces that pack tighter.
+    pub splits: Vec<EdgeSplit>,
 }
 
 /// A cut (long charts' pieces, sparse charts' halves) is kept when it uses this much more of
@@ -223,6 +233,13 @@ const CUT_GAIN: f64 = 1.02;
 /// A long chart's piece takes its own conformal map only where that map's area distortion is
 /// at most this over the piece's kept (u,v) (the QC is what it is taken for).
 const REFLATTEN_AREA_SLACK: f64 = 1e-2;
+
+/// An atlas that uses less of the square than this asks for points on its long charts'
+/// triangles ([`Atlas::splits`]). Over the corpus and fixtures, 73 part atlases asked for
+/// points at any fill; the 15 that packed over 10 % tighter refined had all used at most 0.34
+/// of the square (a rod 0.19 → 0.84, `occt_bug32314`'s 22 m rods 0.002 → 0.86), and above 0.5
+/// the best gain was 8 %, for a second unwrap of the part.
+const SPLIT_BELOW: f64 = 0.5;
 
 /// The fraction of the square that placed charts cover.
 fn used_of(charts: &[candidates::FlatChart], placements: &[pack::Placement]) -> f64 {
@@ -292,7 +309,8 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         candidates::conformal_alone(&ctx, &piece.triangles, piece.split_level)
             .filter(|alone| alone.quality.area_distortion <= bound)
     };
-    let cuts = elongated::cut_elongated(&flat, &p3, &reflatten);
+    let cuts = elongated::cut_elongated(&flat, &p3, &seg.welded, &reflatten);
+    let splits = cuts.splits;
     // Pieces with their own maps first, then the plain ones (the same cut, each piece keeping
     // the chart's (u,v)), which may pack tighter.
     for cut in [cuts.long, cuts.long_plain].into_iter().flatten() {
@@ -322,6 +340,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         let n = flat.len() as u32;
         (flat, (0..n).collect())
     });
+    let splits = if used_of(&flat, &placements) < SPLIT_BELOW { splits } else { Vec::new() };
     let nt = input.triangles.len();
     let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];
     let mut chart_of_triangle = vec![u32::MAX; nt];
@@ -352,5 +371,5 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     if chart_of_triangle.contains(&u32::MAX) {
         return Err(UvError::Internal("a triangle got no chart".into()));
     }
-    Ok(Atlas { corner_uvs, chart_of_triangle, charts })
+    Ok(Atlas { corner_uvs, chart_of_triangle, charts, splits })
 }
