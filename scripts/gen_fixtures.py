@@ -8,6 +8,7 @@ Writes into OUTDIR (millimetres unless said otherwise):
 
     box_holes_fillets.step     box with filleted edges and four through holes
     cylinder.step              plain cylinder
+    rod.step                   rod 400 times longer than thick (needle triangles end to end)
     cone.step                  cone with apex (a pole)
     sphere.step                full sphere
     torus.step                 torus
@@ -104,6 +105,12 @@ def make_cylinder():
     import cadquery as cq
 
     return cq.Solid.makeCylinder(10, 30)
+
+
+def make_rod():
+    import cadquery as cq
+
+    return cq.Solid.makeCylinder(3, 1200)
 
 
 def make_cone():
@@ -262,6 +269,8 @@ FIXTURES = [
     ("box_holes_fillets.step", "40x30x15 mm box, vertical edges filleted R4, top edges R1.5, "
      "four 5 mm through holes", make_box_holes_fillets, "shape", None),
     ("cylinder.step", "cylinder R10 x 30 mm", make_cylinder, "shape", None),
+    ("rod.step", "rod R3 x 1200 mm: its cylinder meshes in needles from end to end",
+     make_rod, "shape", None),
     ("cone.step", "cone R10 x 20 mm with apex (pole)", make_cone, "shape", None),
     ("sphere.step", "full sphere R10 mm (poles, seam)", make_sphere, "shape", None),
     ("torus.step", "torus R20 r5 mm (doubly periodic)", make_torus, "shape", None),

@@ -432,6 +432,16 @@ pub fn convert_document(
             }
         }
     }
+    // Triangles written: with those the atlases added (`UvReport::triangles_added`).
+    let added = |p: &PartReport| p.uv.as_ref().map_or(0, |u| u.triangles_added);
+    for p in report.parts.iter_mut().chain(report.levels.iter_mut().flat_map(|l| l.parts.iter_mut())) {
+        p.triangles += added(p);
+    }
+    for l in &mut report.levels {
+        l.triangles = l.parts.iter().map(|p| p.triangles).sum();
+    }
+    report.triangles = report.parts.iter().map(|p| p.triangles).sum();
+    report.triangles_placed = report.parts.iter().map(|p| p.triangles as u64 * p.instances).sum();
     let (read_s, prepare_s) = doc.open_seconds();
     report.timings.read_s = read_s;
     report.timings.prepare_s = prepare_s;

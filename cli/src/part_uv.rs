@@ -1,7 +1,9 @@
 //! The UV atlas of one part mesh: every visible item's triangles, placed as they are written,
 //! unwrapped together into one [0,1]² atlas (`crates/uv`), one chart group per B-rep face and
 //! item (per STEP face for a tessellated item, none for a surface set's triangles, which are
-//! split at creases), with the face's own (u,v) as the fallback candidate.
+//! split at creases), with the face's own (u,v) as the fallback candidate. Where the atlas asks
+//! for points on its long charts' triangles ([`uv::Atlas::splits`]), the part's mesh is split at
+//! them and unwrapped again, and the refined mesh is the one written when it packs tighter.
 
 use mesher::PartMesh;
 use nurbs::Model;
@@ -21,6 +23,11 @@ pub struct UvReport {
     pub area_distortion: f64,
     /// Fraction of the unit square the charts cover.
     pub utilisation: f64,
+    /// Triangles added by splitting a long chart's triangles where its pieces are cut apart
+    /// (a rod's cylinder meshed in needles from end to end), so that the pieces pack apart; the
+    /// part's triangle count includes them. The points lie on the triangles: the surface and
+    /// its deviation are unchanged.
+    pub triangles_added: usize,
     /// The narrowest gutter between two charts, in texels at the atlas resolution, measured on
     /// the (u,v) as written (f32); searched up to twice the padding asked for (that value means
     /// no two charts are closer; infinite with one chart).
@@ -46,8 +53,14 @@ pub(crate) fn is_mirroring(t: &nurbs::Transform) -> bool {
 
 /// The items of a part mesh that are written: visible and not empty.
 pub(crate) fn written_items<'a>(model: &'a Model, pm: &'a PartMesh) -> impl Iterator<Item = &'a mesher::ItemMesh> + 'a {
+    written_indices(model, pm).map(move |i| &pm.items[i])
+}
+
+/// The indices in `pm.items` of [`written_items`].
+fn written_indices<'a>(model: &'a Model, pm: &'a PartMesh) -> impl Iterator<Item = usize> + 'a {
     let part = &model.parts[pm.part.index()];
-    pm.items.iter().filter(move |i| !part.items[i.item].invisible && !i.mesh.triangles.is_empty())
+    (0..pm.items.len())
+        .filter(move |&i| !part.items[pm.items[i].item].invisible && !pm.items[i].mesh.triangles.is_empty())
 }
 
 /// What a UV group stands for within an item.
@@ -61,71 +74,201 @@ enum GroupKey {
     TessellatedFace(u32),
 }
 
+/// A part mesh's written items as one mesh for the UV stage: positions placed, triangles as
+/// written, one group per face (see [`GroupKey`]), the faces' own (u,v), and per item where its
+/// triangles and vertices start and whether its placement mirrors.
+struct PartInput {
+    positions: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    groups: Vec<u32>,
+    native: Vec<[[f64; 2]; 3]>,
+    spans: Vec<Span>,
+}
+
+/// Where one written item sits in a [`PartInput`].
+struct Span {
+    first_triangle: usize,
+    first_vertex: u32,
+    mirrored: bool,
+}
+
+impl PartInput {
+    fn new(model: &Model, pm: &PartMesh, layout: &crate::UvLayout) -> PartInput {
+        let part = &model.parts[pm.part.index()];
+        let mut input = PartInput {
+            positions: Vec::new(),
+            triangles: Vec::new(),
+            groups: Vec::new(),
+            native: Vec::new(),
+            spans: Vec::new(),
+        };
+        let mut group_of: BTreeMap<(usize, GroupKey), u32> = BTreeMap::new();
+        for item in written_items(model, pm) {
+            let t = &part.items[item.item].transform;
+            let mirrored = is_mirroring(t);
+            let tessellated = match part.items[item.item].kind {
+                nurbs::ShapeKind::Mesh(m) => Some(&model.topology.meshes[m.index()]),
+                _ => None,
+            };
+            let base = input.positions.len() as u32;
+            input.positions.extend(item.mesh.positions.iter().map(|p| t.apply_point(*p).to_array()));
+            input.spans.push(Span { first_triangle: input.triangles.len(), first_vertex: base, mirrored });
+            for (ti, tri) in item.mesh.triangles.iter().enumerate() {
+                let mut tri = tri.map(|v| v + base);
+                let mut uv = item.mesh.corner_uvs.get(ti).copied().unwrap_or([[0.0; 2]; 3]);
+                // As written: a mirroring placement has its triangles turned back.
+                if mirrored {
+                    tri.swap(1, 2);
+                    uv.swap(1, 2);
+                }
+                // One group per (item, B-rep face), or per item for the faces a merge rule
+                // joins; a tessellated item's triangles are grouped by their STEP face, and
+                // those of a surface set are split at creases.
+                let key =
+                    match (item.mesh.face_of_triangle.get(ti), tessellated.and_then(|m| m.face_of_triangle.get(ti))) {
+                        (Some(&face), _) => match layout.merge_group(model.topology.faces[face.index()].entity.0) {
+                            Some(g) => Some(GroupKey::Merge(g)),
+                            None => Some(GroupKey::Face(face)),
+                        },
+                        (None, Some(&f)) if f != nurbs::TriangleMesh::NO_FACE => Some(GroupKey::TessellatedFace(f)),
+                        _ => None,
+                    };
+                match key {
+                    Some(key) => {
+                        let next = group_of.len() as u32;
+                        input.groups.push(*group_of.entry((item.item, key)).or_insert(next));
+                    }
+                    None => input.groups.push(uv::UNGROUPED),
+                }
+                input.triangles.push(tri);
+                input.native.push(uv);
+            }
+        }
+        input
+    }
+
+    fn view(&self) -> uv::UvInput<'_> {
+        uv::UvInput::new(&self.positions, &self.triangles).with_groups(&self.groups).with_native_uv(&self.native)
+    }
+
+    /// The triangles of written item `w`.
+    fn triangle_range(&self, w: usize) -> std::ops::Range<usize> {
+        let end = self.spans.get(w + 1).map_or(self.triangles.len(), |s| s.first_triangle);
+        self.spans[w].first_triangle..end
+    }
+}
+
+/// A refined atlas is kept when it uses this much more of the square than the first: the
+/// points add triangles.
+const REFINE_GAIN: f64 = 1.1;
+
+/// The part mesh with its written items' triangles split as `refined` says (`input` is what it
+/// was refined from). An added point lies on a triangle's side: its position and native (u,v)
+/// are interpolated along the side, its normal too (normalised), and points on copies of one
+/// side (vertices split for normals) share their welded vertex.
+fn refined_part(model: &Model, pm: &PartMesh, input: &PartInput, refined: &uv::Refined) -> PartMesh {
+    let mut out = pm.clone();
+    let n_input = input.positions.len() as u32;
+    let mut cursor = 0;
+    for (w, idx) in written_indices(model, pm).enumerate() {
+        let (span, range) = (&input.spans[w], input.triangle_range(w));
+        let old = &pm.items[idx].mesh;
+        let mesh = &mut out.items[idx].mesh;
+        mesh.triangles.clear();
+        mesh.face_of_triangle.clear();
+        mesh.corner_uvs.clear();
+        let mut vertex_of_point: BTreeMap<u32, u32> = BTreeMap::new();
+        let mut welded_of: BTreeMap<(u32, u32, u64), u32> = BTreeMap::new();
+        let mut next_welded = old.welded_count() as u32;
+        while cursor < refined.triangles.len() && range.contains(&(refined.parent[cursor] as usize)) {
+            let local = refined.parent[cursor] as usize - range.start;
+            let parent = old.triangles[local];
+            let src = refined.triangles[cursor];
+            // A corner is one of the parent's, or a point on one of its sides.
+            if let Some(cuv) = old.corner_uvs.get(local) {
+                let corner = |v: u32| parent.iter().position(|&c| c == v).map_or([0.0; 2], |k| cuv[k]);
+                let mut uvs = src.map(|v| match v.checked_sub(n_input) {
+                    None => corner(v - span.first_vertex),
+                    Some(i) => {
+                        let p = refined.points[i as usize];
+                        let (a, b) = (corner(p.a - span.first_vertex), corner(p.b - span.first_vertex));
+                        [a[0] + (b[0] - a[0]) * p.t, a[1] + (b[1] - a[1]) * p.t]
+                    }
+                });
+                if span.mirrored {
+                    uvs.swap(1, 2);
+                }
+                mesh.corner_uvs.push(uvs);
+            }
+            let mut tri = src.map(|v| {
+                let Some(i) = v.checked_sub(n_input) else { return v - span.first_vertex };
+                *vertex_of_point.entry(i).or_insert_with(|| {
+                    let p = refined.points[i as usize];
+                    let (a, b) = ((p.a - span.first_vertex) as usize, (p.b - span.first_vertex) as usize);
+                    let (pa, pb) = (old.positions[a], old.positions[b]);
+                    let (na, nb) = (old.normals[a], old.normals[b]);
+                    mesh.positions.push(pa + (pb - pa) * p.t);
+                    mesh.normals.push((na * (1.0 - p.t) + nb * p.t).try_normalize().unwrap_or(na));
+                    let key = (old.welded[a], old.welded[b], p.t.to_bits());
+                    let welded = *welded_of.entry(key).or_insert_with(|| {
+                        next_welded += 1;
+                        next_welded - 1
+                    });
+                    mesh.welded.push(welded);
+                    (mesh.positions.len() - 1) as u32
+                })
+            });
+            if span.mirrored {
+                tri.swap(1, 2);
+            }
+            if let Some(&face) = old.face_of_triangle.get(local) {
+                mesh.face_of_triangle.push(face);
+            }
+            mesh.triangles.push(tri);
+            cursor += 1;
+        }
+    }
+    out
+}
+
 /// Unwraps a part mesh. Returns, per written item (in [`written_items`] order), the (u,v) of
-/// each triangle corner in the item's own corner order, and the report.
+/// each triangle corner in the item's own corner order, the report, and the part mesh refined
+/// for the atlas when its long charts' triangles were split (see [`uv::refine`]): that mesh is
+/// the one to write, and the (u,v) are its triangles'.
 pub(crate) fn unwrap_part(
     model: &Model,
     pm: &PartMesh,
     options: &uv::UvOptions,
     layout: &crate::UvLayout,
-) -> (Option<ItemUvs>, UvReport) {
-    let part = &model.parts[pm.part.index()];
-    let mut positions: Vec<[f64; 3]> = Vec::new();
-    let mut triangles: Vec<[u32; 3]> = Vec::new();
-    let mut groups: Vec<u32> = Vec::new();
-    let mut native: Vec<[[f64; 2]; 3]> = Vec::new();
-    let mut spans: Vec<(usize, bool)> = Vec::new();
-    let mut group_of: BTreeMap<(usize, GroupKey), u32> = BTreeMap::new();
-    for item in written_items(model, pm) {
-        let t = &part.items[item.item].transform;
-        let mirrored = is_mirroring(t);
-        let tessellated = match part.items[item.item].kind {
-            nurbs::ShapeKind::Mesh(m) => Some(&model.topology.meshes[m.index()]),
-            _ => None,
-        };
-        let base = positions.len() as u32;
-        positions.extend(item.mesh.positions.iter().map(|p| t.apply_point(*p).to_array()));
-        spans.push((triangles.len(), mirrored));
-        for (ti, tri) in item.mesh.triangles.iter().enumerate() {
-            let mut tri = tri.map(|v| v + base);
-            let mut uv = item.mesh.corner_uvs.get(ti).copied().unwrap_or([[0.0; 2]; 3]);
-            // As written: a mirroring placement has its triangles turned back.
-            if mirrored {
-                tri.swap(1, 2);
-                uv.swap(1, 2);
-            }
-            // One group per (item, B-rep face), or per item for the faces a merge rule joins;
-            // a tessellated item's triangles are grouped by their STEP face, and those of a
-            // surface set are split at creases.
-            let key = match (item.mesh.face_of_triangle.get(ti), tessellated.and_then(|m| m.face_of_triangle.get(ti))) {
-                (Some(&face), _) => match layout.merge_group(model.topology.faces[face.index()].entity.0) {
-                    Some(g) => Some(GroupKey::Merge(g)),
-                    None => Some(GroupKey::Face(face)),
-                },
-                (None, Some(&f)) if f != nurbs::TriangleMesh::NO_FACE => Some(GroupKey::TessellatedFace(f)),
-                _ => None,
-            };
-            match key {
-                Some(key) => {
-                    let next = group_of.len() as u32;
-                    groups.push(*group_of.entry((item.item, key)).or_insert(next));
-                }
-                None => groups.push(uv::UNGROUPED),
-            }
-            triangles.push(tri);
-            native.push(uv);
-        }
-    }
+) -> (Option<ItemUvs>, UvReport, Option<PartMesh>) {
     let t = std::time::Instant::now();
-    let input = uv::UvInput::new(&positions, &triangles).with_groups(&groups).with_native_uv(&native);
-    let atlas = match uv::unwrap(&input, options) {
+    let first = PartInput::new(model, pm, layout);
+    let atlas = match uv::unwrap(&first.view(), options) {
         Ok(a) => a,
         Err(e) => {
             let seconds = t.elapsed().as_secs_f64();
-            return (None, UvReport { error: Some(e.to_string()), seconds, ..UvReport::default() });
+            return (None, UvReport { error: Some(e.to_string()), seconds, ..UvReport::default() }, None);
         }
     };
-    let mut report = UvReport { charts: atlas.charts.len(), ..UvReport::default() };
+    let used = |a: &uv::Atlas| a.charts.iter().map(|c| c.area_uv).sum::<f64>();
+    // Long charts whose triangles run across the cuts between their pieces (a rod's needles):
+    // the part's triangles are split where the cuts cross them and unwrapped again, kept when
+    // that packs much tighter.
+    let (atlas, input, refined) = if atlas.splits.is_empty() {
+        (atlas, first, None)
+    } else {
+        let mesh = refined_part(model, pm, &first, &uv::refine(&first.view(), &atlas.splits));
+        let second = PartInput::new(model, &mesh, layout);
+        match uv::unwrap(&second.view(), options) {
+            Ok(a) if used(&a) > REFINE_GAIN * used(&atlas) => (a, second, Some(mesh)),
+            _ => (atlas, first, None),
+        }
+    };
+    let mut report = UvReport {
+        charts: atlas.charts.len(),
+        triangles_added: refined.as_ref().map_or(0, |m| m.triangle_count() - pm.triangle_count()),
+        ..UvReport::default()
+    };
     let area: f64 = atlas.charts.iter().map(|c| c.area_3d).sum();
     for c in &atlas.charts {
         *report.methods.entry(format!("{:?}", c.candidate).to_lowercase()).or_default() += 1;
@@ -143,15 +286,14 @@ pub(crate) fn unwrap_part(
         2.0 * options.padding.max(1.0),
     );
     report.seconds = t.elapsed().as_secs_f64();
-    let mut per_item = Vec::with_capacity(spans.len());
-    for (k, &(start, mirrored)) in spans.iter().enumerate() {
-        let end = spans.get(k + 1).map_or(triangles.len(), |s| s.0);
+    let mut per_item = Vec::with_capacity(input.spans.len());
+    for (w, span) in input.spans.iter().enumerate() {
         per_item.push(
-            atlas.corner_uvs[start..end]
+            atlas.corner_uvs[input.triangle_range(w)]
                 .iter()
                 .map(|c| {
                     let mut c = c.map(|[u, v]| [u as f32, v as f32]);
-                    if mirrored {
+                    if span.mirrored {
                         c.swap(1, 2);
                     }
                     c
@@ -159,5 +301,5 @@ pub(crate) fn unwrap_part(
                 .collect(),
         );
     }
-    (Some(per_item), report)
+    (Some(per_item), report, refined)
 }

@@ -80,7 +80,8 @@ pub fn build_scene_with_uvs(
     let mut part_mesh: Vec<Vec<Option<usize>>> = vec![vec![None; model.parts.len()]; levels.len()];
     let lods = levels.len() > 1;
     // The atlases, every part of every level in parallel.
-    type Unwrapped = (Option<ItemUvs>, Option<UvReport>);
+    // Per job: the (u,v), the report, and the part mesh refined for the atlas when it was.
+    type Unwrapped = (Option<ItemUvs>, Option<UvReport>, Option<PartMesh>);
     let jobs: Vec<(usize, usize)> =
         levels.iter().enumerate().flat_map(|(l, pms)| (0..pms.len()).map(move |i| (l, i))).collect();
     // A level that kept its finer level's mesh (`Tessellation::at_most`) shares it in the scene:
@@ -98,16 +99,16 @@ pub fn build_scene_with_uvs(
         .zip(&alias)
         .map(|(&(l, i), a)| match uv_of(levels[l][i].part).filter(|_| a.is_none()) {
             Some((o, layout)) => {
-                let (uvs, report) = unwrap_part(model, levels[l][i], &o, &layout);
-                (uvs, Some(report))
+                let (uvs, report, refined) = unwrap_part(model, levels[l][i], &o, &layout);
+                (uvs, Some(report), refined)
             }
-            None => (None, None),
+            None => (None, None, None),
         })
         .collect();
     let uv_seconds = t.elapsed().as_secs_f64();
     let mut reports: Vec<Vec<Option<UvReport>>> = levels.iter().map(|l| vec![None; l.len()]).collect();
-    for ((&(level, i), (uvs, report)), a) in jobs.iter().zip(unwrapped).zip(&alias) {
-        let pm = levels[level][i];
+    for ((&(level, i), (uvs, report, refined)), a) in jobs.iter().zip(unwrapped).zip(&alias) {
+        let pm = refined.as_ref().unwrap_or(levels[level][i]);
         if let Some(j) = *a {
             part_mesh[level][pm.part.index()] = part_mesh[level - 1][pm.part.index()];
             // The finer level's atlas, done once: no seconds of its own.

@@ -7,13 +7,48 @@
 //! - a gutter of at least 4 texels between charts at 1024² (the report's `min_gap_texels`,
 //!   measured on the written f32 (u,v) with the unwrap's own charts).
 //!
+//! Parts whose atlases split long charts' triangles (`UvReport::triangles_added`, a rod's
+//! needles from end to end) are also converted without UVs, and each written mesh must stay
+//! closed by position where it was (an open one gains open edges where its border is split),
+//! with the same area and bounding box, and use at least 0.45 of the square (0.0017 to 0.34
+//! unrefined over the corpus); the fixture rod must be refined.
+//!
 //! (Determinism is asserted by the uv crate's tests and by `cli/tests/convert.rs`.) The median
 //! area-weighted QC and utilisation are printed; the QC median is asserted loosely, and every
 //! mesh's QC is held to the bound for the worst file (1.05); the full bar is
 //! measured by `examples/uv_figures.rs`.
 
-use cadto3d_tests::{corpus_dir, fixtures_dir, mesh_atlas, step_files};
+use cadto3d_tests::{closure_by_position, corpus_dir, fixtures_dir, mesh_atlas, step_files};
 use uv::metrics;
+
+/// A written mesh's triangles over its primitives' positions.
+fn written(mesh: &export::Mesh) -> (Vec<nurbs::Vec3>, Vec<[u32; 3]>) {
+    let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+    for p in &mesh.primitives {
+        let base = positions.len() as u32;
+        positions.extend(p.positions.iter().map(|q| nurbs::Vec3::new(q[0], q[1], q[2])));
+        triangles.extend(p.triangles.iter().map(|t| t.map(|v| v + base)));
+    }
+    (positions, triangles)
+}
+
+/// Open edges by position, area and bounding box of a written mesh.
+fn shape_of(mesh: &export::Mesh) -> (usize, f64, [f64; 6]) {
+    let (p, t) = written(mesh);
+    let area: f64 = t
+        .iter()
+        .map(|t| 0.5 * (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]).length())
+        .sum();
+    let mut bounds =
+        [f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for q in &p {
+        for (k, c) in [q.x, q.y, q.z].into_iter().enumerate() {
+            bounds[k] = bounds[k].min(c);
+            bounds[k + 3] = bounds[k + 3].max(c);
+        }
+    }
+    (closure_by_position(&p, &t), area, bounds)
+}
 
 #[test]
 fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error>> {
@@ -27,6 +62,7 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
     let mut qcs = Vec::new();
     let mut utils = Vec::new();
     let mut worst_qc: Vec<String> = Vec::new();
+    let mut refined: Vec<String> = Vec::new();
     for path in files {
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let bytes = std::fs::read(&path)?;
@@ -37,6 +73,37 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
                 continue;
             }
         };
+        // Parts refined for their atlas, against the same file without UVs.
+        let added: Vec<&str> = out
+            .report
+            .parts
+            .iter()
+            .filter(|p| p.uv.as_ref().is_some_and(|u| u.triangles_added > 0))
+            .map(|p| p.name.as_str())
+            .collect();
+        if !added.is_empty() {
+            let plain = cadto3d::convert(&bytes, &cadto3d::Options { uv: None, ..cadto3d::Options::default() })?;
+            for (m, m0) in out.scene.meshes.iter().zip(&plain.scene.meshes) {
+                let part = m.name.as_str();
+                if !added.contains(&part) {
+                    continue;
+                }
+                refined.push(format!("{name} {part}"));
+                let ((open, area, bounds), (open0, area0, bounds0)) = (shape_of(m), shape_of(m0));
+                let bounds_moved = bounds.iter().zip(&bounds0).any(|(a, b)| (a - b).abs() > 1e-9 * (1.0 + b.abs()));
+                if (open0 == 0 && open > 0) || (area - area0).abs() > 1e-9 * area0 || bounds_moved {
+                    failures.push(format!(
+                        "{name} {part}: refined for its atlas, {open} open edges (unrefined {open0}), area {area} ({area0})"
+                    ));
+                }
+            }
+            for p in out.report.parts.iter().filter(|p| added.contains(&p.name.as_str())) {
+                let used = p.uv.as_ref().map_or(0.0, |u| u.utilisation);
+                if used < 0.45 {
+                    failures.push(format!("{name} {}: refined for its atlas, uses only {used:.3}", p.name));
+                }
+            }
+        }
         for part in &out.report.parts {
             match &part.uv {
                 Some(u) if u.error.is_some() => {
@@ -89,6 +156,10 @@ fn written_atlases_pass_the_hard_gates() -> Result<(), Box<dyn std::error::Error
     );
     for f in &failures {
         eprintln!("  {f}");
+    }
+    eprintln!("refined for their atlases: {refined:?}");
+    if fixtures_dir().is_some() {
+        assert!(refined.iter().any(|r| r.starts_with("rod.step")), "the rod fixture is not refined");
     }
     assert!(failures.is_empty(), "{} atlases fail the hard gates", failures.len());
     assert!(qc <= 1.05, "median QC {qc}");
