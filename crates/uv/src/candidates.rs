@@ -286,7 +286,43 @@ pub(crate) fn conformal_alone(ctx: &Context, tris: &[u32], level: u32) -> Option
     q.valid.then(|| FlatChart::new(tris.to_vec(), uv, Candidate::Conformal, q, level))
 }
 
+/// Area-weighted mean QC and area distortion of charts.
+fn mean_distortion(charts: &[FlatChart]) -> (f64, f64) {
+    let area: f64 = charts.iter().map(|c| c.quality.area_3d).sum();
+    let mean =
+        |f: &dyn Fn(&Quality) -> f64| charts.iter().map(|c| c.quality.area_3d * f(&c.quality)).sum::<f64>() / area;
+    (mean(&|q| q.qc), mean(&|q| q.area_distortion))
+}
+
+/// A closed genus-0 chart (a sphere, a closed smooth body) in six, by the axis and sign its
+/// triangles' normals lean to most, each side unwrapped on its own (`level + 1`).
+fn unwrap_sides(ctx: &Context, tris: &[u32], level: u32) -> Vec<FlatChart> {
+    let mut sides: Vec<Vec<u32>> = vec![Vec::new(); 6];
+    for &t in tris {
+        let q = ctx.welded[t as usize].map(|v| ctx.positions[v as usize]);
+        let n = crate::geom::cross3(crate::geom::sub3(q[1], q[0]), crate::geom::sub3(q[2], q[0]));
+        let axis = (0..3).max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs())).unwrap_or(0);
+        sides[2 * axis + usize::from(n[axis] < 0.0)].push(t);
+    }
+    sides.retain(|s| !s.is_empty());
+    sides.par_iter().map(|s| unwrap_chart(ctx, s, level + 1)).collect::<Vec<_>>().into_iter().flatten().collect()
+}
+
 fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec<FlatChart> {
+    let whole = unwrap_whole(ctx, tris, topo, level);
+    if !(topo.loops.is_empty() && topo.genus() == 0 && level == 0 && tris.len() >= 6 * MIN_SPLIT_TRIANGLES) {
+        return whole;
+    }
+    let sides = unwrap_sides(ctx, tris, level);
+    let (w, s) = (mean_distortion(&whole), mean_distortion(&sides));
+    if s.0 <= w.0 && s.1 <= w.1 {
+        sides
+    } else {
+        whole
+    }
+}
+
+fn unwrap_whole(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec<FlatChart> {
     let positions: Vec<V3> = topo.vertex_source.iter().map(|&v| ctx.positions[v as usize]).collect();
     let p3: Vec<[V3; 3]> = topo.triangles.iter().map(|t| t.map(|v| positions[v as usize])).collect();
     let mut plans = Vec::new();

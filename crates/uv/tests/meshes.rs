@@ -162,7 +162,8 @@ fn closed_sphere() -> Result<(), UvError> {
     let m = sphere_band(48, 24, 0.0, PI);
     let (atlas, r) = check_gates("sphere", &m, &opts())?;
     println!("{}", describe("sphere", &atlas, &r));
-    // One chart: cut open, with cones placed for area distortion.
+    // One chart: cut open, with cones placed for area distortion (its six sides are tried and
+    // come out no better in both QC and area distortion at this resolution).
     assert_eq!(atlas.flattened_charts(), 1);
     assert_eq!(atlas.charts[0].candidate, Candidate::Cones);
     assert!(r.area_distortion <= 1.2, "area {}", r.area_distortion);
@@ -317,16 +318,16 @@ fn cad_like_assembly_packs_tightly() -> Result<(), UvError> {
     let m = cad_like(3);
     let (atlas, r) = check_gates("cad-like", &m, &opts())?;
     println!("{}", describe("cad-like", &atlas, &r));
-    // The coarse spheres (576 triangles) are one chart each with cones, whose rings carry most
-    // of the conformal error.
+    // The coarse spheres (576 triangles) come out in six sides each, better than one chart cut
+    // open with cones (QC 1.0266 → 1.0213, utilisation at 2 texels 0.705 → 0.841).
     assert!(r.qc_mean <= 1.03, "qc {}", r.qc_mean);
-    assert_eq!(atlas.flattened_charts(), 39);
+    assert_eq!(atlas.flattened_charts(), 54);
     // With 2 texels of padding, as the utilisation target is stated.
     let two = UvOptions { padding: 2.0, ..opts() };
     let atlas2 = uv::unwrap(&m.input(), &two)?;
     let util = uv::metrics::utilisation(&atlas2.corner_uvs);
     println!("cad-like utilisation at 2 texels padding: {util:.3}");
-    assert!(util >= 0.65, "utilisation {util}");
+    assert!(util >= 0.8, "utilisation {util}");
     assert_eq!(uv::metrics::overlap_texels(&atlas2.corner_uvs, 1024), 0);
     Ok(())
 }
