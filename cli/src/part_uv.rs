@@ -93,7 +93,10 @@ struct Span {
 }
 
 impl PartInput {
-    fn new(model: &Model, pm: &PartMesh, layout: &crate::UvLayout) -> PartInput {
+    /// `origin`, for a part mesh refined from another ([`refined_part`]), gives per written
+    /// item the triangle of the original item each triangle comes from: a tessellated item's
+    /// STEP faces are those of the original triangles.
+    fn new(model: &Model, pm: &PartMesh, layout: &crate::UvLayout, origin: Option<&[Vec<u32>]>) -> PartInput {
         let part = &model.parts[pm.part.index()];
         let mut input = PartInput {
             positions: Vec::new(),
@@ -103,7 +106,7 @@ impl PartInput {
             spans: Vec::new(),
         };
         let mut group_of: BTreeMap<(usize, GroupKey), u32> = BTreeMap::new();
-        for item in written_items(model, pm) {
+        for (w, item) in written_items(model, pm).enumerate() {
             let t = &part.items[item.item].transform;
             let mirrored = is_mirroring(t);
             let tessellated = match part.items[item.item].kind {
@@ -124,15 +127,18 @@ impl PartInput {
                 // One group per (item, B-rep face), or per item for the faces a merge rule
                 // joins; a tessellated item's triangles are grouped by their STEP face, and
                 // those of a surface set are split at creases.
-                let key =
-                    match (item.mesh.face_of_triangle.get(ti), tessellated.and_then(|m| m.face_of_triangle.get(ti))) {
-                        (Some(&face), _) => match layout.merge_group(model.topology.faces[face.index()].entity.0) {
-                            Some(g) => Some(GroupKey::Merge(g)),
-                            None => Some(GroupKey::Face(face)),
-                        },
-                        (None, Some(&f)) if f != nurbs::TriangleMesh::NO_FACE => Some(GroupKey::TessellatedFace(f)),
-                        _ => None,
-                    };
+                let source = origin.and_then(|o| o.get(w)).and_then(|o| o.get(ti)).map_or(ti, |&t| t as usize);
+                let key = match (
+                    item.mesh.face_of_triangle.get(ti),
+                    tessellated.and_then(|m| m.face_of_triangle.get(source)),
+                ) {
+                    (Some(&face), _) => match layout.merge_group(model.topology.faces[face.index()].entity.0) {
+                        Some(g) => Some(GroupKey::Merge(g)),
+                        None => Some(GroupKey::Face(face)),
+                    },
+                    (None, Some(&f)) if f != nurbs::TriangleMesh::NO_FACE => Some(GroupKey::TessellatedFace(f)),
+                    _ => None,
+                };
                 match key {
                     Some(key) => {
                         let next = group_of.len() as u32;
@@ -163,86 +169,76 @@ impl PartInput {
 const REFINE_GAIN: f64 = 1.1;
 
 /// The part mesh with its written items' triangles split as `refined` says (`input` is what it
-/// was refined from). An added point lies on a triangle's side: its position and native (u,v)
-/// are interpolated along the side, its normal too (normalised), and points on copies of one
-/// side (vertices split for normals) share their welded vertex.
-fn refined_part(model: &Model, pm: &PartMesh, input: &PartInput, refined: &uv::Refined) -> PartMesh {
+/// was refined from; see [`mesher::ShellMesh::with_side_points`]), and per written item the
+/// item triangle each new triangle comes from. `None` when the pieces do not fit their items,
+/// or when a closed item that was watertight would not be.
+fn refined_part(
+    model: &Model,
+    pm: &PartMesh,
+    input: &PartInput,
+    refined: &uv::Refined,
+) -> Option<(PartMesh, Vec<Vec<u32>>)> {
     let mut out = pm.clone();
     let n_input = input.positions.len() as u32;
+    let mut origin = Vec::with_capacity(input.spans.len());
     let mut cursor = 0;
     for (w, idx) in written_indices(model, pm).enumerate() {
         let (span, range) = (&input.spans[w], input.triangle_range(w));
         let old = &pm.items[idx].mesh;
-        let mesh = &mut out.items[idx].mesh;
-        mesh.triangles.clear();
-        mesh.face_of_triangle.clear();
-        mesh.corner_uvs.clear();
-        let mut vertex_of_point: BTreeMap<u32, u32> = BTreeMap::new();
-        let mut welded_of: BTreeMap<(u32, u32, u64), u32> = BTreeMap::new();
-        let mut next_welded = old.welded_count() as u32;
+        let n = old.positions.len() as u32;
+        // The item's pieces over its own vertices and its own points (numbered from `n` in the
+        // order of first use), with the item's winding.
+        let (mut points, mut local_of) = (Vec::new(), BTreeMap::new());
+        let (mut triangles, mut parent) = (Vec::new(), Vec::new());
         while cursor < refined.triangles.len() && range.contains(&(refined.parent[cursor] as usize)) {
-            let local = refined.parent[cursor] as usize - range.start;
-            let parent = old.triangles[local];
-            let src = refined.triangles[cursor];
-            // A corner is one of the parent's, or a point on one of its sides.
-            if let Some(cuv) = old.corner_uvs.get(local) {
-                let corner = |v: u32| parent.iter().position(|&c| c == v).map_or([0.0; 2], |k| cuv[k]);
-                let mut uvs = src.map(|v| match v.checked_sub(n_input) {
-                    None => corner(v - span.first_vertex),
-                    Some(i) => {
-                        let p = refined.points[i as usize];
-                        let (a, b) = (corner(p.a - span.first_vertex), corner(p.b - span.first_vertex));
-                        [a[0] + (b[0] - a[0]) * p.t, a[1] + (b[1] - a[1]) * p.t]
-                    }
-                });
-                if span.mirrored {
-                    uvs.swap(1, 2);
-                }
-                mesh.corner_uvs.push(uvs);
+            let mut tri = [0u32; 3];
+            for (k, &v) in refined.triangles[cursor].iter().enumerate() {
+                tri[k] = match v.checked_sub(n_input) {
+                    None => v.checked_sub(span.first_vertex)?,
+                    Some(j) => *local_of.entry(j).or_insert_with(|| {
+                        let p = refined.points[j as usize];
+                        points.push((p.a, p.b, p.t));
+                        n + points.len() as u32 - 1
+                    }),
+                };
             }
-            let mut tri = src.map(|v| {
-                let Some(i) = v.checked_sub(n_input) else { return v - span.first_vertex };
-                *vertex_of_point.entry(i).or_insert_with(|| {
-                    let p = refined.points[i as usize];
-                    let (a, b) = ((p.a - span.first_vertex) as usize, (p.b - span.first_vertex) as usize);
-                    let (pa, pb) = (old.positions[a], old.positions[b]);
-                    let (na, nb) = (old.normals[a], old.normals[b]);
-                    mesh.positions.push(pa + (pb - pa) * p.t);
-                    mesh.normals.push((na * (1.0 - p.t) + nb * p.t).try_normalize().unwrap_or(na));
-                    let key = (old.welded[a], old.welded[b], p.t.to_bits());
-                    let welded = *welded_of.entry(key).or_insert_with(|| {
-                        next_welded += 1;
-                        next_welded - 1
-                    });
-                    mesh.welded.push(welded);
-                    (mesh.positions.len() - 1) as u32
-                })
-            });
             if span.mirrored {
                 tri.swap(1, 2);
             }
-            if let Some(&face) = old.face_of_triangle.get(local) {
-                mesh.face_of_triangle.push(face);
-            }
-            mesh.triangles.push(tri);
+            triangles.push(tri);
+            parent.push(refined.parent[cursor] - range.start as u32);
             cursor += 1;
         }
+        let points: Vec<mesher::SidePoint> = points
+            .into_iter()
+            .map(|(a, b, t)| {
+                let (a, b) = (a.checked_sub(span.first_vertex)?, b.checked_sub(span.first_vertex)?);
+                Some(mesher::SidePoint { a, b, t })
+            })
+            .collect::<Option<_>>()?;
+        let mesh = old.with_side_points(&points, &triangles, &parent)?;
+        if pm.items[idx].closed && old.is_watertight() && !mesh.is_watertight() {
+            return None;
+        }
+        out.items[idx].mesh = mesh;
+        origin.push(parent);
     }
-    out
+    Some((out, origin))
 }
 
 /// Unwraps a part mesh. Returns, per written item (in [`written_items`] order), the (u,v) of
 /// each triangle corner in the item's own corner order, the report, and the part mesh refined
 /// for the atlas when its long charts' triangles were split (see [`uv::refine`]): that mesh is
-/// the one to write, and the (u,v) are its triangles'.
+/// the one to write, and the (u,v) are its triangles'. `refine: false` keeps the mesh as it is.
 pub(crate) fn unwrap_part(
     model: &Model,
     pm: &PartMesh,
     options: &uv::UvOptions,
     layout: &crate::UvLayout,
+    refine: bool,
 ) -> (Option<ItemUvs>, UvReport, Option<PartMesh>) {
     let t = std::time::Instant::now();
-    let first = PartInput::new(model, pm, layout);
+    let first = PartInput::new(model, pm, layout, None);
     let atlas = match uv::unwrap(&first.view(), options) {
         Ok(a) => a,
         Err(e) => {
@@ -254,19 +250,25 @@ pub(crate) fn unwrap_part(
     // Long charts whose triangles run across the cuts between their pieces (a rod's needles):
     // the part's triangles are split where the cuts cross them and unwrapped again, kept when
     // that packs much tighter.
-    let (atlas, input, refined) = if atlas.splits.is_empty() {
-        (atlas, first, None)
+    let again = |(mesh, origin): (PartMesh, Vec<Vec<u32>>)| {
+        let second = PartInput::new(model, &mesh, layout, Some(&origin));
+        uv::unwrap(&second.view(), options)
+            .ok()
+            .filter(|a| used(a) > REFINE_GAIN * used(&atlas))
+            .map(|a| (a, second, mesh))
+    };
+    let retried = if refine && !atlas.splits.is_empty() {
+        refined_part(model, pm, &first, &uv::refine(&first.view(), &atlas.splits)).and_then(again)
     } else {
-        let mesh = refined_part(model, pm, &first, &uv::refine(&first.view(), &atlas.splits));
-        let second = PartInput::new(model, &mesh, layout);
-        match uv::unwrap(&second.view(), options) {
-            Ok(a) if used(&a) > REFINE_GAIN * used(&atlas) => (a, second, Some(mesh)),
-            _ => (atlas, first, None),
-        }
+        None
+    };
+    let (atlas, input, refined) = match retried {
+        Some((a, input, mesh)) => (a, input, Some(mesh)),
+        None => (atlas, first, None),
     };
     let mut report = UvReport {
         charts: atlas.charts.len(),
-        triangles_added: refined.as_ref().map_or(0, |m| m.triangle_count() - pm.triangle_count()),
+        triangles_added: refined.as_ref().map_or(0, |m| m.triangle_count().saturating_sub(pm.triangle_count())),
         ..UvReport::default()
     };
     let area: f64 = atlas.charts.iter().map(|c| c.area_3d).sum();

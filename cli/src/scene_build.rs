@@ -94,17 +94,38 @@ pub fn build_scene_with_uvs(
         })
         .collect();
     let t = std::time::Instant::now();
-    let unwrapped: Vec<Unwrapped> = jobs
-        .par_iter()
-        .zip(&alias)
-        .map(|(&(l, i), a)| match uv_of(levels[l][i].part).filter(|_| a.is_none()) {
+    let unwrap = |(l, i): (usize, usize), refine: bool| -> Unwrapped {
+        match uv_of(levels[l][i].part) {
             Some((o, layout)) => {
-                let (uvs, report, refined) = unwrap_part(model, levels[l][i], &o, &layout);
+                let (uvs, report, refined) = unwrap_part(model, levels[l][i], &o, &layout, refine);
                 (uvs, Some(report), refined)
             }
             None => (None, None, None),
-        })
+        }
+    };
+    let mut unwrapped: Vec<Unwrapped> = jobs
+        .par_iter()
+        .zip(&alias)
+        .map(|(&job, a)| if a.is_none() { unwrap(job, true) } else { (None, None, None) })
         .collect();
+    // Triangle counts never grow from one level to the next: a part refined for its atlas
+    // (`UvReport::triangles_added`) to more triangles than its finer level writes is unwrapped
+    // again unrefined (its tessellation has no more than the finer one's, `Tessellation::at_most`).
+    let mut written = vec![0usize; jobs.len()];
+    let mut job_of: BTreeMap<(usize, PartId), usize> = BTreeMap::new();
+    for (k, &(l, i)) in jobs.iter().enumerate() {
+        let pm = levels[l][i];
+        job_of.insert((l, pm.part), k);
+        let finer = l.checked_sub(1).and_then(|f| job_of.get(&(f, pm.part))).copied();
+        written[k] = match alias[k] {
+            Some(_) => finer.map_or(pm.triangle_count(), |f| written[f]),
+            None => unwrapped[k].2.as_ref().map_or(pm.triangle_count(), PartMesh::triangle_count),
+        };
+        if finer.is_some_and(|f| written[k] > written[f] && unwrapped[k].2.is_some()) {
+            unwrapped[k] = unwrap((l, i), false);
+            written[k] = pm.triangle_count();
+        }
+    }
     let uv_seconds = t.elapsed().as_secs_f64();
     let mut reports: Vec<Vec<Option<UvReport>>> = levels.iter().map(|l| vec![None; l.len()]).collect();
     for ((&(level, i), (uvs, report, refined)), a) in jobs.iter().zip(unwrapped).zip(&alias) {

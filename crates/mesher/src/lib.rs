@@ -41,6 +41,7 @@ mod needles;
 mod options;
 mod prepare;
 mod shell_mesh;
+mod side_points;
 mod unfold;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};
@@ -51,6 +52,7 @@ pub use model_mesh::{
 pub use options::{Chord, MeshOptions, Quality, DEFAULT_CREASE_DEGREES};
 pub use prepare::Prepared;
 pub use shell_mesh::{mesh_shell, ShellMesh};
+pub use side_points::SidePoint;
 
 use nurbs::EdgeId;
 use rayon::prelude::*;

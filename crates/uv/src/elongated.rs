@@ -21,6 +21,12 @@
 //! 0.38 in two pieces), a lone cylinder to a 2.4 : 1 rectangle (0.63 → 0.69); at 2 : 1 the
 //! sphere stays whole.
 //!
+//! A long chart whose triangles run across the cuts (a rod's cylinder, meshed in needles from
+//! end to end) cannot be cut between them: where the triangles with a side over half a piece
+//! long along the chart hold over a quarter of its area, the cut also gives the points where it
+//! crosses those sides (`Cuts::splits`), for the caller to split the triangles at
+//! ([`crate::refine`]) and unwrap again.
+//!
 //! As a second choice (`Cuts::with_halves`), it also cuts in two a chart within the aspect
 //! that fills less than [`SPARSE_FILL`] of its box and sets the scale as above: a disc or a
 //! ring, whose halves pack side by side where two whole discs leave the square's other corners

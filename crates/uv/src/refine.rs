@@ -14,8 +14,9 @@ use crate::options::UvInput;
 use rustc_hash::FxHashMap;
 
 /// Points to insert on one edge: `a` and `b` are the edge's ends as the first input vertex at
-/// each position (every vertex at the same position shares the edge), `a < b`; `at` holds
-/// the points' parameters from `a` to `b`, ascending, inside (0, 1).
+/// each position (every vertex at the same position shares the edge), `a < b` as
+/// [`Atlas::splits`](crate::Atlas::splits) gives them; `at` holds the points' parameters from
+/// `a` to `b`, ascending, inside (0, 1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EdgeSplit {
     /// The end with the lower index.
@@ -101,7 +102,13 @@ fn ears(mut poly: Vec<Corner>, out: &mut Vec<[u32; 3]>) {
                 best = Some((score, i));
             }
         }
-        let Some((_, i)) = best else { break };
+        // There is always one: a run of points on one side ends next to a corner off it. A
+        // fan keeps the area all the same.
+        let Some((_, i)) = best else {
+            debug_assert!(false, "no ear in a triangle's polygon");
+            out.extend((1..n - 1).map(|k| [poly[0].vertex, poly[k].vertex, poly[k + 1].vertex]));
+            return;
+        };
         out.push([poly[(i + n - 1) % n].vertex, poly[i].vertex, poly[(i + 1) % n].vertex]);
         poly.remove(i);
     }
@@ -112,10 +119,23 @@ fn ears(mut poly: Vec<Corner>, out: &mut Vec<[u32; 3]>) {
 
 /// Inserts the points of `splits` on the input's edges and cuts every triangle with points on
 /// its sides into triangles over its corners and those points. Splits on edges no triangle
-/// has are ignored; triangles with a repeated vertex are kept as they are.
+/// has are ignored, and so are parameters that are not finite and inside (0, 1) or repeat; an
+/// edge given twice takes the points of both. A triangle whose corners share a position is cut
+/// too (into pieces of zero area), so that its sides keep the points of their edges.
 pub fn refine(input: &UvInput, splits: &[EdgeSplit]) -> Refined {
     let rep = crate::charts::weld(input.positions);
-    let by_edge: FxHashMap<(u32, u32), &[f64]> = splits.iter().map(|s| ((s.a, s.b), s.at.as_slice())).collect();
+    let mut by_edge: FxHashMap<(u32, u32), Vec<f64>> = FxHashMap::default();
+    for s in splits.iter().filter(|s| s.a != s.b) {
+        by_edge.entry((s.a.min(s.b), s.a.max(s.b))).or_default().extend(
+            s.at.iter()
+                .filter(|t| t.is_finite() && **t > 0.0 && **t < 1.0)
+                .map(|&t| if s.a <= s.b { t } else { 1.0 - t }),
+        );
+    }
+    for at in by_edge.values_mut() {
+        at.sort_by(f64::total_cmp);
+        at.dedup();
+    }
     let n = input.positions.len() as u32;
     let mut points: Vec<SidePoint> = Vec::new();
     let mut point_id: FxHashMap<(u32, u32, u64), u32> = FxHashMap::default();
@@ -126,9 +146,9 @@ pub fn refine(input: &UvInput, splits: &[EdgeSplit]) -> Refined {
         let r = tri.map(|v| rep[v as usize]);
         let sides: [&[f64]; 3] = [0, 1, 2].map(|k| {
             let (ra, rb) = (r[k], r[(k + 1) % 3]);
-            by_edge.get(&(ra.min(rb), ra.max(rb))).copied().unwrap_or(&[])
+            by_edge.get(&(ra.min(rb), ra.max(rb))).map_or(&[][..], Vec::as_slice)
         });
-        if r[0] == r[1] || r[1] == r[2] || r[0] == r[2] || sides.iter().all(|s| s.is_empty()) {
+        if sides.iter().all(|s| s.is_empty()) {
             triangles.push(*tri);
             parent.push(ti as u32);
             continue;
@@ -225,6 +245,33 @@ mod tests {
         assert_eq!(all[5], all[6]);
         assert_eq!(r.triangles.len(), 4);
         assert_eq!(r.parent, vec![0, 0, 1, 1]);
+    }
+
+    #[test]
+    fn parameters_outside_the_side_or_repeated_are_left_out() {
+        let p = [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let tris = [[0, 1, 2]];
+        let bad = [EdgeSplit { a: 0, b: 1, at: vec![0.75, f64::NAN, 0.25, 1.0, 0.0, -0.5, 0.25] }];
+        let r = refine(&UvInput::new(&p, &tris), &bad);
+        let ts: Vec<f64> = r.points.iter().map(|s| s.t).collect();
+        assert_eq!(ts, vec![0.25, 0.75]);
+        // The edge given from its other end: the same points.
+        let reversed = [EdgeSplit { a: 1, b: 0, at: vec![0.25, 0.75] }];
+        let r = refine(&UvInput::new(&p, &tris), &reversed);
+        assert_eq!(r.points.iter().map(|s| s.t).collect::<Vec<_>>(), vec![0.25, 0.75]);
+        assert_eq!(r.triangles.len(), 3);
+    }
+
+    #[test]
+    fn a_triangle_with_two_corners_at_one_place_keeps_its_sides_split() {
+        // Vertex 3 sits where vertex 1 does: the zero-area triangle [1, 2, 3] shares the side
+        // 1-2 (welded) with [0, 1, 2] and must take its point too.
+        let p = [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [2.0, 0.0, 0.0]];
+        let tris = [[0, 1, 2], [1, 3, 2]];
+        let r = refine(&UvInput::new(&p, &tris), &[EdgeSplit { a: 1, b: 2, at: vec![0.5] }]);
+        // Both of its sides 3-2 and 2-1 are that edge: 5 corners, 3 pieces.
+        let of = |t: u32| r.triangles.iter().zip(&r.parent).filter(|(_, &q)| q == t).count();
+        assert_eq!((of(0), of(1)), (2, 3));
     }
 
     #[test]
