@@ -317,6 +317,10 @@ const SAME_POINT_REL: f64 = 5e-7;
 /// elsewhere too, so a search runs there as well.
 const GAP_BAND: f64 = 1.5;
 
+/// A boundary point whose Newton foot from the previous point is that point's (u,v) and lies
+/// further from it than this fraction of the distance between the two points is searched for.
+const NEAR_SHARE: f64 = 0.1;
+
 /// Prepares a face's surface; `scale` is the size (bounding-box diagonal) of the part using it.
 pub(crate) fn surface_prep(model: &Model, face: FaceId, scale: f64) -> Result<SurfacePrep, String> {
     let f = &model.topology.faces[face.index()];
@@ -406,6 +410,8 @@ pub(crate) fn face_domain(
         // a loop continuous across periodic seams. Pole points get their u (or v) afterwards.
         let mut uv: Vec<Option<(f64, f64)>> = Vec::with_capacity(pts.len());
         let mut hint: Option<(f64, f64)> = None;
+        // The point the hint is of.
+        let mut hint_at: Option<Vec3> = None;
         let mut searched_gap = 0.0f64;
         for (_, p) in &pts {
             if pole_at(*p).is_some() {
@@ -428,7 +434,14 @@ pub(crate) fn face_domain(
                         Some(inv) => inv,
                         None => geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?,
                     };
-                    if !inv.searched && inv.distance > on_surface && inv.distance * GAP_BAND < searched_gap {
+                    // Newton held at a bound gives the hint back: taken, a loop around a 1 µm
+                    // circle at a seam, 0.4 µm between its points, had its second point at its
+                    // first's (u,v) at 0.5 mm, where a thousandth of the chord is 0.5 µm
+                    // (sparkfun_push_smd's four domes).
+                    let held = !inv.searched
+                        && Some((inv.u, inv.v)) == hint
+                        && hint_at.is_some_and(|q| inv.distance > NEAR_SHARE * (*p - q).length());
+                    if held || !inv.searched && inv.distance > on_surface && inv.distance * GAP_BAND < searched_gap {
                         inv =
                             geo.invert_surface(s, *p, hint, &InversionOptions::default()).map_err(|e| e.to_string())?;
                     }
@@ -442,6 +455,7 @@ pub(crate) fn face_domain(
                 }
             };
             hint = Some(q);
+            hint_at = Some(*p);
             uv.push(Some(q));
         }
         let n = pts.len();
