@@ -27,8 +27,15 @@ pub(crate) const CHORD_MARGIN: f64 = 0.98;
 
 /// A piece shorter than this fraction of the chord is not asked to turn less than the angle: at
 /// a cusp, a C0 knot or a crease the tangent or normal jumps, and splitting would pile points
-/// onto one spot down to the depth limit (duplicate points, collapsed triangles).
-pub(crate) const MIN_TURNING_PIECE: f64 = 1e-3;
+/// onto one spot down to the depth limit (duplicate points, collapsed triangles). At 10⁻³, the
+/// crossing retries (a quarter of the chord each) sampled hooks a µm long at 30 nm: on
+/// `occt_trj4_pm2`, an edge leaving a seam by 1 µm back along it (clamped onto the seam in
+/// (u,v), so overlapping the edge before it) and an edge curling back on itself 15 µm long
+/// made three faces fail at 0.05 mm. At 10⁻² they mesh (801 of 801 faces, manifold by
+/// manifold3d, 30 fewer degenerate and one fewer flipped triangle, 2.8 % fewer triangles); over
+/// the 70 files only `pythonocc_cylinder_block` and `sparkfun_push_smd` change otherwise, by a
+/// few triangles, with the same deviation.
+pub(crate) const MIN_TURNING_PIECE: f64 = 1e-2;
 
 /// Deepest bisection of one initial segment (2^24 pieces: far beyond any sane tolerance).
 const MAX_DEPTH: u32 = 24;
