@@ -25,16 +25,13 @@ const PROBES: [f64; 7] = [0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875];
 /// A face's refinement holds its one-point centroid test to the same margin.
 pub(crate) const CHORD_MARGIN: f64 = 0.98;
 
-/// A piece shorter than this fraction of the chord is not asked to turn less than the angle: at
-/// a cusp, a C0 knot or a crease the tangent or normal jumps, and splitting would pile points
+/// A piece shorter than this fraction of the chord is not asked to turn less than the angle
+/// (here for an edge's tangent, in `face_domain` for a cut's or a pole line's surface normal):
+/// at a cusp, a C0 knot or a crease the tangent or normal jumps, and splitting would pile points
 /// onto one spot down to the depth limit (duplicate points, collapsed triangles). At 10⁻³, the
-/// crossing retries (a quarter of the chord each) sampled hooks a µm long at 30 nm: on
-/// `occt_trj4_pm2`, an edge leaving a seam by 1 µm back along it (clamped onto the seam in
-/// (u,v), so overlapping the edge before it) and an edge curling back on itself 15 µm long
-/// made three faces fail at 0.05 mm. At 10⁻² they mesh (801 of 801 faces, manifold by
-/// manifold3d, 30 fewer degenerate and one fewer flipped triangle, 2.8 % fewer triangles); over
-/// the 70 files only `pythonocc_cylinder_block` and `sparkfun_push_smd` change otherwise, by a
-/// few triangles, with the same deviation.
+/// crossing retries, each on a quarter of the chord, sampled µm hooks at 30 nm, and their
+/// chords crossed (see ARCHITECTURE.md). The floor follows the chord of each retry, so a fourth
+/// retry reaches hooks 16 times shorter than the first try.
 pub(crate) const MIN_TURNING_PIECE: f64 = 1e-2;
 
 /// Deepest bisection of one initial segment (2^24 pieces: far beyond any sane tolerance).

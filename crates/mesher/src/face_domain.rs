@@ -317,8 +317,10 @@ const SAME_POINT_REL: f64 = 5e-7;
 /// elsewhere too, so a search runs there as well.
 const GAP_BAND: f64 = 1.5;
 
-/// A boundary point whose Newton foot from the previous point is that point's (u,v) and lies
-/// further from it than this fraction of the distance between the two points is searched for.
+/// A boundary point is searched for when its Newton foot from the previous point lies within
+/// this fraction of the step between the two points from the previous point, and further than
+/// that from the point itself: Newton did not move. A tenth leaves a point that a step
+/// brought most of the way, on a loop whose curves lie off their surfaces, to Newton.
 const NEAR_SHARE: f64 = 0.1;
 
 /// Prepares a face's surface; `scale` is the size (bounding-box diagonal) of the part using it.
@@ -434,13 +436,16 @@ pub(crate) fn face_domain(
                         Some(inv) => inv,
                         None => geo.invert_surface(s, *p, hint, &opts).map_err(|e| e.to_string())?,
                     };
-                    // Newton held at a bound gives the hint back: taken, a loop around a 1 µm
-                    // circle at a seam, 0.4 µm between its points, had its second point at its
-                    // first's (u,v) at 0.5 mm, where a thousandth of the chord is 0.5 µm
-                    // (sparkfun_push_smd's four domes).
+                    // Newton that did not move (held at a seam) lands on the previous point:
+                    // taken, a loop around a 1 µm circle at a seam, 0.4 µm between its points,
+                    // had its second point at its first's (u,v) at 0.5 mm, where a thousandth
+                    // of the chord is 0.5 µm (sparkfun_push_smd's four domes).
                     let held = !inv.searched
-                        && Some((inv.u, inv.v)) == hint
-                        && hint_at.is_some_and(|q| inv.distance > NEAR_SHARE * (*p - q).length());
+                        && hint_at.is_some_and(|q| {
+                            let step = NEAR_SHARE * (*p - q).length();
+                            inv.distance > step
+                                && geo.surface_position(s, inv.u, inv.v).is_ok_and(|foot| (foot - q).length() <= step)
+                        });
                     if held || !inv.searched && inv.distance > on_surface && inv.distance * GAP_BAND < searched_gap {
                         inv =
                             geo.invert_surface(s, *p, hint, &InversionOptions::default()).map_err(|e| e.to_string())?;

@@ -33,7 +33,8 @@ const RECTANGLE_TURNING: f64 = std::f64::consts::PI;
 /// Area distortion tolerance of a tie.
 const AREA_TIE: f64 = 1e-2;
 /// Splits triggered by area distortion stop at this depth (splits for validity do not): at
-/// most 2⁶ = 64 parts of one chart for distortion.
+/// most 2⁶ = 64 parts of one chart for distortion (of each side of a closed chart unwrapped in
+/// sides, see [`unwrap_sides`]).
 const MAX_DISTORTION_SPLITS: u32 = 6;
 /// Charts with fewer triangles are never split for area distortion.
 const MIN_SPLIT_TRIANGLES: usize = 16;
@@ -286,16 +287,18 @@ pub(crate) fn conformal_alone(ctx: &Context, tris: &[u32], level: u32) -> Option
     q.valid.then(|| FlatChart::new(tris.to_vec(), uv, Candidate::Conformal, q, level))
 }
 
-/// Area-weighted mean QC and area distortion of charts.
-fn mean_distortion(charts: &[FlatChart]) -> (f64, f64) {
+/// Area-weighted mean QC and area distortion of charts; `None` when they have no area.
+fn mean_distortion(charts: &[FlatChart]) -> Option<(f64, f64)> {
     let area: f64 = charts.iter().map(|c| c.quality.area_3d).sum();
     let mean =
         |f: &dyn Fn(&Quality) -> f64| charts.iter().map(|c| c.quality.area_3d * f(&c.quality)).sum::<f64>() / area;
-    (mean(&|q| q.qc), mean(&|q| q.area_distortion))
+    (area > 0.0).then(|| (mean(&|q| q.qc), mean(&|q| q.area_distortion)))
 }
 
 /// A closed genus-0 chart (a sphere, a closed smooth body) in six, by the axis and sign its
-/// triangles' normals lean to most, each side unwrapped on its own (`level + 1`).
+/// triangles' normals lean to most (a zero-area triangle goes with +z), each side unwrapped on
+/// its own. A side is never closed (a closed surface's normals fill at least two sides), so
+/// none is split in sides again.
 fn unwrap_sides(ctx: &Context, tris: &[u32], level: u32) -> Vec<FlatChart> {
     let mut sides: Vec<Vec<u32>> = vec![Vec::new(); 6];
     for &t in tris {
@@ -305,20 +308,25 @@ fn unwrap_sides(ctx: &Context, tris: &[u32], level: u32) -> Vec<FlatChart> {
         sides[2 * axis + usize::from(n[axis] < 0.0)].push(t);
     }
     sides.retain(|s| !s.is_empty());
-    sides.par_iter().map(|s| unwrap_chart(ctx, s, level + 1)).collect::<Vec<_>>().into_iter().flatten().collect()
+    sides.par_iter().map(|s| unwrap_chart(ctx, s, level)).collect::<Vec<_>>().into_iter().flatten().collect()
 }
 
+/// Unwraps one connected chart: whole, and a closed genus-0 chart also in sides
+/// ([`unwrap_sides`], in parallel with the whole), kept in sides where their QC and area
+/// distortion are both no worse and one is better, unless the whole is within the ties of
+/// perfect already. The sides' gain is in packing: a sphere cut open with cones flattens to a
+/// ragged shape (the fixtures' spheres, QC 1.0137 and area distortion 1.0997, used 0.433 of
+/// the square in two pieces), its sides to six rounded squares (1.0117, 1.0938, 0.562).
 fn unwrap_component(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec<FlatChart> {
-    let whole = unwrap_whole(ctx, tris, topo, level);
-    if !(topo.loops.is_empty() && topo.genus() == 0 && level == 0 && tris.len() >= 6 * MIN_SPLIT_TRIANGLES) {
-        return whole;
+    let closed = topo.loops.is_empty() && topo.genus() == 0 && level == 0 && tris.len() >= 6 * MIN_SPLIT_TRIANGLES;
+    if !closed {
+        return unwrap_whole(ctx, tris, topo, level);
     }
-    let sides = unwrap_sides(ctx, tris, level);
-    let (w, s) = (mean_distortion(&whole), mean_distortion(&sides));
-    if s.0 <= w.0 && s.1 <= w.1 {
-        sides
-    } else {
-        whole
+    let (whole, sides) = rayon::join(|| unwrap_whole(ctx, tris, topo, level), || unwrap_sides(ctx, tris, level));
+    let perfect = |(qc, ad): (f64, f64)| qc <= 1.0 + QC_TIE && ad <= 1.0 + AREA_TIE;
+    match (mean_distortion(&whole), mean_distortion(&sides)) {
+        (Some(w), Some(s)) if !perfect(w) && s.0 <= w.0 && s.1 <= w.1 && (s.0 < w.0 || s.1 < w.1) => sides,
+        _ => whole,
     }
 }
 

@@ -31,9 +31,10 @@
 //!    also flattened as a rectangle (π/2 prescribed at the four copies of the cut's end
 //!    points), which gives straight borders even when the cut zigzags a little on an
 //!    irregular mesh; a boundary that turns by more than π in all between the corners is not
-//!    tried (its straightened sides come out far off the best candidate). A closed genus-0 chart is cut between two far-apart vertices, and is also
-//!    unwrapped in six sides (its triangles by the axis and sign their normals lean to most),
-//!    kept in sides where their QC and area distortion both come out no worse; a chart of genus
+//!    tried (its straightened sides come out far off the best candidate). A closed genus-0
+//!    chart is cut between two far-apart vertices, and is also unwrapped in six sides (its
+//!    triangles by the axis and sign their normals lean to most), kept in sides where their QC
+//!    and area distortion both come out no worse and one better; a chart of genus
 //!    ≥ 1 has its other loops filled and its handles cut along the greedy shortest system of
 //!    loops (tree–cotree). The input's native (u,v), scaled per axis to the 3D metric, is a
 //!    candidate whenever it is given. When no candidate meets

@@ -163,7 +163,7 @@ fn closed_sphere() -> Result<(), UvError> {
     let (atlas, r) = check_gates("sphere", &m, &opts())?;
     println!("{}", describe("sphere", &atlas, &r));
     // One chart: cut open, with cones placed for area distortion (its six sides are tried and
-    // come out no better in both QC and area distortion at this resolution).
+    // come out worse in QC or in area distortion at this resolution).
     assert_eq!(atlas.flattened_charts(), 1);
     assert_eq!(atlas.charts[0].candidate, Candidate::Cones);
     assert!(r.area_distortion <= 1.2, "area {}", r.area_distortion);
