@@ -530,12 +530,18 @@ mod tests {
         }
     }
 
+    /// A `w` × 1 rectangle of two triangles (corners 0 (0,0), 1 (w,0), 2 (w,1), 3 (0,1)) as a
+    /// flat chart, with its (u,v).
+    fn rectangle(w: f64) -> (FlatChart, Vec<[V2; 3]>) {
+        let uv: Vec<[V2; 3]> = vec![[[0.0, 0.0], [w, 0.0], [w, 1.0]], [[0.0, 0.0], [w, 1.0], [0.0, 1.0]]];
+        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: w, area_uv: w };
+        (FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0), uv)
+    }
+
     /// A 1.4 × 1 rectangle is under the aspect bound: left whole.
     #[test]
     fn a_short_strip_is_not_cut() {
-        let uv: Vec<[V2; 3]> = vec![[[0.0, 0.0], [1.4, 0.0], [1.4, 1.0]], [[0.0, 0.0], [1.4, 1.0], [0.0, 1.0]]];
-        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 1.4, area_uv: 1.4 };
-        let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
+        let (chart, uv) = rectangle(1.4);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
         let cuts = cut_elongated(&[chart], &p3, &unshared(2), &|_| None);
         assert!(cuts.long.is_none() && cuts.with_halves.is_none());
@@ -546,11 +552,8 @@ mod tests {
     /// points there, once per edge; a strip of unit squares asks for none.
     #[test]
     fn needles_from_end_to_end_ask_for_points_where_the_cuts_cross_them() {
-        let uv: Vec<[V2; 3]> = vec![[[0.0, 0.0], [16.0, 0.0], [16.0, 1.0]], [[0.0, 0.0], [16.0, 1.0], [0.0, 1.0]]];
-        let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: 16.0, area_uv: 16.0 };
-        let chart = FlatChart::new(vec![0, 1], uv.clone(), crate::Candidate::Disk, q, 0);
+        let (chart, uv) = rectangle(16.0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        // Corners 0 (0,0), 1 (16,0), 2 (16,1), 3 (0,1).
         let welded = [[0, 1, 2], [0, 2, 3]];
         let cuts = cut_elongated(&[chart], &p3, &welded, &|_| None);
         let edges: Vec<(u32, u32)> = cuts.splits.iter().map(|s| (s.a, s.b)).collect();
