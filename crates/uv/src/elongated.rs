@@ -45,7 +45,7 @@ use rustc_hash::FxHashMap;
 /// Charts longer than this (box length over width) may be cut.
 const MAX_ASPECT: f64 = 1.5;
 /// ... when their length exceeds this fraction of the side of the square holding all boxes.
-const MAX_SHARE: f64 = 0.5;
+pub(crate) const MAX_SHARE: f64 = 0.5;
 /// Most pieces per chart.
 const MAX_PIECES: usize = 64;
 /// Pieces are no longer than this fraction of that side.
@@ -118,6 +118,7 @@ pub(crate) struct Cuts {
 /// (see [`REFLATTEN_QC`]). Each chart's box and pieces are found once for both.
 pub(crate) fn cut_elongated(
     charts: &[FlatChart],
+    max_share: f64,
     p3: &(dyn Fn(u32) -> [V3; 3] + Sync),
     welded: &[[u32; 3]],
     reflatten: &(dyn Fn(&FlatChart) -> Option<FlatChart> + Sync),
@@ -130,7 +131,7 @@ pub(crate) fn cut_elongated(
     // Pieces per chart (0: left whole), and whether it is a sparse chart halved.
     let pieces_of = |c: &FlatChart, e: [f64; 2]| -> (usize, bool) {
         let (long, short) = (e[0].max(e[1]), e[0].min(e[1]));
-        let limit = MAX_SHARE * side / density_of(c);
+        let limit = max_share * side / density_of(c);
         if c.triangles.len() < 2 || short.is_nan() || short <= 0.0 || long <= limit {
             (0, false)
         } else if long > MAX_ASPECT * short {
@@ -405,7 +406,8 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new(triangles, uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let (out, origin) = cut_elongated(&[chart], &p3, &unshared(2 * n), &|_| None).long.expect("the strip is cut");
+        let (out, origin) =
+            cut_elongated(&[chart], MAX_SHARE, &p3, &unshared(2 * n), &|_| None).long.expect("the strip is cut");
         assert!(origin.iter().all(|&o| o == 0));
         assert_eq!(out.iter().map(|c| c.triangles.len()).sum::<usize>(), 2 * n);
         for c in &out {
@@ -474,12 +476,12 @@ mod tests {
                 Some(own)
             }
         };
-        let much = cut_elongated(std::slice::from_ref(&chart), &p3, &unshared(2 * n), &with_qc(1.01));
+        let much = cut_elongated(std::slice::from_ref(&chart), MAX_SHARE, &p3, &unshared(2 * n), &with_qc(1.01));
         let (own, _) = much.long.expect("cut");
         assert!(own.iter().all(|p| p.quality.qc == 1.01), "every piece takes its map");
         let (plain, _) = much.long_plain.expect("the plain pieces too");
         assert!(plain.iter().all(|p| p.quality.qc > 1.1), "measured alone, sheared");
-        let barely = cut_elongated(&[chart], &p3, &unshared(2 * n), &with_qc(1.3));
+        let barely = cut_elongated(&[chart], MAX_SHARE, &p3, &unshared(2 * n), &with_qc(1.3));
         assert!(barely.long_plain.is_none());
         let (kept, _) = barely.long.expect("cut");
         assert!(kept.iter().all(|p| p.quality.qc > 1.1));
@@ -516,7 +518,7 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new((0..n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let cuts = cut_elongated(&[chart], &p3, &unshared(n), &|_| None);
+        let cuts = cut_elongated(&[chart], MAX_SHARE, &p3, &unshared(n), &|_| None);
         assert!(cuts.long.is_none());
         let (out, origin) = cuts.with_halves.expect("the disc is halved");
         assert_eq!(out.len(), 2);
@@ -543,7 +545,7 @@ mod tests {
     fn a_short_strip_is_not_cut() {
         let (chart, uv) = rectangle(1.4);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        let cuts = cut_elongated(&[chart], &p3, &unshared(2), &|_| None);
+        let cuts = cut_elongated(&[chart], MAX_SHARE, &p3, &unshared(2), &|_| None);
         assert!(cuts.long.is_none() && cuts.with_halves.is_none());
     }
 
@@ -555,7 +557,7 @@ mod tests {
         let (chart, uv) = rectangle(16.0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
         let welded = [[0, 1, 2], [0, 2, 3]];
-        let cuts = cut_elongated(&[chart], &p3, &welded, &|_| None);
+        let cuts = cut_elongated(&[chart], MAX_SHARE, &p3, &welded, &|_| None);
         let edges: Vec<(u32, u32)> = cuts.splits.iter().map(|s| (s.a, s.b)).collect();
         assert_eq!(edges, vec![(0, 1), (0, 2), (2, 3)]);
         let near = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
@@ -581,6 +583,6 @@ mod tests {
         let q = Quality { valid: true, qc: 1.0, area_distortion: 1.0, area_3d: area, area_uv: area };
         let chart = FlatChart::new((0..2 * n as u32).collect(), uv.clone(), crate::Candidate::Disk, q, 0);
         let p3 = |t: u32| uv[t as usize].map(|p| [p[0], p[1], 0.0]);
-        cut_elongated(&[chart], &p3, &welded, &|_| None).splits
+        cut_elongated(&[chart], MAX_SHARE, &p3, &welded, &|_| None).splits
     }
 }

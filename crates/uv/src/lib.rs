@@ -73,7 +73,9 @@
 //!    keeping its (u,v), kept when that packs 2 % tighter; where such a chart's triangles run
 //!    across the cuts (a rod's needles from end to end) and the atlas uses under half of the
 //!    square, [`Atlas::splits`] gives the points where the cuts cross them, for the caller to
-//!    insert with [`refine`] and unwrap again; then a chart that fills under 0.85
+//!    insert with [`refine`] and unwrap again; an atlas still under 0.6 of the square also
+//!    tries its long charts cut from a third of the square's side, kept when that packs 2 %
+//!    tighter; then a chart that fills under 0.85
 //!    of its box and sets the scale too, a disc or a ring, is tried cut in halves, kept when
 //!    that packs 2 % tighter as boxes and as finally packed), skyline bottom-left and (up to
 //!    400 charts) MaxRects best-short-side-fit packing in four sort orders with both
@@ -233,6 +235,17 @@ pub struct Atlas {
 /// the square than the charts it was cut from.
 const CUT_GAIN: f64 = 1.02;
 
+/// Atlases using less of the square than this, finally packed, also try long charts cut
+/// from [`WIDER_SHARE`] of the square's side, kept where that packs CUT_GAIN tighter, outlines
+/// included. As the only rule (for half the side), a third had let `stepcode_io1`'s strips
+/// nest in its rings (0.47 → 0.54) but lost the countersunk screw 0.65 → 0.56 and
+/// `occt_trj8_k1` 0.67 → 0.62; as a second try over the 71 files, `stepcode_io1` went 0.473 →
+/// 0.542 at 2 texels, `occt_linkrods` 0.599 → 0.618 at 4, `kcl_ball-bearing` 0.504 → 0.510,
+/// and no file packed looser.
+const WIDER_CUTS_BELOW: f64 = 0.6;
+/// The fraction of the square's side from which a long chart is cut in that second try.
+const WIDER_SHARE: f64 = 1.0 / 3.0;
+
 /// A long chart's piece takes its own conformal map only where that map's area distortion is
 /// at most this over the piece's kept (u,v) (the QC is what it is taken for).
 const REFLATTEN_AREA_SLACK: f64 = 1e-2;
@@ -312,7 +325,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         candidates::conformal_alone(&ctx, &piece.triangles, piece.split_level)
             .filter(|alone| alone.quality.area_distortion <= bound)
     };
-    let cuts = elongated::cut_elongated(&flat, &p3, &seg.welded, &reflatten);
+    let cuts = elongated::cut_elongated(&flat, elongated::MAX_SHARE, &p3, &seg.welded, &reflatten);
     let splits = cuts.splits;
     // Pieces with their own maps first, then the plain ones (the same cut, each piece keeping
     // the chart's (u,v)), which may pack tighter.
@@ -336,6 +349,20 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
             let (cut_placements, cut_used) = by_outline(&cut.0, boxes);
             if cut_used > CUT_GAIN * used_outline {
                 (placements, cut_kept) = (cut_placements, Some(cut));
+            }
+        }
+    }
+    // Where the atlas is still poorly used, long charts are also tried cut from a third of the
+    // square's side rather than a half, kept where that packs CUT_GAIN tighter as finally packed.
+    let final_used = used_of(cut_kept.as_ref().map_or(&flat, |c| &c.0), &placements);
+    if final_used < WIDER_CUTS_BELOW {
+        let wider = elongated::cut_elongated(&flat, WIDER_SHARE, &p3, &seg.welded, &reflatten);
+        if let Some(cut) = wider.long {
+            if let Ok((boxes, _)) = pack_all(&cut.0) {
+                let (cut_placements, cut_used) = by_outline(&cut.0, boxes);
+                if cut_used > CUT_GAIN * final_used {
+                    (placements, cut_kept) = (cut_placements, Some(cut));
+                }
             }
         }
     }
