@@ -211,6 +211,15 @@ impl Report {
             || !self.edge_failures.is_empty()
             || self.levels.iter().any(|l| l.faces_meshed < self.faces)
     }
+
+    /// Sums the parts' triangles into each level's, the report's and the placed count.
+    fn count_triangles(&mut self) {
+        for l in &mut self.levels {
+            l.triangles = l.parts.iter().map(|p| p.triangles).sum();
+        }
+        self.triangles = self.parts.iter().map(|p| p.triangles).sum();
+        self.triangles_placed = self.parts.iter().map(|p| p.triangles as u64 * p.instances).sum();
+    }
 }
 
 /// A converted model: the scene to write and the report.
@@ -285,7 +294,7 @@ pub fn report(model: &nurbs::Model, levels: &[(&Tessellation, f64)], read_warnin
             LevelReport {
                 level,
                 chord_scale: *scale,
-                triangles: parts.iter().map(|p| p.triangles).sum(),
+                triangles: 0,
                 faces_meshed: parts.iter().map(|p| p.faces_meshed).sum(),
                 parts,
             }
@@ -296,13 +305,13 @@ pub fn report(model: &nurbs::Model, levels: &[(&Tessellation, f64)], read_warnin
         level_reports.clear();
     }
     let sum = |f: &dyn Fn(&mesher::MeshTimings) -> f64| levels.iter().map(|(t, _)| f(&t.timings)).sum::<f64>();
-    Report {
+    let mut report = Report {
         schema: REPORT_SCHEMA,
         unit: model.units.length.name.clone(),
         faces: parts.iter().map(|p| p.faces).sum(),
         faces_meshed: parts.iter().map(|p| p.faces_meshed).sum(),
-        triangles: parts.iter().map(|p| p.triangles).sum(),
-        triangles_placed: parts.iter().map(|p| p.triangles as u64 * p.instances).sum(),
+        triangles: 0,
+        triangles_placed: 0,
         read_warnings,
         edge_failures: {
             let mut all: Vec<String> = levels.iter().flat_map(|(t, _)| t.edge_failures.iter().cloned()).collect();
@@ -318,7 +327,9 @@ pub fn report(model: &nurbs::Model, levels: &[(&Tessellation, f64)], read_warnin
             weld_s: sum(&|t| t.weld_s),
             ..PhaseTimes::default()
         },
-    }
+    };
+    report.count_triangles();
+    report
 }
 
 /// Progress of a conversion.
@@ -437,11 +448,7 @@ pub fn convert_document(
     for p in report.parts.iter_mut().chain(report.levels.iter_mut().flat_map(|l| l.parts.iter_mut())) {
         p.triangles += added(p);
     }
-    for l in &mut report.levels {
-        l.triangles = l.parts.iter().map(|p| p.triangles).sum();
-    }
-    report.triangles = report.parts.iter().map(|p| p.triangles).sum();
-    report.triangles_placed = report.parts.iter().map(|p| p.triangles as u64 * p.instances).sum();
+    report.count_triangles();
     let (read_s, prepare_s) = doc.open_seconds();
     report.timings.read_s = read_s;
     report.timings.prepare_s = prepare_s;

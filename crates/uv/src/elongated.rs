@@ -90,6 +90,13 @@ fn frame(c: &FlatChart) -> ((f64, f64), [f64; 2], [f64; 2]) {
     ((cos, sin), lo, extents)
 }
 
+/// A box's length (`frame`'s longer extent) and a point's coordinate along it from the box's
+/// low end.
+fn lengthwise(((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2])) -> (f64, impl Fn(V2) -> f64 + Copy) {
+    let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
+    (long, move |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]][axis] - lo[axis])
+}
+
 /// Charts after a cut, and for each the index of the chart it comes from.
 pub(crate) type Cut = (Vec<FlatChart>, Vec<u32>);
 
@@ -211,14 +218,13 @@ pub(crate) fn cut_elongated(
 /// share its corners' (u,v) and give the same parameters.
 fn splits_of(
     c: &FlatChart,
-    ((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2]),
+    frame: ((f64, f64), [f64; 2], [f64; 2]),
     k: usize,
     welded: &[[u32; 3]],
     by_edge: &mut FxHashMap<(u32, u32), Vec<f64>>,
 ) {
-    let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
+    let (long, along) = lengthwise(frame);
     let piece = long / k as f64;
-    let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]][axis] - lo[axis];
     let long_side = |a: f64, b: f64| (a - b).abs() > LONG_SIDE_SHARE * piece;
     let (mut long_area, mut area) = (0.0, 0.0);
     for q in &c.uv {
@@ -259,18 +265,17 @@ fn splits_of(
 /// QC's excess; `None` when no piece takes its own map.
 fn pieces(
     c: &FlatChart,
-    ((cos, sin), lo, e): ((f64, f64), [f64; 2], [f64; 2]),
+    frame: ((f64, f64), [f64; 2], [f64; 2]),
     k: usize,
     p3: &dyn Fn(u32) -> [V3; 3],
     reflatten: &dyn Fn(&FlatChart) -> Option<FlatChart>,
 ) -> Pieces {
-    let (axis, long) = if e[0] >= e[1] { (0, e[0]) } else { (1, e[1]) };
-    let along = |p: V2| [cos * p[0] - sin * p[1], sin * p[0] + cos * p[1]];
+    let (long, along) = lengthwise(frame);
     let mut piece_of: Vec<usize> =
         c.uv.iter()
             .map(|q| {
                 let centre = along([(q[0][0] + q[1][0] + q[2][0]) / 3.0, (q[0][1] + q[1][1] + q[2][1]) / 3.0]);
-                (((centre[axis] - lo[axis]) / long * k as f64) as usize).min(k - 1)
+                ((centre / long * k as f64) as usize).min(k - 1)
             })
             .collect();
     let plain = split_by(c, &piece_of, k, p3);

@@ -354,14 +354,14 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     }
     // Where the atlas is still poorly used, long charts are also tried cut from a third of the
     // square's side rather than a half, kept where that packs CUT_GAIN tighter as finally packed.
-    let final_used = used_of(cut_kept.as_ref().map_or(&flat, |c| &c.0), &placements);
+    let mut final_used = used_of(cut_kept.as_ref().map_or(&flat, |c| &c.0), &placements);
     if final_used < WIDER_CUTS_BELOW {
         let wider = elongated::cut_elongated(&flat, WIDER_SHARE, &p3, &seg.welded, &reflatten);
         if let Some(cut) = wider.long {
             if let Ok((boxes, _)) = pack_all(&cut.0) {
                 let (cut_placements, cut_used) = by_outline(&cut.0, boxes);
                 if cut_used > CUT_GAIN * final_used {
-                    (placements, cut_kept) = (cut_placements, Some(cut));
+                    (placements, cut_kept, final_used) = (cut_placements, Some(cut), cut_used);
                 }
             }
         }
@@ -370,7 +370,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
         let n = flat.len() as u32;
         (flat, (0..n).collect())
     });
-    let splits = if used_of(&flat, &placements) < SPLIT_BELOW { splits } else { Vec::new() };
+    let splits = if final_used < SPLIT_BELOW { splits } else { Vec::new() };
     let nt = input.triangles.len();
     let mut corner_uvs = vec![[[0.0; 2]; 3]; nt];
     let mut chart_of_triangle = vec![u32::MAX; nt];

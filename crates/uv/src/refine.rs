@@ -161,9 +161,9 @@ pub fn refine(input: &UvInput, splits: &[EdgeSplit]) -> Refined {
             // representative.
             let forward = r[k] < r[(k + 1) % 3];
             let (a, b) = if forward { (va, vb) } else { (vb, va) };
-            let ts: Box<dyn Iterator<Item = &f64>> =
-                if forward { Box::new(sides[k].iter()) } else { Box::new(sides[k].iter().rev()) };
-            for &t in ts {
+            let m = sides[k].len();
+            for j in 0..m {
+                let t = sides[k][if forward { j } else { m - 1 - j }];
                 let next = n + points.len() as u32;
                 let id = *point_id.entry((a, b, t.to_bits())).or_insert(next);
                 if id == next {
