@@ -11,6 +11,7 @@ use crate::distance::{
 use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, CHORD_MARGIN};
 use crate::edge_twist::{MIN_TURN_SIDE, SINGULAR_DERIVATIVE};
 use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
+use crate::memo::{side_key, Memo};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
 use crate::unfold::unfold;
@@ -465,22 +466,35 @@ pub(crate) fn mesh_face(
             _ => f64::INFINITY,
         }
     };
-    let confirm = |sample: f64, off_middle: bool, limit: f64, margin: f64, p: Vec3, hint: Point2<f64>| -> f64 {
+    let confirm = |sample: f64, off_middle: bool, limit: f64, margin: f64, foot: &dyn Fn() -> f64| -> f64 {
         if sample <= limit && !off_middle {
             return sample;
         }
-        let f = foot(p, hint) / margin;
+        let f = foot() / margin;
         if off_middle && f.is_finite() {
             f
         } else {
             sample.min(f)
         }
     };
-    // The centre, to be held to `limit`.
-    let centre_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], limit: f64| -> Result<f64, String> {
+    // Every sample and foot below is taken once per triangle (its corners' handles, in order) or
+    // per side (its two handles, either way round): refinement, the collapses, the unfolding and
+    // the final measure ask again for the same ones, and a triangle's sides are its neighbours'.
+    // Keys in the triangle's own order keep every result as it was computed before; on
+    // assembly_parts this takes 5 % off the conversion's instructions (callgrind).
+    let centre_points: Memo<[usize; 3], Vec3> = Memo::new();
+    let centre_feet: Memo<[usize; 3], f64> = Memo::new();
+    let circumcentre_feet: Memo<[usize; 3], Option<f64>> = Memo::new();
+    let side_points: Memo<(usize, usize), Vec3> = Memo::new();
+    let side_feet: Memo<(usize, usize), f64> = Memo::new();
+    let boundary_feet: Memo<(usize, usize), Option<f64>> = Memo::new();
+    // The centre of the triangle on handles `t`, to be held to `limit`.
+    let centre_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], t: [usize; 3], limit: f64| -> Result<f64, String> {
         let c = centroid(q);
-        let (u, v) = unscale(c);
-        let sp = position(u, v)?;
+        let sp = centre_points.get_or(t, || {
+            let (u, v) = unscale(c);
+            position(u, v)
+        })?;
         let off = plane_weights(sp, p3[0], p3[1], p3[2]).iter().any(|w| (w - 1.0 / 3.0).abs() > OFF_MIDDLE);
         let d = distance_to_triangle(sp, p3[0], p3[1], p3[2]);
         // The centroid's own foot, wherever the sample is not far within the bound: the sample
@@ -488,7 +502,7 @@ pub(crate) fn mesh_face(
         // differ either way (occt_linkrods' torus #14: 1.006 × the chord at the 3D centroid,
         // sampled within it at the (u,v) one). Beside the centre, the foot alone counts.
         let centre = if off || d > CENTRE_FOOT_FROM * limit {
-            match foot((p3[0] + p3[1] + p3[2]) / 3.0, c) {
+            match centre_feet.get(t, || foot((p3[0] + p3[1] + p3[2]) / 3.0, c)) {
                 f if !f.is_finite() => d,
                 f if off => f,
                 f => d.max(f),
@@ -500,31 +514,41 @@ pub(crate) fn mesh_face(
         // corners on a sphere stands furthest from it there (on sphere.step the centroid and the
         // side midpoints saw 0.974 of the worst, 1.01 × the chord).
         if centre > CIRCUMCENTRE_FROM * limit {
-            if let Some(w) = circumcentre_weights(p3[0], p3[1], p3[2]).filter(|w| w.iter().all(|&x| x >= 0.0)) {
+            let inside = circumcentre_feet.get(t, || {
+                let w = circumcentre_weights(p3[0], p3[1], p3[2]).filter(|w| w.iter().all(|&x| x >= 0.0))?;
                 let p = p3[0] * w[0] + p3[1] * w[1] + p3[2] * w[2];
                 let hint = Point2::new(
                     w[0] * q[0].x + w[1] * q[1].x + w[2] * q[2].x,
                     w[0] * q[0].y + w[1] * q[1].y + w[2] * q[2].y,
                 );
-                let f = foot(p, hint);
-                if f.is_finite() {
-                    return Ok(centre.max(f));
-                }
+                Some(foot(p, hint))
+            });
+            if let Some(f) = inside.filter(|f| f.is_finite()) {
+                return Ok(centre.max(f));
             }
         }
         Ok(centre)
     };
     // Side k, to be held to the chord: to the segment, or to the triangle (`whole`) where the
     // side is not split alone.
-    let side_sag = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], k: usize, whole: bool, margin: f64| -> Result<f64, String> {
+    let side_sag = |q: &[Point2<f64>; 3],
+                    p3: &[Vec3; 3],
+                    t: [usize; 3],
+                    k: usize,
+                    whole: bool,
+                    margin: f64|
+     -> Result<f64, String> {
         let j = (k + 1) % 3;
+        let key = side_key(t[k], t[j]);
         let m = midpoint(q[k], q[j]);
-        let (u, v) = unscale(m);
-        let sp = position(u, v)?;
+        let sp = side_points.get_or(key, || {
+            let (u, v) = unscale(m);
+            position(u, v)
+        })?;
         let off = (segment_fraction(sp, p3[k], p3[j]) - 0.5).abs() > OFF_MIDDLE;
         let d =
             if whole { distance_to_triangle(sp, p3[0], p3[1], p3[2]) } else { distance_to_segment(sp, p3[k], p3[j]) };
-        Ok(confirm(d, off, bounds.chord, margin, (p3[k] + p3[j]) * 0.5, m))
+        Ok(confirm(d, off, bounds.chord, margin, &|| side_feet.get(key, || foot((p3[k] + p3[j]) * 0.5, m))))
     };
     // The deviation reported (`margin` 1) and checked by collapses (FOOT_MARGIN): as above, but a
     // side on the boundary (a constraint edge) is measured from its 3D midpoint to the surface:
@@ -533,15 +557,22 @@ pub(crate) fn mesh_face(
     // and is not a point of the face. Newton from the (u,v) midpoint is taken when it lands
     // within the chord (it can only overstate the distance); else the global search runs.
     let near = nurbs::InversionOptions::default().with_accept(bounds.chord);
-    let deviation = |q: &[Point2<f64>; 3], p3: &[Vec3; 3], boundary: [bool; 3], margin: f64| -> Result<f64, String> {
-        let mut worst = centre_sag(q, p3, bounds.chord)?;
+    let deviation = |q: &[Point2<f64>; 3],
+                     p3: &[Vec3; 3],
+                     t: [usize; 3],
+                     boundary: [bool; 3],
+                     margin: f64|
+     -> Result<f64, String> {
+        let mut worst = centre_sag(q, p3, t, bounds.chord)?;
         for k in 0..3 {
             let j = (k + 1) % 3;
-            let m = unscale(midpoint(q[k], q[j]));
-            let d = match boundary[k].then(|| geo.invert_surface(s, (p3[k] + p3[j]) * 0.5, Some(wrap.apply(m)), &near))
-            {
-                Some(Ok(inv)) => inv.distance,
-                _ => side_sag(q, p3, k, true, margin)?,
+            let on_boundary = || {
+                let m = unscale(midpoint(q[k], q[j]));
+                geo.invert_surface(s, (p3[k] + p3[j]) * 0.5, Some(wrap.apply(m)), &near).ok().map(|inv| inv.distance)
+            };
+            let d = match boundary[k].then(|| boundary_feet.get(side_key(t[k], t[j]), on_boundary)).flatten() {
+                Some(d) => d,
+                None => side_sag(q, p3, t, k, true, margin)?,
             };
             worst = worst.max(d);
         }
@@ -615,10 +646,11 @@ pub(crate) fn mesh_face(
                 let p3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).pos);
                 let s3 = [0, 1, 2].map(|k| verts.at(vs[k].fix().index()).spos);
                 let centre_limit = CHORD_MARGIN * bounds.chord;
-                let centre = centre_sag(&q, &s3, centre_limit)?;
+                let t = [0, 1, 2].map(|k| vs[k].fix().index());
+                let centre = centre_sag(&q, &s3, t, centre_limit)?;
                 let mut sags = [0.0; 3];
                 for k in (0..3).filter(|&k| splittable[k]) {
-                    sags[k] = side_sag(&q, &s3, k, false, FOOT_MARGIN)?;
+                    sags[k] = side_sag(&q, &s3, t, k, false, FOOT_MARGIN)?;
                 }
                 let mut ns = [Vec3::ZERO; 3];
                 for k in 0..3 {
@@ -858,7 +890,7 @@ pub(crate) fn mesh_face(
         let ccw = (q[1].x - q[0].x) * (q[2].y - q[0].y) - (q[1].y - q[0].y) * (q[2].x - q[0].x) > 0.0;
         let s3 = t.map(|i| verts.at(i).spos);
         ccw && (domain.plane.is_some()
-            || deviation(&q, &s3, boundary_sides(t), FOOT_MARGIN).is_ok_and(|d| d <= bounds.chord))
+            || deviation(&q, &s3, t, boundary_sides(t), FOOT_MARGIN).is_ok_and(|d| d <= bounds.chord))
     };
     // Unfolding moves points further than a needle's length and makes new sides, which must
     // also keep to the longest edge and, as in refinement, the angle (`held_to_angle`; nor is a
@@ -898,7 +930,7 @@ pub(crate) fn mesh_face(
             let p3 = [0, 1, 2].map(|k| verts.at(ids[k]).pos);
             if domain.plane.is_none() {
                 let s3 = [0, 1, 2].map(|k| verts.at(ids[k]).spos);
-                out.max_error = out.max_error.max(deviation(&q, &s3, boundary_sides(ids), 1.0)?);
+                out.max_error = out.max_error.max(deviation(&q, &s3, ids, boundary_sides(ids), 1.0)?);
                 out.folds += usize::from(folded(ids));
             }
             let mut out_ids = [0u32; 3];

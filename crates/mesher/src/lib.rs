@@ -35,6 +35,7 @@ mod error;
 mod face_domain;
 mod face_mesh;
 mod fold_retry;
+mod memo;
 mod model_mesh;
 mod natural_boundary;
 mod needles;
