@@ -9,7 +9,8 @@
 //! searched at once for where a few of the chart's rows fit, and only those places are tested
 //! whole). A cell is at least the gap wide, so one free cell keeps the gap; the grid starts
 //! half a gap inside the square. The global scale is searched by bisection above the box
-//! packer's, and the grid's result is kept only when it packs larger.
+//! packer's, and the grid's result is kept only when it packs larger. A few charts are then
+//! searched again on the finest grid, each in the rotation found (see [`pack`]).
 
 use crate::geom::{signed_area2, V2};
 use crate::pack::{rotated_bounds, Placement};
@@ -457,13 +458,23 @@ fn turns(charts: usize) -> Vec<(f64, f64)> {
     }
 }
 
-/// Packs the charts at global `scale` on the grid; `None` when one does not fit.
-fn pack_at(outlines: &[Outline], scale: f64, gap: f64) -> Option<Vec<Placement>> {
-    let cells_across = (CELLS_PER_SQRT_CHART * (outlines.len() as f64).sqrt()).clamp(MIN_CELLS, MAX_CELLS);
+/// Cells across the square of the grid the charts are packed on first.
+fn coarse_cells(charts: usize) -> f64 {
+    (CELLS_PER_SQRT_CHART * (charts as f64).sqrt()).clamp(MIN_CELLS, MAX_CELLS)
+}
+
+/// Packs the charts at global `scale` on a grid of `cells_across` cells, each chart tried in
+/// `turns` of its rotation; `None` when one does not fit.
+fn pack_at(
+    outlines: &[Outline],
+    scale: f64,
+    gap: f64,
+    cells_across: f64,
+    turns: &[(f64, f64)],
+) -> Option<Vec<Placement>> {
     let cell = ((1.0 - gap) / cells_across).max(gap);
     let n = ((1.0 - gap) / cell).floor() as usize;
     let origin = 0.5 * gap;
-    let turns = turns(outlines.len());
     let masks: Vec<Vec<Mask>> = outlines
         .iter()
         .map(|o| {
@@ -498,7 +509,37 @@ fn pack_at(outlines: &[Outline], scale: f64, gap: f64) -> Option<Vec<Placement>>
 /// The largest scale above `floor` (the box packer's) at which the grid packs every chart,
 /// with its placements; `None` when it packs none above `floor`. `bound` is the scale at
 /// which the charts' area would fill the square.
+///
+/// Few charts are then packed again on the finest grid, each in the rotation the first packing
+/// gave it, from the scale found upwards: on the coarse grid a cell of 8 texels at 1024² keeps
+/// twice the gap of 4 between charts, and a torus in three rings used 0.4996 of the square
+/// (`occt_bug28414`; now 0.515).
 pub(crate) fn pack(outlines: &[Outline], gap: f64, floor: f64, bound: f64) -> Option<(f64, Vec<Placement>)> {
+    let coarse = coarse_cells(outlines.len());
+    let (scale, placed) = search(outlines, gap, floor, bound, coarse, &turns(outlines.len()))?;
+    if outlines.len() > FEW_CHARTS || coarse >= MAX_CELLS {
+        return Some((scale, placed));
+    }
+    let turned: Vec<Outline> = outlines
+        .iter()
+        .zip(&placed)
+        .map(|(o, p)| Outline { uv: o.uv, density: o.density, rotation: (p.cos, p.sin), outline: o.outline.clone() })
+        .collect();
+    match search(&turned, gap, scale, bound, MAX_CELLS, &[(1.0, 0.0)]) {
+        Some(fine) => Some(fine),
+        None => Some((scale, placed)),
+    }
+}
+
+/// The bisection of [`pack`] on one grid.
+fn search(
+    outlines: &[Outline],
+    gap: f64,
+    floor: f64,
+    bound: f64,
+    cells_across: f64,
+    turns: &[(f64, f64)],
+) -> Option<(f64, Vec<Placement>)> {
     let (mut lo, mut hi) = (floor, bound);
     let mut best = None;
     for step in 0..BISECTION_STEPS {
@@ -508,7 +549,7 @@ pub(crate) fn pack(outlines: &[Outline], gap: f64, floor: f64, bound: f64) -> Op
         // First just above the boxes' scale: most atlases that the grid does not improve fail
         // there, on one packing.
         let mid = if step == 0 { (floor * (1.0 + FIRST_STEP)).min(hi) } else { 0.5 * (lo + hi) };
-        match pack_at(outlines, mid, gap) {
+        match pack_at(outlines, mid, gap, cells_across, turns) {
             Some(p) => {
                 lo = mid;
                 best = Some((mid, p));
@@ -598,6 +639,32 @@ mod tests {
         let gap = 4.0 / 1024.0;
         let (scale, placed) = pack(&outlines, gap, 0.5, 1.0).expect("packs above the boxes' scale");
         assert!(scale > 0.9, "scale {scale}");
+        assert_placed_apart(&charts, &placed, gap);
+    }
+
+    /// A sector of a ring: `n` segments over `turn` radians between radii `r` and `big`.
+    fn sector(n: usize, turn: f64, r: f64, big: f64) -> Vec<[V2; 3]> {
+        let at = |rad: f64, i: usize| {
+            let a = turn * i as f64 / n as f64;
+            [rad * a.cos(), rad * a.sin()]
+        };
+        (0..n)
+            .flat_map(|i| [[at(r, i), at(big, i), at(big, i + 1)], [at(r, i), at(big, i + 1), at(r, i + 1)]])
+            .collect()
+    }
+
+    /// Three ring sectors (a torus's charts): the finest grid packs them larger than the first
+    /// one did, apart and without overlap.
+    #[test]
+    fn few_charts_are_packed_again_on_the_finest_grid() {
+        let charts = [sector(32, 2.4, 0.6, 1.0), sector(32, 2.0, 0.6, 1.0), sector(32, 1.6, 0.6, 1.0)];
+        let outlines: Vec<Outline> = charts.iter().map(|c| Outline::new(c, 1.0, (1.0, 0.0))).collect();
+        let gap = 4.0 / 1024.0;
+        let (floor, bound) = (0.2, 1.0);
+        let coarse =
+            search(&outlines, gap, floor, bound, coarse_cells(3), &turns(3)).expect("packs on the coarse grid");
+        let (scale, placed) = pack(&outlines, gap, floor, bound).expect("packs");
+        assert!(scale > coarse.0, "{scale} against {}", coarse.0);
         assert_placed_apart(&charts, &placed, gap);
     }
 
