@@ -2,7 +2,9 @@
 //! once more with a 2-texel gutter for the utilisation figure) and prints, per file, the part
 //! meshes' charts per B-rep face, area-weighted QC (mean of meshes and worst), area distortion,
 //! texel-density spread across charts (p95 / p5), utilisation at 4 and at 2 texels, the fill of
-//! the cylindrical faces' charts in their oriented boxes, flipped triangles, overlapping texels
+//! the cylindrical faces' charts in their oriented boxes (and, for the charts of one face, the
+//! fill of that face unrolled without distortion, (u × radius, v): what its outline allows),
+//! flipped triangles, overlapping texels
 //! at 1024², and the UV time per 100k triangles (the report's `uv_s`, the atlases' wall time,
 //! measuring included, so the meshing's noise is not in it); then medians and worst over files,
 //! and the charts per face and seconds per 100k triangles of all files together.
@@ -18,6 +20,39 @@ fn median(v: &[f64]) -> f64 {
     let mut v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     v.sort_by(f64::total_cmp);
     v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// A cylindrical face's triangles in its own (u,v), unrolled to lengths: (u × radius, v). A
+/// vertex on the seam carries one of its two u (a period apart), so each corner takes the copy
+/// within a period from the lowest u of the triangles narrower than half a period that keeps
+/// its triangle narrowest.
+fn unroll(native: &[[[f64; 2]; 3]], radius: f64) -> Vec<[[f64; 2]; 3]> {
+    let tau = std::f64::consts::TAU;
+    let span = |q: &[[f64; 2]; 3]| {
+        let (lo, hi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p[0]), h.max(p[0])));
+        hi - lo
+    };
+    let lo = native.iter().filter(|q| span(q) < 0.5 * tau).flatten().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    let eps = 1e-9 * tau;
+    native
+        .iter()
+        .map(|q| {
+            let copies = |u: f64| [u - tau, u, u + tau].into_iter().filter(|c| *c >= lo - eps && *c <= lo + tau + eps);
+            let mut best = *q;
+            let mut narrowest = f64::INFINITY;
+            for a in copies(q[0][0]) {
+                for b in copies(q[1][0]) {
+                    for c in copies(q[2][0]) {
+                        let t = [[a, q[0][1]], [b, q[1][1]], [c, q[2][1]]];
+                        if span(&t) < narrowest {
+                            (narrowest, best) = (span(&t), t);
+                        }
+                    }
+                }
+            }
+            best.map(|[u, v]| [u * radius, v])
+        })
+        .collect()
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -36,10 +71,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!(
-        "{:<44} {:>7} {:>6} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} {:>7}",
-        "file", "tris", "ch/f", "qc", "qc_max", "area", "spread", "util4", "util2", "cylfil", "flip", "ovlap", "s/100k"
+        "{:<44} {:>7} {:>6} {:>7} {:>7} {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>6} {:>7}",
+        "file",
+        "tris",
+        "ch/f",
+        "qc",
+        "qc_max",
+        "area",
+        "spread",
+        "util4",
+        "util2",
+        "cylfil",
+        "unroll",
+        "flip",
+        "ovlap",
+        "s/100k"
     );
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 9];
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 10];
     // Over all files together: charts, faces, triangles and UV seconds.
     let (mut all_charts, mut all_faces, mut all_tris, mut all_uv_s) = (0usize, 0usize, 0usize, 0.0f64);
     for path in files {
@@ -76,7 +124,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             overlap += metrics::overlap_texels(&uv, 1024);
         }
         // Charts of cylindrical faces: from the plain mesh's face ids, per part, level 0.
-        let mut fills = Vec::new();
+        let (mut fills, mut unrolled) = (Vec::new(), Vec::new());
         let t_doc = doc.tessellate(None, &cadto3d::Settings::default(), &|_| {})?;
         for mp in t_doc.meshed() {
             for it in &mp.mesh.items {
@@ -88,17 +136,44 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let groups: Vec<u32> = sm.face_of_triangle.iter().map(|f| f.index() as u32).collect();
                 let input = uv::UvInput::new(&pos, &sm.triangles).with_groups(&groups).with_native_uv(&sm.corner_uvs);
                 let Ok(atlas) = uv::unwrap(&input, &uv::UvOptions::default()) else { continue };
-                let mut by_chart: std::collections::BTreeMap<u32, Vec<[[f64; 2]; 3]>> = Default::default();
+                // Per chart: its (u,v) as unwrapped, and the face's own (u,v) unrolled (u × radius, v).
+                type Corners = Vec<[[f64; 2]; 3]>;
+                let mut by_chart: std::collections::BTreeMap<u32, (Corners, Corners, Vec<usize>, f64)> =
+                    Default::default();
                 for (i, &c) in atlas.chart_of_triangle.iter().enumerate() {
                     let f = sm.face_of_triangle[i];
-                    let cyl = doc.model().topology.faces[f.index()]
-                        .surface
-                        .is_some_and(|s| doc.model().geometry.surfaces[s.index()].type_name() == "CYLINDRICAL_SURFACE");
-                    if cyl {
-                        by_chart.entry(c).or_default().push(atlas.corner_uvs[i]);
+                    let radius = doc.model().topology.faces[f.index()].surface.and_then(|s| {
+                        match &doc.model().geometry.surfaces[s.index()] {
+                            nurbs::Surface::Cylinder { radius, .. } => Some(*radius),
+                            _ => None,
+                        }
+                    });
+                    if let Some(r) = radius {
+                        let e = by_chart.entry(c).or_default();
+                        e.0.push(atlas.corner_uvs[i]);
+                        e.1.push(sm.corner_uvs[i]);
+                        e.3 = r;
+                        e.2.push(f.index());
                     }
                 }
-                fills.extend(by_chart.values().map(|uv| metrics::obb_fill(uv)));
+                // Triangles per face, to tell the charts that hold a whole face.
+                let mut face_tris: std::collections::BTreeMap<usize, usize> = Default::default();
+                for f in &sm.face_of_triangle {
+                    *face_tris.entry(f.index()).or_default() += 1;
+                }
+                for (uv, native, faces, r) in by_chart.values() {
+                    fills.push(metrics::obb_fill(uv));
+                    // The unrolled face is the flattening without distortion; its fill is what
+                    // the face's own outline allows (charts of one whole face only).
+                    if faces.iter().all(|&f| f == faces[0]) && face_tris.get(&faces[0]) == Some(&faces.len()) {
+                        // Over 1, the triangles overlap: a face across u = 0 whose seam copies
+                        // `unroll` does not sort out, left out.
+                        let fill = metrics::obb_fill(&unroll(native, *r));
+                        if fill <= 1.0 + 1e-9 {
+                            unrolled.push(fill);
+                        }
+                    }
+                }
             }
         }
         (all_charts, all_faces, all_tris, all_uv_s) =
@@ -112,20 +187,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             u4 / wsum,
             u2 / wsum,
             median(&fills),
+            median(&unrolled),
             uv_s / (tris.max(1) as f64 / 1e5),
         ];
         println!(
-            "{:<44} {:>7} {:>6.3} {:>7.4} {:>7.4} {:>7.4} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>5} {:>6} {:>7.3}",
-            name, tris, row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], flips, overlap, row[8]
+            "{:<44} {:>7} {:>6.3} {:>7.4} {:>7.4} {:>7.4} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>5} {:>6} {:>7.3}",
+            name, tris, row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], flips, overlap, row[9]
         );
         for (c, v) in cols.iter_mut().zip(row) {
             c.push(v);
         }
     }
-    let names = ["charts/face", "qc", "qc_max", "area", "spread", "util4", "util2", "cyl fill", "s/100k"];
+    let names = ["charts/face", "qc", "qc_max", "area", "spread", "util4", "util2", "cyl fill", "unrolled", "s/100k"];
     println!();
     for (n, c) in names.iter().zip(&cols) {
-        let worst = if matches!(*n, "util4" | "util2" | "cyl fill") {
+        let worst = if matches!(*n, "util4" | "util2" | "cyl fill" | "unrolled") {
             c.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min)
         } else {
             c.iter().copied().filter(|x| x.is_finite()).fold(f64::NEG_INFINITY, f64::max)
