@@ -139,3 +139,34 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
     assert!(complete > 0);
     Ok(())
 }
+
+/// A `CLOSED_SHELL` whose faces leave edges bounding one face is warned about when read, naming
+/// the shell (occt_bug28414: a torus face bounded by one loop of two edges); the fixtures, all
+/// closed solids, are not.
+#[test]
+fn a_shell_declared_closed_but_open_is_warned_about() -> Result<(), Box<dyn std::error::Error>> {
+    let warned = |path: &std::path::Path| -> Result<Vec<String>, Box<dyn std::error::Error>> {
+        let read = step_parser::read(&std::fs::read(path)?)?;
+        Ok(read
+            .report
+            .warnings
+            .iter()
+            .filter(|w| w.message.contains("declared closed"))
+            .map(|w| w.to_string())
+            .collect())
+    };
+    if let Some(dir) = fixtures_dir() {
+        for path in step_files(&dir) {
+            let w = warned(&path)?;
+            assert!(w.is_empty(), "{}: {w:?}", path.display());
+        }
+    }
+    let Some(corpus) = corpus_dir() else {
+        eprintln!("skipped the corpus file: CADTO3D_CORPUS is not set");
+        return Ok(());
+    };
+    let w = warned(&corpus.join("occt_bug28414_bug_toroidal_surface.stp"))?;
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("#971") && w[0].contains("2 of its edges") && w[0].contains("#3297"), "{w:?}");
+    Ok(())
+}

@@ -57,6 +57,7 @@
 mod bounds;
 mod bspline_basis;
 mod bspline_eval;
+mod closure;
 mod curve;
 mod curve_eval;
 mod eval_error;

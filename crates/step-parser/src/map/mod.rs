@@ -163,5 +163,27 @@ pub(crate) fn map_model(ar: &Arena<'_>, header: nurbs::Header) -> (Model, Vec<Wa
     assembly::build(&mut cx, &mut units);
     cx.model.units = units.model_units();
     presentation::apply(&mut cx);
+    warn_open_shells(&mut cx);
     (cx.model, cx.warnings)
+}
+
+/// A warning for each `CLOSED_SHELL` whose faces leave edges bounding one face only: its mesh
+/// will have holes there, and the report's watertight count will say so.
+fn warn_open_shells(cx: &mut Ctx<'_, '_>) {
+    for i in 0..cx.model.topology.shells.len() {
+        let shell = &cx.model.topology.shells[i];
+        if !shell.is_closed {
+            continue;
+        }
+        let open = cx.model.open_edges(nurbs::ShellId(i as u32));
+        let Some(first) = open.first() else { continue };
+        let edge = cx.model.topology.edges[first.index()].entity;
+        let message = format!(
+            "declared closed, but {} of its edges bound one face only (the first {edge}): its mesh cannot be watertight",
+            open.len()
+        );
+        if let Some(e) = cx.ar.get(shell.entity.0) {
+            cx.warn(e, message);
+        }
+    }
 }
