@@ -24,15 +24,21 @@ fn median(v: &[f64]) -> f64 {
 
 /// A cylindrical face's triangles in its own (u,v), unrolled to lengths: (u × radius, v). A
 /// vertex on the seam carries one of its two u (a period apart), so each corner takes the copy
-/// within a period from the lowest u of the triangles narrower than half a period that keeps
-/// its triangle narrowest.
+/// within the face's period that keeps its triangle narrowest.
 fn unroll(native: &[[[f64; 2]; 3]], radius: f64) -> Vec<[[f64; 2]; 3]> {
     let tau = std::f64::consts::TAU;
     let span = |q: &[[f64; 2]; 3]| {
         let (lo, hi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p[0]), h.max(p[0])));
         hi - lo
     };
-    let lo = native.iter().filter(|q| span(q) < 0.5 * tau).flatten().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    // The period starts at the narrow triangles' lowest u, or a period below their highest
+    // (seam vertices may all carry the high copy).
+    let (lo, hi) = native
+        .iter()
+        .filter(|q| span(q) < 0.5 * tau)
+        .flatten()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p[0]), h.max(p[0])));
+    let lo = lo.min(hi - tau);
     let eps = 1e-9 * tau;
     native
         .iter()
@@ -125,6 +131,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         // Charts of cylindrical faces: from the plain mesh's face ids, per part, level 0.
         let (mut fills, mut unrolled) = (Vec::new(), Vec::new());
+        let mut unsorted = 0usize;
         let t_doc = doc.tessellate(None, &cadto3d::Settings::default(), &|_| {})?;
         for mp in t_doc.meshed() {
             for it in &mp.mesh.items {
@@ -166,11 +173,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     // The unrolled face is the flattening without distortion; its fill is what
                     // the face's own outline allows (charts of one whole face only).
                     if faces.iter().all(|&f| f == faces[0]) && face_tris.get(&faces[0]) == Some(&faces.len()) {
-                        // Over 1, the triangles overlap: a face across u = 0 whose seam copies
-                        // `unroll` does not sort out, left out.
+                        // Over 1, the triangles overlap: a face whose seam copies `unroll` does
+                        // not sort out, left out and counted.
                         let fill = metrics::obb_fill(&unroll(native, *r));
                         if fill <= 1.0 + 1e-9 {
                             unrolled.push(fill);
+                        } else {
+                            unsorted += 1;
                         }
                     }
                 }
@@ -194,6 +203,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "{:<44} {:>7} {:>6.3} {:>7.4} {:>7.4} {:>7.4} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>5} {:>6} {:>7.3}",
             name, tris, row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7], row[8], flips, overlap, row[9]
         );
+        if unsorted > 0 {
+            println!("  ({unsorted} cylindrical charts left out of `unroll`: their seam copies overlapped)");
+        }
         for (c, v) in cols.iter_mut().zip(row) {
             c.push(v);
         }

@@ -167,6 +167,9 @@ fn a_shell_declared_closed_but_open_is_warned_about() -> Result<(), Box<dyn std:
     };
     let w = warned(&corpus.join("occt_bug28414_bug_toroidal_surface.stp"))?;
     assert_eq!(w.len(), 1, "{w:?}");
-    assert!(w[0].contains("#971") && w[0].contains("2 of its edges") && w[0].contains("#3297"), "{w:?}");
+    assert!(
+        w[0].contains("#971 CLOSED_SHELL") && w[0].contains("2 of its edges") && w[0].contains("(the first #3297)"),
+        "{w:?}"
+    );
     Ok(())
 }

@@ -19,7 +19,6 @@ use nurbs::{FaceId, Model, Vec3};
 use rustc_hash::{FxHashMap, FxHashSet};
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
-use std::cell::RefCell;
 use std::collections::VecDeque;
 
 /// The mesh of one face, oriented by the face's own sense (not yet by a shell's use of it).
@@ -466,11 +465,11 @@ pub(crate) fn mesh_face(
             _ => f64::INFINITY,
         }
     };
-    let confirm = |sample: f64, off_middle: bool, limit: f64, margin: f64, foot: &dyn Fn() -> f64| -> f64 {
+    let confirm = |sample: f64, off_middle: bool, limit: f64, margin: f64, foot_of: &dyn Fn() -> f64| -> f64 {
         if sample <= limit && !off_middle {
             return sample;
         }
-        let f = foot() / margin;
+        let f = foot_of() / margin;
         if off_middle && f.is_finite() {
             f
         } else {
@@ -847,7 +846,7 @@ pub(crate) fn mesh_face(
     // edge-on, unfolding mends it too. Planar faces never fold (their (u,v) is an affine map of
     // the plane), nor do dropped triangles. Each triangle is measured once: the swaps, the
     // collapses and the count in `build` ask again.
-    let lean_memo: RefCell<FxHashMap<[usize; 3], f64>> = RefCell::default();
+    let lean_memo: Memo<[usize; 3], f64> = Memo::new();
     let lean = |t: [usize; 3]| {
         if domain.plane.is_some() || !distinct(t) {
             return 1.0;
@@ -855,18 +854,14 @@ pub(crate) fn mesh_face(
         // The same triangle whichever corner it starts at.
         let r = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
         let id = [t[r], t[(r + 1) % 3], t[(r + 2) % 3]];
-        if let Some(&c) = lean_memo.borrow().get(&id) {
-            return c;
-        }
-        let v = t.map(|i| verts.at(i));
-        let flat = (v[1].pos - v[0].pos).cross(v[2].pos - v[0].pos);
-        let unit = flat.try_normalize().unwrap_or(Vec3::ZERO);
-        let (u, w) = unscale(centroid(&t.map(corner_uv)));
-        let at_centre = eval(u, w).map_or(1.0, |sp| unit.dot(sp.normal));
-        let c =
-            v.iter().filter(|v| !v.singular).filter_map(|v| v.normal.map(|n| unit.dot(n))).fold(at_centre, f64::min);
-        lean_memo.borrow_mut().insert(id, c);
-        c
+        lean_memo.get(id, || {
+            let v = t.map(|i| verts.at(i));
+            let flat = (v[1].pos - v[0].pos).cross(v[2].pos - v[0].pos);
+            let unit = flat.try_normalize().unwrap_or(Vec3::ZERO);
+            let (u, w) = unscale(centroid(&t.map(corner_uv)));
+            let at_centre = eval(u, w).map_or(1.0, |sp| unit.dot(sp.normal));
+            v.iter().filter(|v| !v.singular).filter_map(|v| v.normal.map(|n| unit.dot(n))).fold(at_centre, f64::min)
+        })
     };
     let folded = |t: [usize; 3]| lean(t) <= 0.0;
     let thin_in_f32 = |t: [usize; 3]| {

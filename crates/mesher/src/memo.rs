@@ -1,7 +1,8 @@
 //! A value computed once per key while one face is meshed: surface samples that refinement, the
 //! collapses, the unfolding and the final measure would otherwise take again for the same
-//! triangle or the same side (spade's vertex handles are stable, so a handle pair or triple
-//! names the same points for the whole of a face's meshing).
+//! triangle or the same side (no vertex is removed from a face's triangulation, so spade's
+//! vertex handles are stable and a handle pair or triple names the same points for the whole
+//! of the face's meshing).
 
 use rustc_hash::FxHashMap;
 use std::cell::RefCell;
@@ -51,7 +52,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn computes_once_and_does_not_keep_errors() {
+    fn computes_once_and_does_not_keep_errors() -> Result<(), Box<dyn std::error::Error>> {
         let memo: Memo<(usize, usize), f64> = Memo::new();
         let calls = std::cell::Cell::new(0);
         let f = || {
@@ -63,5 +64,6 @@ mod tests {
         assert_eq!(calls.get(), 1);
         assert_eq!(memo.get_or((5, 6), || Err::<f64, &str>("no")), Err("no"));
         assert_eq!(memo.get((5, 6), || 1.0), 1.0);
+        Ok(())
     }
 }

@@ -57,7 +57,6 @@
 mod bounds;
 mod bspline_basis;
 mod bspline_eval;
-mod closure;
 mod curve;
 mod curve_eval;
 mod eval_error;
@@ -65,6 +64,7 @@ mod ids;
 mod inversion;
 mod math;
 mod model;
+mod open_edges;
 mod stats;
 mod surface;
 mod surface_eval;

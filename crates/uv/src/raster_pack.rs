@@ -513,7 +513,7 @@ fn pack_at(
 /// Few charts are then packed again on the finest grid, each in the rotation the first packing
 /// gave it, from the scale found upwards: on the coarse grid a cell of 8 texels at 1024² keeps
 /// twice the gap of 4 between charts, and a torus in three rings used 0.4996 of the square
-/// (`occt_bug28414`; now 0.515).
+/// (`occt_bug28414`; now 0.510 at 2 texels).
 pub(crate) fn pack(outlines: &[Outline], gap: f64, floor: f64, bound: f64) -> Option<(f64, Vec<Placement>)> {
     let coarse = coarse_cells(outlines.len());
     let (scale, placed) = search(outlines, gap, floor, bound, coarse, &turns(outlines.len()))?;

@@ -168,11 +168,14 @@ pub(crate) fn map_model(ar: &Arena<'_>, header: nurbs::Header) -> (Model, Vec<Wa
 }
 
 /// A warning for each `CLOSED_SHELL` whose faces leave edges bounding one face only: its mesh
-/// will have holes there, and the report's watertight count will say so.
+/// will have holes there, and the report's watertight count will say so. A shell the reader
+/// already warned about (a face or a bound of it skipped) is left to that warning: the hole may
+/// be the reader's.
 fn warn_open_shells(cx: &mut Ctx<'_, '_>) {
+    let warned: std::collections::BTreeSet<u64> = cx.warnings.iter().map(|w| w.entity.0).collect();
     for i in 0..cx.model.topology.shells.len() {
         let shell = &cx.model.topology.shells[i];
-        if !shell.is_closed {
+        if !shell.is_closed || warned.contains(&shell.entity.0) {
             continue;
         }
         let open = cx.model.open_edges(nurbs::ShellId(i as u32));

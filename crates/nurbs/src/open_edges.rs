@@ -14,8 +14,8 @@ const DEGENERATE_SHARE: f64 = 1e-9;
 
 impl Model {
     /// The edges of shell `s` that bound only one of its faces, once, in edge order: empty for
-    /// a topologically closed shell. Degenerate edges (start and end at one vertex, no curve
-    /// or no length) are not counted.
+    /// a topologically closed shell. Degenerate edges (no curve, or no length against the
+    /// shell's size, whether their ends are one vertex or two at one place) are not counted.
     pub fn open_edges(&self, s: ShellId) -> Vec<EdgeId> {
         let topo = &self.topology;
         let Some(shell) = topo.shells.get(s.index()) else { return Vec::new() };
@@ -26,7 +26,7 @@ impl Model {
             }
         }
         let once: Vec<EdgeId> = uses.into_iter().filter(|&(_, n)| n == 1).map(|(e, _)| e).collect();
-        // The shell's size, for the rare edge that starts and ends at one vertex.
+        // The shell's size, measured only when some edge bounds one face (rare in valid files).
         let size = std::cell::OnceCell::new();
         let size = || {
             *size.get_or_init(|| {
@@ -40,9 +40,8 @@ impl Model {
         once.into_iter()
             .filter(|&e| {
                 let Some(edge) = topo.edges.get(e.index()) else { return false };
-                let degenerate = edge.start == edge.end
-                    && (edge.curve.is_none()
-                        || edge_bbox(&self.geometry, topo, e).diagonal() <= DEGENERATE_SHARE * size());
+                let degenerate =
+                    edge.curve.is_none() || edge_bbox(&self.geometry, topo, e).diagonal() <= DEGENERATE_SHARE * size();
                 !degenerate
             })
             .collect()
