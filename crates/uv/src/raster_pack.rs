@@ -171,14 +171,10 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
             need[y] = need[y].max(run);
             if hit[y * w + x] {
                 set(&mut rows, words, x, y);
-                for gy in y..y + 3 {
-                    for gx in x..x + 3 {
-                        set(&mut grown, grown_words, gx, gy);
-                    }
-                }
             }
         }
     }
+    grow(&rows, words, h, &mut grown, grown_words);
     let widest = (0..h).max_by_key(|&y| (need[y], std::cmp::Reverse(y))).unwrap_or(0);
     let mut probe_rows = vec![0, h - 1, h / 2, widest];
     probe_rows.sort_unstable();
@@ -199,6 +195,27 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
         }
     }
     Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need, probe }
+}
+
+/// Writes into `grown` (`grown_words` per row, two more rows than `rows`) every cell within one
+/// of a set cell of `rows` (`words` per row, `h` rows), shifted one cell right and down: cell
+/// (x, y) of `rows` sets cells x..=x + 2 of rows y..=y + 2. A row at a time, by shifting words.
+fn grow(rows: &[u64], words: usize, h: usize, grown: &mut [u64], grown_words: usize) {
+    let mut spread = vec![0u64; grown_words];
+    for y in 0..h {
+        spread.fill(0);
+        for (i, &v) in rows[y * words..(y + 1) * words].iter().enumerate() {
+            spread[i] |= v | (v << 1) | (v << 2);
+            if let Some(next) = spread.get_mut(i + 1) {
+                *next |= (v >> 63) | (v >> 62);
+            }
+        }
+        for gy in y..y + 3 {
+            for (g, &sp) in grown[gy * grown_words..(gy + 1) * grown_words].iter_mut().zip(&spread) {
+                *g |= sp;
+            }
+        }
+    }
 }
 
 /// Marks the cells of the `w` × `h` grid whose centre the closed outline `edges` (in cells)
@@ -594,6 +611,34 @@ mod tests {
                 let any = (x + k..x + k + len).any(|b| b < 192 && src[b / 64] >> (b % 64) & 1 == 1);
                 assert_eq!(v[x / 64] >> (x % 64) & 1 == 1, any, "k {k} len {len} x {x}");
             }
+        }
+    }
+
+    /// `grow` sets what marking each cell's 3 × 3 block did, across word boundaries too.
+    #[test]
+    fn growing_by_words_marks_each_cells_block() {
+        for w in [1usize, 5, 62, 63, 64, 65, 127, 130] {
+            let h = 4;
+            let words = w.div_ceil(64);
+            let (gw, gwords) = (w + 2, (w + 2).div_ceil(64));
+            let mut rows = vec![0u64; words * h];
+            let mut naive = vec![0u64; gwords * (h + 2)];
+            for y in 0..h {
+                for x in 0..w {
+                    // A pattern with runs and gaps, and the last cells of each row.
+                    if (x * 7 + y * 3) % 5 < 2 || x + 1 == w {
+                        set(&mut rows, words, x, y);
+                        for gy in y..y + 3 {
+                            for gx in x..(x + 3).min(gw) {
+                                set(&mut naive, gwords, gx, gy);
+                            }
+                        }
+                    }
+                }
+            }
+            let mut grown = vec![0u64; gwords * (h + 2)];
+            grow(&rows, words, h, &mut grown, gwords);
+            assert_eq!(grown, naive, "w {w}");
         }
     }
 
