@@ -102,14 +102,11 @@ fn outline_of(uv: &[[V2; 3]]) -> Option<Vec<[V2; 2]>> {
     Some(edges.into_iter().map(|e| e.1).collect())
 }
 
-/// Conservative rasterisation of the chart at `scale` (global) in the rotation (cos, sin)
-/// into cells of `cell` UV units (nothing when it spans more than `max_cells`): the cells its outline touches and those whose centre is
-/// inside it (a cell the outline misses is wholly in or out), else those its triangles touch.
-fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: usize) -> Mask {
-    let k = scale * o.density / cell;
-    let rot = |p: V2| [k * (cos * p[0] - sin * p[1]), k * (sin * p[0] + cos * p[1])];
+/// The low corner of the chart scaled by `k` (cells per chart unit) in the rotation (cos, sin),
+/// and the cells it spans across and up.
+fn extent(o: &Outline, k: f64, cos: f64, sin: f64) -> (V2, usize, usize) {
     // The extremes of the outline (else of every corner), rotated; scaling by k > 0 keeps
-    // them the extremes of `rot`, to the bit.
+    // them the extremes of the scaled rotation, to the bit.
     let (low, high) = match &o.outline {
         Some(edges) => rotated_bounds(edges.iter().flatten(), cos, sin),
         None => rotated_bounds(o.uv.iter().flatten(), cos, sin),
@@ -121,6 +118,16 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
     }
     let w = ((high[0] - low[0] + 2.0 * CELL_EPS).ceil() as usize).max(1);
     let h = ((high[1] - low[1] + 2.0 * CELL_EPS).ceil() as usize).max(1);
+    (low, w, h)
+}
+
+/// Conservative rasterisation of the chart at `scale` (global) in the rotation (cos, sin)
+/// into cells of `cell` UV units (nothing when it spans more than `max_cells`): the cells its outline touches and those whose centre is
+/// inside it (a cell the outline misses is wholly in or out), else those its triangles touch.
+fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: usize) -> Mask {
+    let k = scale * o.density / cell;
+    let rot = |p: V2| [k * (cos * p[0] - sin * p[1]), k * (sin * p[0] + cos * p[1])];
+    let (low, w, h) = extent(o, k, cos, sin);
     if w > max_cells || h > max_cells {
         // Larger than the grid: nothing to rasterise, it fits nowhere.
         let (need, probe) = (Vec::new(), Vec::new());
@@ -492,21 +499,27 @@ fn pack_at(
     let cell = ((1.0 - gap) / cells_across).max(gap);
     let n = ((1.0 - gap) / cell).floor() as usize;
     let origin = 0.5 * gap;
-    let masks: Vec<Vec<Mask>> = outlines
+    // A chart's masks are made when it is placed: a packing that fails does not rasterise the
+    // charts after the one that does not fit.
+    let masks_of = |o: &Outline| -> Vec<Mask> {
+        let (c, s) = o.rotation;
+        turns.iter().map(|&(tc, ts)| rasterise(o, scale, tc * c - ts * s, ts * c + tc * s, cell, n)).collect()
+    };
+    let box_cells: Vec<usize> = outlines
         .iter()
         .map(|o| {
-            let (c, s) = o.rotation;
-            turns.iter().map(|&(tc, ts)| rasterise(o, scale, tc * c - ts * s, ts * c + tc * s, cell, n)).collect()
+            let (_, w, h) = extent(o, scale * o.density / cell, o.rotation.0, o.rotation.1);
+            w.saturating_mul(h)
         })
         .collect();
     let mut order: Vec<usize> = (0..outlines.len()).collect();
-    let box_cells = |i: usize| masks[i][0].w.saturating_mul(masks[i][0].h);
-    order.sort_by(|&a, &b| box_cells(b).cmp(&box_cells(a)).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| box_cells[b].cmp(&box_cells[a]).then(a.cmp(&b)));
     let mut grid = Grid::new(n);
     let mut out = vec![Placement { scale: 0.0, cos: 1.0, sin: 0.0, offset: [0.0; 2] }; outlines.len()];
     for i in order {
-        let (o, x, y) = grid.find(&masks[i])?;
-        let m = &masks[i][o];
+        let masks = masks_of(&outlines[i]);
+        let (o, x, y) = grid.find(&masks)?;
+        let m = &masks[o];
         grid.place(m, x, y);
         let k = scale * outlines[i].density;
         // The rotated chart's low corner (in cells, CELL_EPS inside) goes to cell (x, y).
