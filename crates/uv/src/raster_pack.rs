@@ -75,10 +75,6 @@ struct Mask {
     probe: Vec<(usize, usize, usize)>,
 }
 
-fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
-    bits[y * words + x / 64] |= 1u64 << (x % 64);
-}
-
 /// The outline of a chart: its edges that no other of its triangles uses (reversed), or
 /// `None` when a triangle turns clockwise (a fold the finish step flattens later), where the
 /// inside is not the region the outline bounds. Unlike `metrics::uv_boundary_segments` it
@@ -172,14 +168,11 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
     let mut grown = vec![0u64; grown_words * gh];
     let mut need = vec![0u16; h];
     for y in 0..h {
-        let mut run = 0u16;
-        for x in 0..w {
-            run = if hit[y * w + x] { run + 1 } else { 0 };
-            need[y] = need[y].max(run);
-            if hit[y * w + x] {
-                set(&mut rows, words, x, y);
-            }
+        let row = &mut rows[y * words..(y + 1) * words];
+        for (k, chunk) in hit[y * w..(y + 1) * w].chunks(64).enumerate() {
+            row[k] = chunk.iter().enumerate().fold(0u64, |word, (i, &on)| word | (u64::from(on) << i));
         }
+        need[y] = longest_run(row, 0, w, true);
     }
     grow(&rows, words, h, &mut grown, grown_words);
     let widest = (0..h).max_by_key(|&y| (need[y], std::cmp::Reverse(y))).unwrap_or(0);
@@ -202,6 +195,41 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
         }
     }
     Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need, probe }
+}
+
+/// The first bit at or after `from` of `bits` that is `set` (1) or not, or `bits.len() × 64`.
+fn next_bit(bits: &[u64], from: usize, set: bool) -> usize {
+    let mut k = from / 64;
+    if k >= bits.len() {
+        return bits.len() * 64;
+    }
+    let flip = |v: u64| if set { v } else { !v };
+    let mut v = flip(bits[k]) & (u64::MAX << (from % 64));
+    loop {
+        if v != 0 {
+            return 64 * k + v.trailing_zeros() as usize;
+        }
+        k += 1;
+        if k == bits.len() {
+            return bits.len() * 64;
+        }
+        v = flip(bits[k]);
+    }
+}
+
+/// The longest run of bits equal to `set` among bits `from..end` of `bits`, a run at a time.
+fn longest_run(bits: &[u64], from: usize, end: usize, set: bool) -> u16 {
+    let (mut x, mut longest) = (from, 0usize);
+    while x < end {
+        let start = next_bit(bits, x, set);
+        if start >= end {
+            break;
+        }
+        let stop = next_bit(bits, start, !set).min(end);
+        longest = longest.max(stop - start);
+        x = stop;
+    }
+    longest as u16
 }
 
 /// Writes into `grown` (`grown_words` per row, two more rows than `rows`) every cell within one
@@ -382,12 +410,7 @@ impl Grid {
 
     fn update_free_run(&mut self, row: usize) {
         let bits = &self.blocked[row * self.words..(row + 1) * self.words];
-        let (mut run, mut longest) = (0u16, 0u16);
-        for x in 1..=self.n {
-            run = if bits[x / 64] >> (x % 64) & 1 == 0 { run + 1 } else { 0 };
-            longest = longest.max(run);
-        }
-        self.free_run[row] = longest;
+        self.free_run[row] = longest_run(bits, 1, self.n + 1, false);
     }
 
     fn fits(&self, m: &Mask, x: usize, y: usize, first: &mut usize) -> bool {
@@ -594,6 +617,11 @@ fn search(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
+        bits[y * words + x / 64] |= 1u64 << (x % 64);
+    }
+
     use crate::metrics::{min_gap_texels, overlap_texels};
 
     /// A ring (annulus) of `n` segments between radii `r` and `big`, centred at (cx, cy).
@@ -623,6 +651,31 @@ mod tests {
             for x in 0..192 {
                 let any = (x + k..x + k + len).any(|b| b < 192 && src[b / 64] >> (b % 64) & 1 == 1);
                 assert_eq!(v[x / 64] >> (x % 64) & 1 == 1, any, "k {k} len {len} x {x}");
+            }
+        }
+    }
+
+    /// The longest run of set or clear bits in a range, found a run at a time, is what a walk
+    /// over the bits one by one finds.
+    #[test]
+    fn longest_runs_match_a_bit_by_bit_walk() {
+        let patterns: [[u64; 3]; 5] = [
+            [0, 0, 0],
+            [u64::MAX; 3],
+            [0xF0F0_0000_FFFF_0001, 0x8000_0000_0000_0001, 0x00FF],
+            [1 << 63, 1, 0],
+            [0x5555_5555_5555_5555, 0, u64::MAX],
+        ];
+        for bits in patterns {
+            for (from, end) in [(0, 192), (1, 130), (3, 64), (63, 65), (70, 191), (5, 5)] {
+                for set in [false, true] {
+                    let (mut run, mut longest) = (0u16, 0u16);
+                    for x in from..end {
+                        run = if (bits[x / 64] >> (x % 64) & 1 == 1) == set { run + 1 } else { 0 };
+                        longest = longest.max(run);
+                    }
+                    assert_eq!(longest_run(&bits, from, end, set), longest, "{bits:x?} {from}..{end} {set}");
+                }
             }
         }
     }
