@@ -117,9 +117,10 @@ fn extent(o: &Outline, k: f64, cos: f64, sin: f64) -> (V2, usize, usize) {
     (low, w, h)
 }
 
-/// Conservative rasterisation of the chart at `scale` (global) in the rotation (cos, sin)
-/// into cells of `cell` UV units (nothing when it spans more than `max_cells`): the cells its outline touches and those whose centre is
-/// inside it (a cell the outline misses is wholly in or out), else those its triangles touch.
+/// Conservative rasterisation of the chart at `scale` (global) in the rotation (cos, sin) into
+/// cells of `cell` UV units (nothing when it spans more than `max_cells`): the cells its outline
+/// touches and those whose centre is inside it (a cell the outline misses is wholly in or out),
+/// else those its triangles touch.
 fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: usize) -> Mask {
     let k = scale * o.density / cell;
     let rot = |p: V2| [k * (cos * p[0] - sin * p[1]), k * (sin * p[0] + cos * p[1])];
@@ -169,8 +170,8 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
     let mut need = vec![0u16; h];
     for y in 0..h {
         let row = &mut rows[y * words..(y + 1) * words];
-        for (k, chunk) in hit[y * w..(y + 1) * w].chunks(64).enumerate() {
-            row[k] = chunk.iter().enumerate().fold(0u64, |word, (i, &on)| word | (u64::from(on) << i));
+        for (word, chunk) in hit[y * w..(y + 1) * w].chunks(64).enumerate() {
+            row[word] = chunk.iter().enumerate().fold(0u64, |word, (i, &on)| word | (u64::from(on) << i));
         }
         need[y] = longest_run(row, 0, w, true);
     }
@@ -197,7 +198,8 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
     Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need, probe }
 }
 
-/// The first bit at or after `from` of `bits` that is `set` (1) or not, or `bits.len() × 64`.
+/// The first bit at or after `from` of `bits` that is `set` (1) or not, or `bits.len() × 64`
+/// when there is none.
 fn next_bit(bits: &[u64], from: usize, set: bool) -> usize {
     let mut k = from / 64;
     if k >= bits.len() {
@@ -217,8 +219,10 @@ fn next_bit(bits: &[u64], from: usize, set: bool) -> usize {
     }
 }
 
-/// The longest run of bits equal to `set` among bits `from..end` of `bits`, a run at a time.
+/// The longest run of bits equal to `set` among bits `from..end` of `bits` (bits past the end
+/// of `bits` are not counted), a run at a time.
 fn longest_run(bits: &[u64], from: usize, end: usize, set: bool) -> u16 {
+    let end = end.min(64 * bits.len());
     let (mut x, mut longest) = (from, 0usize);
     while x < end {
         let start = next_bit(bits, x, set);
@@ -232,8 +236,8 @@ fn longest_run(bits: &[u64], from: usize, end: usize, set: bool) -> u16 {
     longest as u16
 }
 
-/// Writes into `grown` (`grown_words` per row, two more rows than `rows`) every cell within one
-/// of a set cell of `rows` (`words` per row, `h` rows), shifted one cell right and down: cell
+/// Sets in `grown` (`grown_words` per row, two more rows than `rows`) every cell within one of
+/// a set cell of `rows` (`words` per row, `h` rows), shifted one cell along x and y: cell
 /// (x, y) of `rows` sets cells x..=x + 2 of rows y..=y + 2. A row at a time, by shifting words.
 fn grow(rows: &[u64], words: usize, h: usize, grown: &mut [u64], grown_words: usize) {
     let mut spread = vec![0u64; grown_words];
@@ -617,12 +621,12 @@ fn search(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::{min_gap_texels, overlap_texels};
 
+    /// Sets cell `x` of row `y` in a bitset of `words` words per row.
     fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
         bits[y * words + x / 64] |= 1u64 << (x % 64);
     }
-
-    use crate::metrics::{min_gap_texels, overlap_texels};
 
     /// A ring (annulus) of `n` segments between radii `r` and `big`, centred at (cx, cy).
     fn ring(n: usize, r: f64, big: f64) -> Vec<[V2; 3]> {
@@ -667,10 +671,12 @@ mod tests {
             [0x5555_5555_5555_5555, 0, u64::MAX],
         ];
         for bits in patterns {
-            for (from, end) in [(0, 192), (1, 130), (3, 64), (63, 65), (70, 191), (5, 5)] {
+            for (from, end) in
+                [(0, 192), (1, 130), (3, 64), (63, 65), (64, 128), (70, 191), (5, 5), (0, 200), (192, 192)]
+            {
                 for set in [false, true] {
                     let (mut run, mut longest) = (0u16, 0u16);
-                    for x in from..end {
+                    for x in from..end.min(192) {
                         run = if (bits[x / 64] >> (x % 64) & 1 == 1) == set { run + 1 } else { 0 };
                         longest = longest.max(run);
                     }
