@@ -169,23 +169,33 @@ pub(crate) fn map_model(ar: &Arena<'_>, header: nurbs::Header) -> (Model, Vec<Wa
 
 /// A warning for each `CLOSED_SHELL` whose faces leave edges bounding one face only: its mesh
 /// will have holes there, and the report's watertight count will say so. A shell the reader
-/// already warned about (a face or a bound of it skipped) is left to that warning: the hole may
-/// be the reader's.
+/// already warned about, or one of whose faces it did (a face or a bound skipped), is left to
+/// that warning: the hole may be the reader's.
 fn warn_open_shells(cx: &mut Ctx<'_, '_>) {
     let warned: std::collections::BTreeSet<u64> = cx.warnings.iter().map(|w| w.entity.0).collect();
-    for i in 0..cx.model.topology.shells.len() {
-        let shell = &cx.model.topology.shells[i];
-        if !shell.is_closed || warned.contains(&shell.entity.0) {
-            continue;
-        }
-        let open = cx.model.open_edges(nurbs::ShellId(i as u32));
-        let Some(first) = open.first() else { continue };
-        let edge = cx.model.topology.edges[first.index()].entity;
-        let message = format!(
-            "declared closed, but {} of its edges bound one face only (the first {edge}): its mesh cannot be watertight",
-            open.len()
-        );
-        if let Some(e) = cx.ar.get(shell.entity.0) {
+    let (model, topo) = (&cx.model, &cx.model.topology);
+    let warned_about = |s: &nurbs::Shell| {
+        warned.contains(&s.entity.0) || s.faces.iter().any(|f| warned.contains(&topo.faces[f.face.index()].entity.0))
+    };
+    // (shell entity, message), found before any is warned about.
+    let open: Vec<(u64, String)> = topo
+        .shells
+        .iter()
+        .enumerate()
+        .filter(|(_, shell)| shell.is_closed && !warned_about(shell))
+        .filter_map(|(i, shell)| {
+            let open = model.open_edges(nurbs::ShellId::from_index(i));
+            let edge = topo.edges[open.first()?.index()].entity;
+            let message = format!(
+                "declared closed, but {} of its edges bound one face only (the first {edge}): its mesh cannot be \
+                 watertight",
+                open.len()
+            );
+            Some((shell.entity.0, message))
+        })
+        .collect();
+    for (entity, message) in open {
+        if let Some(e) = cx.ar.get(entity) {
             cx.warn(e, message);
         }
     }
