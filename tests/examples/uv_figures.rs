@@ -143,7 +143,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let groups: Vec<u32> = sm.face_of_triangle.iter().map(|f| f.index() as u32).collect();
                 let input = uv::UvInput::new(&pos, &sm.triangles).with_groups(&groups).with_native_uv(&sm.corner_uvs);
                 let Ok(atlas) = uv::unwrap(&input, &uv::UvOptions::default()) else { continue };
-                // Per chart: its (u,v) as unwrapped, and the face's own (u,v) unrolled (u × radius, v).
+                // Per chart: its (u,v) as unwrapped, its faces' own (u,v), their faces and radius.
                 type Corners = Vec<[[f64; 2]; 3]>;
                 let mut by_chart: std::collections::BTreeMap<u32, (Corners, Corners, Vec<usize>, f64)> =
                     Default::default();

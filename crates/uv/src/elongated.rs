@@ -130,6 +130,29 @@ pub(crate) fn cut_elongated(
     welded: &[[u32; 3]],
     reflatten: &(dyn Fn(&FlatChart) -> Option<FlatChart> + Sync),
 ) -> Cuts {
+    cuts(charts, max_share, p3, Some(welded), reflatten)
+}
+
+/// [`Cuts::long`] alone: the long charts cut, without the halves, the plain pieces or the
+/// splits (nor the work they take).
+pub(crate) fn cut_long(
+    charts: &[FlatChart],
+    max_share: f64,
+    p3: &(dyn Fn(u32) -> [V3; 3] + Sync),
+    reflatten: &(dyn Fn(&FlatChart) -> Option<FlatChart> + Sync),
+) -> Option<Cut> {
+    cuts(charts, max_share, p3, None, reflatten).long
+}
+
+/// [`cut_elongated`], or with `welded` `None` [`cut_long`].
+fn cuts(
+    charts: &[FlatChart],
+    max_share: f64,
+    p3: &(dyn Fn(u32) -> [V3; 3] + Sync),
+    welded: Option<&[[u32; 3]]>,
+    reflatten: &(dyn Fn(&FlatChart) -> Option<FlatChart> + Sync),
+) -> Cuts {
+    let all = welded.is_some();
     let frames: Vec<_> = charts.iter().map(frame).collect();
     // Extents at one texel density (UV area scaled to the 3D area).
     let density_of = |c: &FlatChart| density(c.quality.area_3d, c.quality.area_uv);
@@ -143,7 +166,7 @@ pub(crate) fn cut_elongated(
             (0, false)
         } else if long > MAX_ASPECT * short {
             (((long / (PIECE_SHARE * side / density_of(c))).ceil() as usize).clamp(2, MAX_PIECES), false)
-        } else if c.quality.area_uv.abs() < SPARSE_FILL * long * short {
+        } else if all && c.quality.area_uv.abs() < SPARSE_FILL * long * short {
             (2, true)
         } else {
             (0, false)
@@ -156,7 +179,7 @@ pub(crate) fn cut_elongated(
     }
     let mut by_edge: FxHashMap<(u32, u32), Vec<f64>> = FxHashMap::default();
     for ((c, f), &(k, sparse)) in charts.iter().zip(&frames).zip(&plan) {
-        if k > 0 && !sparse {
+        if let (true, Some(welded)) = (k > 0 && !sparse, welded) {
             splits_of(c, *f, k, welded, &mut by_edge);
         }
     }
@@ -205,7 +228,7 @@ pub(crate) fn cut_elongated(
     let any_own = cut.iter().enumerate().any(|(ci, p)| long(ci) && p.as_ref().is_some_and(|p| p.1.is_some()));
     Cuts {
         long: any_long.then(|| assemble(&long, true)),
-        long_plain: (any_long && any_own).then(|| assemble(&long, false)),
+        long_plain: (all && any_long && any_own).then(|| assemble(&long, false)),
         with_halves: any_sparse.then(|| assemble(&|_| true, true)),
         splits,
     }

@@ -356,8 +356,7 @@ pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     // square's side rather than a half, kept where that packs CUT_GAIN tighter as finally packed.
     let mut final_used = used_of(cut_kept.as_ref().map_or(&flat, |c| &c.0), &placements);
     if final_used < WIDER_CUTS_BELOW {
-        let wider = elongated::cut_elongated(&flat, WIDER_SHARE, &p3, &seg.welded, &reflatten);
-        if let Some(cut) = wider.long {
+        if let Some(cut) = elongated::cut_long(&flat, WIDER_SHARE, &p3, &reflatten) {
             if let Ok((boxes, _)) = pack_all(&cut.0) {
                 let (cut_placements, cut_used) = by_outline(&cut.0, boxes);
                 if cut_used > CUT_GAIN * final_used {

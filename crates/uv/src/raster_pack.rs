@@ -628,15 +628,19 @@ mod tests {
         bits[y * words + x / 64] |= 1u64 << (x % 64);
     }
 
-    /// A ring (annulus) of `n` segments between radii `r` and `big`, centred at (cx, cy).
-    fn ring(n: usize, r: f64, big: f64) -> Vec<[V2; 3]> {
-        let at = |rad: f64, i: usize| {
-            let a = std::f64::consts::TAU * (i % n) as f64 / n as f64;
-            [rad * a.cos(), rad * a.sin()]
-        };
+    /// `n` segments between radii `r` and `big` about the origin, segment i from angle(i) to
+    /// angle(i + 1).
+    fn band(n: usize, angle: impl Fn(usize) -> f64, r: f64, big: f64) -> Vec<[V2; 3]> {
+        let at = |rad: f64, i: usize| [rad * angle(i).cos(), rad * angle(i).sin()];
         (0..n)
             .flat_map(|i| [[at(r, i), at(big, i), at(big, i + 1)], [at(r, i), at(big, i + 1), at(r, i + 1)]])
             .collect()
+    }
+
+    /// A ring (annulus) of `n` segments between radii `r` and `big`, centred at the origin (its
+    /// last segment ends on its first corners' exact values, so its outline closes).
+    fn ring(n: usize, r: f64, big: f64) -> Vec<[V2; 3]> {
+        band(n, |i| std::f64::consts::TAU * (i % n) as f64 / n as f64, r, big)
     }
 
     fn square(side: f64) -> Vec<[V2; 3]> {
@@ -761,13 +765,7 @@ mod tests {
 
     /// A sector of a ring: `n` segments over `turn` radians between radii `r` and `big`.
     fn sector(n: usize, turn: f64, r: f64, big: f64) -> Vec<[V2; 3]> {
-        let at = |rad: f64, i: usize| {
-            let a = turn * i as f64 / n as f64;
-            [rad * a.cos(), rad * a.sin()]
-        };
-        (0..n)
-            .flat_map(|i| [[at(r, i), at(big, i), at(big, i + 1)], [at(r, i), at(big, i + 1), at(r, i + 1)]])
-            .collect()
+        band(n, |i| turn * i as f64 / n as f64, r, big)
     }
 
     /// Three ring sectors (a torus's charts): the finest grid packs them larger than the first
