@@ -291,8 +291,12 @@ fn fill_inside(edges: &[[V2; 2]], w: usize, h: usize, hit: &mut [bool]) -> bool 
     true
 }
 
-/// Marks every cell of the `w` × `h` grid that the triangle `t` (in cells) touches, by the
-/// separating-axis test on the cell's box inflated by [`CELL_EPS`].
+/// Marks every cell of the `w` × `h` grid that the triangle `t` (in cells) touches, the cell's
+/// box inflated by [`CELL_EPS`]. A segment is the triangle with a repeated corner.
+///
+/// Row by row: the triangle cut to the row's band is convex, so the row's touched cells are
+/// those whose span meets the x-range of that cut, which is found from the corners inside the
+/// band and the sides' crossings of its two lines.
 fn mark_triangle(t: &[V2; 3], w: usize, h: usize, hit: &mut [bool]) {
     let lo_x = t.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - CELL_EPS;
     let hi_x = t.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + CELL_EPS;
@@ -312,28 +316,44 @@ fn mark_triangle(t: &[V2; 3], w: usize, h: usize, hit: &mut [bool]) {
         }
         return;
     }
-    let twice_area = (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[1][1] - t[0][1]) * (t[2][0] - t[0][0]);
-    let sense = twice_area.signum();
     for y in y0..=y1 {
-        for x in x0..=x1 {
-            let (a0, a1) = (x as f64 - CELL_EPS, x as f64 + 1.0 + CELL_EPS);
-            let (b0, b1) = (y as f64 - CELL_EPS, y as f64 + 1.0 + CELL_EPS);
-            let corners = [[a0, b0], [a1, b0], [a0, b1], [a1, b1]];
-            let separated = (0..3).any(|e| {
-                let (p, q) = (t[e], t[(e + 1) % 3]);
-                let side = |c: &V2| (q[0] - p[0]) * (c[1] - p[1]) - (q[1] - p[1]) * (c[0] - p[0]);
-                if sense == 0.0 {
-                    // A degenerate triangle: the box is off its line when all corners are on one side.
-                    corners.iter().all(|c| side(c) > 0.0) || corners.iter().all(|c| side(c) < 0.0)
-                } else {
-                    corners.iter().all(|c| sense * side(c) < 0.0)
-                }
-            });
-            if !separated {
-                hit[y * w + x] = true;
+        let Some((from, to)) = band_span(t, y as f64 - CELL_EPS, y as f64 + 1.0 + CELL_EPS) else {
+            continue;
+        };
+        // Cell x spans [x − ε, x + 1 + ε]: it meets [from, to] when x ≥ from − 1 − ε and
+        // x ≤ to + ε.
+        let first = (from - 1.0 - CELL_EPS).ceil().max(x0 as f64) as usize;
+        let last = ((to + CELL_EPS).floor().max(0.0) as usize).min(x1);
+        if first <= last {
+            hit[y * w + first..=y * w + last].fill(true);
+        }
+    }
+}
+
+/// The x-range of the triangle `t` cut to the band `b0 ≤ y ≤ b1`, or `None` when they do
+/// not meet.
+fn band_span(t: &[V2; 3], b0: f64, b1: f64) -> Option<(f64, f64)> {
+    let (mut from, mut to) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut take = |x: f64| {
+        from = from.min(x);
+        to = to.max(x);
+    };
+    for (i, p) in t.iter().enumerate() {
+        if (b0..=b1).contains(&p[1]) {
+            take(p[0]);
+        }
+        let q = t[(i + 1) % 3];
+        let (ylo, yhi) = if p[1] <= q[1] { (p[1], q[1]) } else { (q[1], p[1]) };
+        if ylo == yhi {
+            continue;
+        }
+        for b in [b0, b1] {
+            if ylo < b && b < yhi {
+                take(p[0] + (b - p[1]) * (q[0] - p[0]) / (q[1] - p[1]));
             }
         }
     }
+    (from <= to).then_some((from, to))
 }
 
 /// Whether `row` (a bitset) has any of `mask`'s bits set once shifted left by `shift` bits.
@@ -659,6 +679,59 @@ mod tests {
             for x in 0..192 {
                 let any = (x + k..x + k + len).any(|b| b < 192 && src[b / 64] >> (b % 64) & 1 == 1);
                 assert_eq!(v[x / 64] >> (x % 64) & 1 == 1, any, "k {k} len {len} x {x}");
+            }
+        }
+    }
+
+    /// The cells a triangle or segment touches, by the separating-axis test on each cell of
+    /// its box: the reference for [`mark_triangle`]'s rows.
+    fn touched_cell_by_cell(t: &[V2; 3], w: usize, h: usize) -> Vec<bool> {
+        let mut hit = vec![false; w * h];
+        let twice_area = (t[1][0] - t[0][0]) * (t[2][1] - t[0][1]) - (t[1][1] - t[0][1]) * (t[2][0] - t[0][0]);
+        for y in 0..h {
+            for x in 0..w {
+                let (a0, a1) = (x as f64 - CELL_EPS, x as f64 + 1.0 + CELL_EPS);
+                let (b0, b1) = (y as f64 - CELL_EPS, y as f64 + 1.0 + CELL_EPS);
+                let off_box = t.iter().all(|p| p[0] < a0) || t.iter().all(|p| p[0] > a1);
+                let off_box = off_box || t.iter().all(|p| p[1] < b0) || t.iter().all(|p| p[1] > b1);
+                let corners = [[a0, b0], [a1, b0], [a0, b1], [a1, b1]];
+                let off_side = (0..3).any(|e| {
+                    let (p, q) = (t[e], t[(e + 1) % 3]);
+                    let side = |c: &V2| (q[0] - p[0]) * (c[1] - p[1]) - (q[1] - p[1]) * (c[0] - p[0]);
+                    if twice_area == 0.0 {
+                        corners.iter().all(|c| side(c) > 0.0) || corners.iter().all(|c| side(c) < 0.0)
+                    } else {
+                        corners.iter().all(|c| twice_area.signum() * side(c) < 0.0)
+                    }
+                });
+                hit[y * w + x] = !off_box && !off_side;
+            }
+        }
+        hit
+    }
+
+    /// Marking a triangle's or a segment's cells row by row marks what the per-cell test
+    /// marks: thin, wide, steep, axis-aligned and degenerate ones, corners on cell lines.
+    #[test]
+    fn rows_of_a_triangle_are_the_cells_it_touches() {
+        let (w, h) = (24, 20);
+        let shapes: [[V2; 3]; 9] = [
+            [[0.3, 0.2], [22.7, 3.1], [5.5, 18.9]],
+            [[1.1, 0.5], [23.2, 1.4], [23.2, 1.4]],
+            [[2.5, 19.5], [3.0, 0.25], [3.0, 0.25]],
+            [[0.5, 4.0], [20.5, 4.0], [20.5, 4.0]],
+            [[7.0, 2.0], [7.0, 15.0], [12.0, 15.0]],
+            [[2.0, 3.0], [10.0, 11.0], [18.0, 19.0]],
+            [[4.25, 6.75], [4.25, 6.75], [4.25, 6.75]],
+            [[21.9, 0.1], [0.1, 19.9], [0.2, 19.95]],
+            [[5.0, 5.0], [15.0, 5.0], [10.0, 5.0 + 1e-9]],
+        ];
+        for t in shapes {
+            let mut hit = vec![false; w * h];
+            mark_triangle(&t, w, h, &mut hit);
+            let small = hit.iter().filter(|&&on| on).count() <= SMALL_BOX_CELLS;
+            if !small {
+                assert_eq!(hit, touched_cell_by_cell(&t, w, h), "{t:?}");
             }
         }
     }
