@@ -58,9 +58,14 @@ impl Placement {
     }
 }
 
-/// Convex hull (counter-clockwise, no collinear points), Andrew's monotone chain.
+/// Convex hull (counter-clockwise, no collinear points), Andrew's monotone chain, of the
+/// points that [`outside_octagon`] keeps.
 pub(crate) fn convex_hull(points: &[V2]) -> Vec<V2> {
-    let mut p: Vec<V2> = points.to_vec();
+    monotone_chain(outside_octagon(points))
+}
+
+/// The convex hull of `p` (counter-clockwise, no collinear points) by Andrew's monotone chain.
+fn monotone_chain(mut p: Vec<V2>) -> Vec<V2> {
     // Points that compare equal are equal bit for bit, so an unstable sort gives the same order.
     p.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup();
@@ -80,6 +85,35 @@ pub(crate) fn convex_hull(points: &[V2]) -> Vec<V2> {
         h.pop();
     }
     h
+}
+
+/// The points not strictly inside the polygon of the extreme points in eight directions (the
+/// Akl–Toussaint heuristic): a chart's hull is a few of its many corners, and only these are
+/// sorted. The test is exact, so no hull vertex is dropped.
+fn outside_octagon(points: &[V2]) -> Vec<V2> {
+    // Support functions, counter-clockwise from −y: −y, x − y, x, x + y, y, y − x, −x, −x − y.
+    let support: [fn(V2) -> f64; 8] =
+        [|p| -p[1], |p| p[0] - p[1], |p| p[0], |p| p[0] + p[1], |p| p[1], |p| p[1] - p[0], |p| -p[0], |p| -p[0] - p[1]];
+    let Some(&first) = points.first() else { return Vec::new() };
+    let mut extreme = [first; 8];
+    for &q in points {
+        for (e, f) in extreme.iter_mut().zip(&support) {
+            if f(q) > f(*e) {
+                *e = q;
+            }
+        }
+    }
+    let mut corners: Vec<V2> = Vec::with_capacity(8);
+    for e in extreme {
+        if corners.last() != Some(&e) && corners.first() != Some(&e) {
+            corners.push(e);
+        }
+    }
+    if corners.len() < 3 {
+        return points.to_vec();
+    }
+    let sides: Vec<(V2, V2)> = (0..corners.len()).map(|i| (corners[i], corners[(i + 1) % corners.len()])).collect();
+    points.iter().copied().filter(|&q| !sides.iter().all(|&(a, b)| orient2(a, b, q) > 0.0)).collect()
 }
 
 /// Rotation (cos, sin) that makes the minimum-area bounding box of `points` axis-aligned.
@@ -477,6 +511,29 @@ pub(crate) fn pack(items: &[PackItem], gap: f64) -> Result<Vec<Placement>, UvErr
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Dropping the points inside the eight extremes' polygon leaves the hull as it was: on a
+    /// grid (ties in every direction and collinear sides), a disc with its centre, a thin
+    /// sliver and a few points.
+    #[test]
+    fn the_octagon_drops_no_hull_vertex() {
+        let grid: Vec<V2> = (0..100).map(|i| [f64::from(i % 10), f64::from(i / 10)]).collect();
+        let disc: Vec<V2> = (0..200)
+            .map(|i| {
+                let (r, a) = (f64::from(i % 7) / 6.0, f64::from(i) * 2.399);
+                [r * a.cos(), r * a.sin()]
+            })
+            .collect();
+        let sliver: Vec<V2> = (0..50).map(|i| [f64::from(i), 1e-9 * f64::from(i * i % 13)]).collect();
+        let few = vec![[0.0, 0.0], [1.0, 0.0], [0.5, 0.2]];
+        for points in [grid, disc, sliver, few] {
+            let kept = outside_octagon(&points);
+            assert!(kept.len() <= points.len());
+            assert_eq!(convex_hull(&points), monotone_chain(points.clone()));
+        }
+        let grid: Vec<V2> = (0..100).map(|i| [f64::from(i % 10), f64::from(i / 10)]).collect();
+        assert_eq!(outside_octagon(&grid).len(), 36, "only the grid's border is kept");
+    }
 
     /// A rectangle of `w` × `h` as a two-triangle chart.
     fn rect(w: f64, h: f64) -> Vec<[V2; 3]> {
