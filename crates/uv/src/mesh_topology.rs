@@ -40,25 +40,57 @@ pub(crate) struct Topology {
     pub num_components: usize,
 }
 
+/// The half-edges of `tris` keyed by undirected edge, (low vertex, high vertex, half-edge) in
+/// one integer that orders as the tuple does, sorted.
+///
+/// When the vertex numbers are few beside the half-edges (a chart numbered on its own, not
+/// within a larger mesh), the half-edges are bucketed by low vertex (a counting sort), and
+/// each bucket, one vertex's few edges, is sorted on its own.
+fn sorted_half_edges(tris: &[[u32; 3]]) -> Result<Vec<u128>, UvError> {
+    let key = |a: u32, b: u32, h: usize| (u128::from(a.min(b)) << 64) | (u128::from(a.max(b)) << 32) | h as u128;
+    for (t, tri) in tris.iter().enumerate() {
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[2] == tri[0] {
+            return Err(UvError::Internal(format!("triangle {t} repeats a vertex")));
+        }
+    }
+    let nv = tris.iter().flatten().max().map_or(0, |&v| v as usize + 1);
+    if nv > 3 * tris.len() {
+        let mut packed: Vec<u128> =
+            (0..3 * tris.len()).map(|h| key(tris[h / 3][h % 3], tris[h / 3][(h + 1) % 3], h)).collect();
+        packed.sort_unstable();
+        return Ok(packed);
+    }
+    let mut start = vec![0u32; nv + 1];
+    for tri in tris {
+        for k in 0..3 {
+            start[tri[k].min(tri[(k + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    let mut next = start.clone();
+    let mut packed = vec![0u128; 3 * tris.len()];
+    for (t, tri) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let slot = &mut next[a.min(b) as usize];
+            packed[*slot as usize] = key(a, b, 3 * t + k);
+            *slot += 1;
+        }
+    }
+    for v in 0..nv {
+        packed[start[v] as usize..start[v + 1] as usize].sort_unstable();
+    }
+    Ok(packed)
+}
+
 impl Topology {
     /// Builds the topology. `tris` are over arbitrary vertex ids (no repeated id inside a
     /// triangle); `is_seam(a, b)` declares the undirected edge {a, b} cut.
     pub(crate) fn build(tris: &[[u32; 3]], is_seam: &dyn Fn(u32, u32) -> bool) -> Result<Self, UvError> {
         let nt = tris.len();
-        // Sorted half-edges keyed by undirected edge: (low vertex, high vertex, half-edge) in
-        // one integer, which sorts as the tuple does in a single comparison.
-        let mut packed: Vec<u128> = Vec::with_capacity(3 * nt);
-        for (t, tri) in tris.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                if a == b {
-                    return Err(UvError::Internal(format!("triangle {t} repeats a vertex")));
-                }
-                let h = (3 * t + k) as u32;
-                packed.push((u128::from(a.min(b)) << 64) | (u128::from(a.max(b)) << 32) | u128::from(h));
-            }
-        }
-        packed.sort_unstable();
+        let packed = sorted_half_edges(tris)?;
         // Runs of one edge share the bits above the half-edge.
         let (edge_of, half_of) = (|p: u128| p >> 32, |p: u128| p as u32);
         let mut corners = UnionFind::new(3 * nt);
@@ -196,6 +228,28 @@ mod tests {
 
     fn no_seam(_: u32, _: u32) -> bool {
         false
+    }
+
+    /// The half-edges come out in the same order whether bucketed by vertex (few vertex
+    /// numbers) or sorted whole (numbers from a larger mesh): a grid of quads, renumbered by
+    /// a large offset.
+    #[test]
+    fn half_edges_sort_alike_by_bucket_and_whole() -> Result<(), UvError> {
+        let n = 6u32;
+        let at = |i: u32, j: u32| j * (n + 1) + i;
+        let tris: Vec<[u32; 3]> = (0..n * n)
+            .flat_map(|q| {
+                let (i, j) = (q % n, q / n);
+                [[at(i, j), at(i + 1, j), at(i + 1, j + 1)], [at(i, j), at(i + 1, j + 1), at(i, j + 1)]]
+            })
+            .collect();
+        let far = 1_000_000u32;
+        let shifted: Vec<[u32; 3]> = tris.iter().map(|t| t.map(|v| v + far)).collect();
+        let (a, b) = (sorted_half_edges(&tris)?, sorted_half_edges(&shifted)?);
+        let shift = (u128::from(far) << 64) | (u128::from(far) << 32);
+        assert_eq!(a.iter().map(|&p| p + shift).collect::<Vec<_>>(), b);
+        assert!(a.windows(2).all(|w| w[0] < w[1]));
+        Ok(())
     }
 
     #[test]
