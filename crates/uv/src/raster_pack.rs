@@ -117,6 +117,44 @@ fn extent(o: &Outline, k: f64, cos: f64, sin: f64) -> (V2, usize, usize) {
     (low, w, h)
 }
 
+/// A `w` × `h` grid of cells, each row a bitset of `words` words.
+struct Cells {
+    w: usize,
+    h: usize,
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl Cells {
+    fn new(w: usize, h: usize) -> Self {
+        let words = w.div_ceil(64);
+        Cells { w, h, words, bits: vec![0; words * h] }
+    }
+
+    /// Sets cells `first..=last` (`last` < `w`) of row `y`.
+    fn set_run(&mut self, y: usize, first: usize, last: usize) {
+        let row = &mut self.bits[y * self.words..(y + 1) * self.words];
+        let (a, b) = (first / 64, last / 64);
+        let low = u64::MAX << (first % 64);
+        let high = u64::MAX >> (63 - last % 64);
+        if a == b {
+            row[a] |= low & high;
+        } else {
+            row[a] |= low;
+            row[a + 1..b].fill(u64::MAX);
+            row[b] |= high;
+        }
+    }
+
+    fn any(&self) -> bool {
+        self.bits.iter().any(|&v| v != 0)
+    }
+
+    fn clear(&mut self) {
+        self.bits.fill(0);
+    }
+}
+
 /// Conservative rasterisation of the chart at `scale` (global) in the rotation (cos, sin) into
 /// cells of `cell` UV units (nothing when it spans more than `max_cells`): the cells its outline
 /// touches and those whose centre is inside it (a cell the outline misses is wholly in or out),
@@ -147,34 +185,26 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
         let r = rot(p);
         [r[0] - low[0] + CELL_EPS, r[1] - low[1] + CELL_EPS]
     };
-    let mut hit = vec![false; w * h];
+    let mut hit = Cells::new(w, h);
     // An outline that marks nothing (none, or not finite) leaves it to the triangles.
     let filled = o.outline.as_ref().is_some_and(|edges| {
         let edges: Vec<[V2; 2]> = edges.iter().map(|e| e.map(to_cells)).collect();
         for e in &edges {
-            mark_triangle(&[e[0], e[1], e[1]], w, h, &mut hit);
+            mark_triangle(e, &mut hit);
         }
-        fill_inside(&edges, w, h, &mut hit) && hit.contains(&true)
+        fill_inside(&edges, &mut hit) && hit.any()
     });
     if !filled {
-        hit.fill(false);
+        hit.clear();
         for q in o.uv {
-            mark_triangle(&q.map(to_cells), w, h, &mut hit);
+            mark_triangle(&q.map(to_cells), &mut hit);
         }
     }
-    let words = w.div_ceil(64);
-    let mut rows = vec![0u64; words * h];
+    let Cells { words, bits: rows, .. } = hit;
     let (gw, gh) = (w + 2, h + 2);
     let grown_words = gw.div_ceil(64);
     let mut grown = vec![0u64; grown_words * gh];
-    let mut need = vec![0u16; h];
-    for y in 0..h {
-        let row = &mut rows[y * words..(y + 1) * words];
-        for (word, chunk) in hit[y * w..(y + 1) * w].chunks(64).enumerate() {
-            row[word] = chunk.iter().enumerate().fold(0u64, |word, (i, &on)| word | (u64::from(on) << i));
-        }
-        need[y] = longest_run(row, 0, w, true);
-    }
+    let need: Vec<u16> = (0..h).map(|y| longest_run(&rows[y * words..(y + 1) * words], 0, w, true)).collect();
     grow(&rows, words, h, &mut grown, grown_words);
     let widest = (0..h).max_by_key(|&y| (need[y], std::cmp::Reverse(y))).unwrap_or(0);
     let mut probe_rows = vec![0, h - 1, h / 2, widest];
@@ -182,17 +212,12 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
     probe_rows.dedup();
     let mut probe = Vec::new();
     for y in probe_rows {
-        let mut x = 0;
+        let row = &rows[y * words..(y + 1) * words];
+        let mut x = next_bit(row, 0, true);
         while x < w {
-            if hit[y * w + x] {
-                let start = x;
-                while x < w && hit[y * w + x] {
-                    x += 1;
-                }
-                probe.push((y, start, x - start));
-            } else {
-                x += 1;
-            }
+            let stop = next_bit(row, x, false).min(w);
+            probe.push((y, x, stop - x));
+            x = next_bit(row, stop, true);
         }
     }
     Mask { w, h, words, rows, grown_words, grown, cos, sin, low, need, probe }
@@ -257,10 +282,29 @@ fn grow(rows: &[u64], words: usize, h: usize, grown: &mut [u64], grown_words: us
     }
 }
 
+/// `⌊v⌋` clamped to `0..n` (`n` > 0), for `v` finite or NaN (0): by truncation, which is the
+/// floor for `v` ≥ 0 and any `v` < 0 clamps to 0 (a call to `floor` was a fifth of the
+/// marking's instructions).
+fn floor_in(v: f64, n: usize) -> usize {
+    (v.max(0.0) as usize).min(n - 1)
+}
+
+/// `⌈max(v, lo)⌉`, for `v` finite or NaN (`lo`); it is `max(⌈v⌉, lo)` as `lo` is whole.
+fn ceil_from(v: f64, lo: usize) -> usize {
+    let v = v.max(lo as f64);
+    let t = v as usize;
+    if (t as f64) < v {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
 /// Marks the cells of the `w` × `h` grid whose centre the closed outline `edges` (in cells)
 /// encloses, by the parity of its crossings on each row of centres; `false` when a row has
 /// an odd count (an outline that does not close).
-fn fill_inside(edges: &[[V2; 2]], w: usize, h: usize, hit: &mut [bool]) -> bool {
+fn fill_inside(edges: &[[V2; 2]], hit: &mut Cells) -> bool {
+    let (w, h) = (hit.w, hit.h);
     let mut crossings: Vec<Vec<f64>> = vec![Vec::new(); h];
     for &[a, b] in edges {
         let (p, q) = if a[1] <= b[1] { (a, b) } else { (b, a) };
@@ -268,8 +312,8 @@ fn fill_inside(edges: &[[V2; 2]], w: usize, h: usize, hit: &mut [bool]) -> bool 
             continue;
         }
         // Rows whose centre j + ½ lies in [p.y, q.y).
-        let first = (p[1] - 0.5).ceil().max(0.0) as usize;
-        let end = ((q[1] - 0.5).ceil().max(0.0) as usize).min(h);
+        let first = ceil_from(p[1] - 0.5, 0);
+        let end = ceil_from(q[1] - 0.5, 0).min(h);
         for (j, row) in crossings.iter_mut().enumerate().take(end).skip(first) {
             let y = j as f64 + 0.5;
             row.push(p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1]));
@@ -281,23 +325,24 @@ fn fill_inside(edges: &[[V2; 2]], w: usize, h: usize, hit: &mut [bool]) -> bool 
         }
         row.sort_by(f64::total_cmp);
         for pair in row.chunks(2) {
-            let first = (pair[0] - 0.5).ceil().max(0.0) as usize;
-            let end = ((pair[1] - 0.5).ceil().max(0.0) as usize).min(w);
+            let first = ceil_from(pair[0] - 0.5, 0);
+            let end = ceil_from(pair[1] - 0.5, 0).min(w);
             if first < end {
-                hit[j * w + first..j * w + end].fill(true);
+                hit.set_run(j, first, end - 1);
             }
         }
     }
     true
 }
 
-/// Marks every cell of the `w` × `h` grid that the triangle `t` (in cells) touches, the cell's
-/// box inflated by [`CELL_EPS`]. A segment is the triangle with a repeated corner.
+/// Marks every cell of the `w` × `h` grid that the triangle or segment `t` (its two or three
+/// corners, in cells) touches, the cell's box inflated by [`CELL_EPS`].
 ///
 /// Row by row: the triangle cut to the row's band is convex, so the row's touched cells are
 /// those whose span meets the x-range of that cut, which is found from the corners inside the
 /// band and the sides' crossings of its two lines.
-fn mark_triangle(t: &[V2; 3], w: usize, h: usize, hit: &mut [bool]) {
+fn mark_triangle(t: &[V2], hit: &mut Cells) {
+    let (w, h) = (hit.w, hit.h);
     let lo_x = t.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - CELL_EPS;
     let hi_x = t.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + CELL_EPS;
     let lo_y = t.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min) - CELL_EPS;
@@ -305,14 +350,12 @@ fn mark_triangle(t: &[V2; 3], w: usize, h: usize, hit: &mut [bool]) {
     if !(lo_x.is_finite() && hi_x.is_finite() && lo_y.is_finite() && hi_y.is_finite()) {
         return;
     }
-    let cx = |v: f64| (v.floor().max(0.0) as usize).min(w - 1);
-    let cy = |v: f64| (v.floor().max(0.0) as usize).min(h - 1);
-    let (x0, x1, y0, y1) = (cx(lo_x), cx(hi_x), cy(lo_y), cy(hi_y));
+    let (x0, x1, y0, y1) = (floor_in(lo_x, w), floor_in(hi_x, w), floor_in(lo_y, h), floor_in(hi_y, h));
     if (x1 - x0 + 1) * (y1 - y0 + 1) <= SMALL_BOX_CELLS {
         // A small triangle: its box's cells are marked without testing (conservative, and
         // its neighbours touch them anyway).
         for y in y0..=y1 {
-            hit[y * w + x0..=y * w + x1].fill(true);
+            hit.set_run(y, x0, x1);
         }
         return;
     }
@@ -322,17 +365,17 @@ fn mark_triangle(t: &[V2; 3], w: usize, h: usize, hit: &mut [bool]) {
         };
         // Cell x spans [x − ε, x + 1 + ε]: it meets [from, to] when x ≥ from − 1 − ε and
         // x ≤ to + ε.
-        let first = (from - 1.0 - CELL_EPS).ceil().max(x0 as f64) as usize;
-        let last = ((to + CELL_EPS).floor().max(0.0) as usize).min(x1);
+        let first = ceil_from(from - 1.0 - CELL_EPS, x0);
+        let last = floor_in(to + CELL_EPS, w).min(x1);
         if first <= last {
-            hit[y * w + first..=y * w + last].fill(true);
+            hit.set_run(y, first, last);
         }
     }
 }
 
-/// The x-range of the triangle `t` cut to the band `b0 ≤ y ≤ b1`, or `None` when they do
-/// not meet.
-fn band_span(t: &[V2; 3], b0: f64, b1: f64) -> Option<(f64, f64)> {
+/// The x-range of the triangle or segment `t` cut to the band `b0 ≤ y ≤ b1`, or `None` when
+/// they do not meet.
+fn band_span(t: &[V2], b0: f64, b1: f64) -> Option<(f64, f64)> {
     let (mut from, mut to) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut take = |x: f64| {
         from = from.min(x);
@@ -342,7 +385,7 @@ fn band_span(t: &[V2; 3], b0: f64, b1: f64) -> Option<(f64, f64)> {
         if (b0..=b1).contains(&p[1]) {
             take(p[0]);
         }
-        let q = t[(i + 1) % 3];
+        let q = t[(i + 1) % t.len()];
         let (ylo, yhi) = if p[1] <= q[1] { (p[1], q[1]) } else { (q[1], p[1]) };
         if ylo == yhi {
             continue;
@@ -711,7 +754,8 @@ mod tests {
     }
 
     /// Marking a triangle's or a segment's cells row by row marks what the per-cell test
-    /// marks: thin, wide, steep, axis-aligned and degenerate ones, corners on cell lines.
+    /// marks: thin, wide, steep, axis-aligned and degenerate ones, corners on cell lines; a
+    /// segment, given by its ends or as a triangle with a repeated corner.
     #[test]
     fn rows_of_a_triangle_are_the_cells_it_touches() {
         let (w, h) = (24, 20);
@@ -726,12 +770,38 @@ mod tests {
             [[21.9, 0.1], [0.1, 19.9], [0.2, 19.95]],
             [[5.0, 5.0], [15.0, 5.0], [10.0, 5.0 + 1e-9]],
         ];
+        let marked = |t: &[V2]| {
+            let mut cells = Cells::new(w, h);
+            mark_triangle(t, &mut cells);
+            (0..w * h)
+                .map(|c| cells.bits[(c / w) * cells.words + (c % w) / 64] >> (c % w % 64) & 1 == 1)
+                .collect::<Vec<bool>>()
+        };
         for t in shapes {
-            let mut hit = vec![false; w * h];
-            mark_triangle(&t, w, h, &mut hit);
+            let hit = marked(&t);
             let small = hit.iter().filter(|&&on| on).count() <= SMALL_BOX_CELLS;
             if !small {
                 assert_eq!(hit, touched_cell_by_cell(&t, w, h), "{t:?}");
+            }
+            if t[1] == t[2] {
+                // A segment given by its two ends marks what it does as a triangle.
+                assert_eq!(marked(&t[..2]), hit, "{t:?}");
+            }
+        }
+    }
+
+    /// A run of cells is set a word at a time within a word, across one edge and across
+    /// several, and leaves the other rows alone.
+    #[test]
+    fn runs_of_cells_are_set_across_words() {
+        for (first, last) in [(0, 0), (3, 60), (63, 64), (10, 130), (0, 199), (128, 191), (199, 199)] {
+            let mut cells = Cells::new(200, 3);
+            cells.set_run(1, first, last);
+            for y in 0..3 {
+                for x in 0..200 {
+                    let on = cells.bits[y * cells.words + x / 64] >> (x % 64) & 1 == 1;
+                    assert_eq!(on, y == 1 && (first..=last).contains(&x), "{first}..={last} at {x}, {y}");
+                }
             }
         }
     }
