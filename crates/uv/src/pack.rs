@@ -526,13 +526,10 @@ mod tests {
             .collect();
         let sliver: Vec<V2> = (0..50).map(|i| [f64::from(i), 1e-9 * f64::from(i * i % 13)]).collect();
         let few = vec![[0.0, 0.0], [1.0, 0.0], [0.5, 0.2]];
+        assert_eq!(outside_octagon(&grid).len(), 36, "only the grid's border is kept");
         for points in [grid, disc, sliver, few] {
-            let kept = outside_octagon(&points);
-            assert!(kept.len() <= points.len());
             assert_eq!(convex_hull(&points), monotone_chain(points.clone()));
         }
-        let grid: Vec<V2> = (0..100).map(|i| [f64::from(i % 10), f64::from(i / 10)]).collect();
-        assert_eq!(outside_octagon(&grid).len(), 36, "only the grid's border is kept");
     }
 
     /// A rectangle of `w` × `h` as a two-triangle chart.

@@ -131,8 +131,9 @@ impl Cells {
         Cells { w, h, words, bits: vec![0; words * h] }
     }
 
-    /// Sets cells `first..=last` (`last` < `w`) of row `y`.
+    /// Sets cells `first..=last` (`first` ≤ `last` < `w`) of row `y`.
     fn set_run(&mut self, y: usize, first: usize, last: usize) {
+        debug_assert!(first <= last && last < self.w, "run {first}..={last} of {} cells", self.w);
         let row = &mut self.bits[y * self.words..(y + 1) * self.words];
         let (a, b) = (first / 64, last / 64);
         let low = u64::MAX << (first % 64);
@@ -146,8 +147,14 @@ impl Cells {
         }
     }
 
-    fn any(&self) -> bool {
-        self.bits.iter().any(|&v| v != 0)
+    fn is_empty(&self) -> bool {
+        self.bits.iter().all(|&v| v == 0)
+    }
+
+    /// Whether cell `x` of row `y` is set.
+    #[cfg(test)]
+    fn is_set(&self, x: usize, y: usize) -> bool {
+        self.bits[y * self.words + x / 64] >> (x % 64) & 1 == 1
     }
 
     fn clear(&mut self) {
@@ -192,7 +199,7 @@ fn rasterise(o: &Outline, scale: f64, cos: f64, sin: f64, cell: f64, max_cells: 
         for e in &edges {
             mark_triangle(e, &mut hit);
         }
-        fill_inside(&edges, &mut hit) && hit.any()
+        fill_inside(&edges, &mut hit) && !hit.is_empty()
     });
     if !filled {
         hit.clear();
@@ -335,8 +342,8 @@ fn fill_inside(edges: &[[V2; 2]], hit: &mut Cells) -> bool {
     true
 }
 
-/// Marks every cell of the `w` × `h` grid that the triangle or segment `t` (its two or three
-/// corners, in cells) touches, the cell's box inflated by [`CELL_EPS`].
+/// Marks every cell of `hit` that the triangle or segment `t` (its two or three corners, in
+/// cells) touches, the cell's box inflated by [`CELL_EPS`].
 ///
 /// Row by row: the triangle cut to the row's band is convex, so the row's touched cells are
 /// those whose span meets the x-range of that cut, which is found from the corners inside the
@@ -364,7 +371,10 @@ fn mark_triangle(t: &[V2], hit: &mut Cells) {
             continue;
         };
         // Cell x spans [x − ε, x + 1 + ε]: it meets [from, to] when x ≥ from − 1 − ε and
-        // x ≤ to + ε.
+        // x ≤ to + ε (none when that is left of cell 0).
+        if to + CELL_EPS < 0.0 {
+            continue;
+        }
         let first = ceil_from(from - 1.0 - CELL_EPS, x0);
         let last = floor_in(to + CELL_EPS, w).min(x1);
         if first <= last {
@@ -754,38 +764,59 @@ mod tests {
     }
 
     /// Marking a triangle's or a segment's cells row by row marks what the per-cell test
-    /// marks: thin, wide, steep, axis-aligned and degenerate ones, corners on cell lines; a
-    /// segment, given by its ends or as a triangle with a repeated corner.
+    /// marks: thin, wide, steep, axis-aligned and degenerate ones, corners on cell lines,
+    /// ones partly or wholly off the grid, rows across words; a segment, given by its ends
+    /// or as a triangle with a repeated corner. (Boxes of at most [`SMALL_BOX_CELLS`] cells
+    /// are marked whole, untested.)
     #[test]
     fn rows_of_a_triangle_are_the_cells_it_touches() {
-        let (w, h) = (24, 20);
-        let shapes: [[V2; 3]; 9] = [
+        let (w, h) = (150, 20);
+        let shapes: [[V2; 3]; 13] = [
             [[0.3, 0.2], [22.7, 3.1], [5.5, 18.9]],
             [[1.1, 0.5], [23.2, 1.4], [23.2, 1.4]],
             [[2.5, 19.5], [3.0, 0.25], [3.0, 0.25]],
             [[0.5, 4.0], [20.5, 4.0], [20.5, 4.0]],
             [[7.0, 2.0], [7.0, 15.0], [12.0, 15.0]],
             [[2.0, 3.0], [10.0, 11.0], [18.0, 19.0]],
-            [[4.25, 6.75], [4.25, 6.75], [4.25, 6.75]],
             [[21.9, 0.1], [0.1, 19.9], [0.2, 19.95]],
             [[5.0, 5.0], [15.0, 5.0], [10.0, 5.0 + 1e-9]],
+            [[1.5, 2.5], [148.5, 9.0], [60.0, 17.5]],
+            [[-10.0, 2.0], [-5.0, 12.0], [-3.0, 4.0]],
+            [[-5.0, 3.0], [30.0, 9.0], [10.0, 25.0]],
+            [[140.0, -4.0], [160.0, 8.0], [145.0, 30.0]],
+            [[70.0, -3.0], [200.0, 0.5], [200.0, 0.5]],
         ];
         let marked = |t: &[V2]| {
             let mut cells = Cells::new(w, h);
             mark_triangle(t, &mut cells);
-            (0..w * h)
-                .map(|c| cells.bits[(c / w) * cells.words + (c % w) / 64] >> (c % w % 64) & 1 == 1)
-                .collect::<Vec<bool>>()
+            (0..w * h).map(|c| cells.is_set(c % w, c / w)).collect::<Vec<bool>>()
         };
         for t in shapes {
             let hit = marked(&t);
-            let small = hit.iter().filter(|&&on| on).count() <= SMALL_BOX_CELLS;
-            if !small {
+            let span = |a: usize, n: usize| {
+                let low = t.iter().map(|p| p[a]).fold(f64::INFINITY, f64::min) - CELL_EPS;
+                let high = t.iter().map(|p| p[a]).fold(f64::NEG_INFINITY, f64::max) + CELL_EPS;
+                floor_in(high, n) - floor_in(low, n) + 1
+            };
+            if span(0, w) * span(1, h) > SMALL_BOX_CELLS {
                 assert_eq!(hit, touched_cell_by_cell(&t, w, h), "{t:?}");
             }
             if t[1] == t[2] {
                 // A segment given by its two ends marks what it does as a triangle.
                 assert_eq!(marked(&t[..2]), hit, "{t:?}");
+            }
+        }
+    }
+
+    /// Cell coordinates by truncation are the floor's and the ceiling's, clamped: negative,
+    /// whole, fractional, huge and NaN values.
+    #[test]
+    fn truncation_rounds_as_floor_and_ceil() {
+        for v in [-3.5, -1.0, -0.25, -0.0, 0.0, 0.5, 1.0, 6.999_999, 7.0, 7.25, 1e30, f64::NAN] {
+            let floor = (v.floor().max(0.0) as usize).min(9);
+            assert_eq!(floor_in(v, 10), floor, "floor of {v}");
+            for lo in [0, 3] {
+                assert_eq!(ceil_from(v, lo), v.ceil().max(lo as f64) as usize, "ceiling of {v} from {lo}");
             }
         }
     }
@@ -799,8 +830,11 @@ mod tests {
             cells.set_run(1, first, last);
             for y in 0..3 {
                 for x in 0..200 {
-                    let on = cells.bits[y * cells.words + x / 64] >> (x % 64) & 1 == 1;
-                    assert_eq!(on, y == 1 && (first..=last).contains(&x), "{first}..={last} at {x}, {y}");
+                    assert_eq!(
+                        cells.is_set(x, y),
+                        y == 1 && (first..=last).contains(&x),
+                        "{first}..={last} at {x}, {y}"
+                    );
                 }
             }
         }
