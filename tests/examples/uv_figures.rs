@@ -9,8 +9,10 @@
 //! measuring included, so the meshing's noise is not in it); then medians and worst over files,
 //! and the charts per face and seconds per 100k triangles of all files together.
 //!
-//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q]`
-//! (`Q` one of low, medium, high, max; the default options otherwise)
+//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q] [--repeat N]`
+//! (`Q` one of low, medium, high, max; the default options otherwise; with `N` > 1 each file is
+//! converted N times and its UV time is the least of them: on a shared machine the same binary's
+//! total moved by a fifth between runs minutes apart, and the least is the run least disturbed)
 //! (run with `RAYON_NUM_THREADS=1` for the single-threaded speed figure)
 
 use cadto3d_tests::{mesh_atlas, step_files, uv_charts};
@@ -67,6 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(q) = cadto3d_tests::take_option::<String>(&mut args, "--quality")? {
         base.settings.defaults = cadto3d::PartSettings::parse_list(&format!("quality:{q}"))?;
     }
+    let repeat = cadto3d_tests::take_option::<usize>(&mut args, "--repeat")?.unwrap_or(1).max(1);
     let mut files = Vec::new();
     for a in args {
         let p = std::path::PathBuf::from(a);
@@ -101,7 +104,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let bytes = std::fs::read(&path)?;
         let Ok(doc) = cadto3d::Document::open(&bytes, &cadto3d::ReadOptions::default()) else { continue };
         let out = cadto3d::convert_document(&doc, &base, &|_| {})?;
-        let uv_s = out.report.timings.uv_s;
+        let mut uv_s = out.report.timings.uv_s;
+        for _ in 1..repeat {
+            uv_s = uv_s.min(cadto3d::convert_document(&doc, &base, &|_| {})?.report.timings.uv_s);
+        }
         let pad2 =
             cadto3d::Options { uv: Some(uv::UvOptions { padding: 2.0, ..uv::UvOptions::default() }), ..base.clone() };
         let out2 = cadto3d::convert_document(&doc, &pad2, &|_| {})?;
