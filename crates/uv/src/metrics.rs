@@ -109,12 +109,19 @@ pub fn min_gap_texels(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32], resolut
     let plain: Vec<[V2; 2]> = segs.iter().map(|s| s.0).collect();
     let g = grid(&plain, radius.max(1e-12), 0.5 * radius);
     let mut best = radius;
+    // A pair whose boxes are at least `best` apart on an axis is no nearer: the distance is
+    // measured only for the others.
+    let boxes: Vec<[f64; 4]> = plain
+        .iter()
+        .map(|s| [s[0][0].min(s[1][0]), s[0][0].max(s[1][0]), s[0][1].min(s[1][1]), s[0][1].max(s[1][1])])
+        .collect();
+    let apart = |a: &[f64; 4], b: &[f64; 4]| (a[0] - b[1]).max(b[0] - a[1]).max(a[2] - b[3]).max(b[2] - a[3]);
     // The minimum does not depend on the visiting order.
     for list in g.values() {
         for (i, &a) in list.iter().enumerate() {
             for &b in &list[i + 1..] {
                 let (sa, sb) = (&segs[a as usize], &segs[b as usize]);
-                if sa.1 != sb.1 {
+                if sa.1 != sb.1 && apart(&boxes[a as usize], &boxes[b as usize]) < best {
                     best = best.min(segment_distance(sa.0, sb.0));
                 }
             }
