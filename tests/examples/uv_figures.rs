@@ -9,10 +9,11 @@
 //! measuring included, so the meshing's noise is not in it); then medians and worst over files,
 //! and the charts per face and seconds per 100k triangles of all files together.
 //!
-//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q] [--repeat N]`
-//! (`Q` one of low, medium, high, max; the default options otherwise; with `N` > 1 each file is
-//! converted N times and its UV time is the least of them: on a shared machine the same binary's
-//! total moved by a fifth between runs minutes apart, and the least is the run least disturbed)
+//! `cargo run --release -p cadto3d-tests --example uv_figures -- FILE_OR_DIR... [--quality Q]
+//! [--repeat N]` (`Q` one of low, medium, high, max; the default options otherwise; with `N` >
+//! 1 each file's default conversion is made N times, the 2-texel one still once, and its UV
+//! time is the least of the N: on a shared machine the same binary's UV time over all files
+//! moved by a fifth between runs minutes apart, and the least is the run least disturbed)
 //! (run with `RAYON_NUM_THREADS=1` for the single-threaded speed figure)
 
 use cadto3d_tests::{mesh_atlas, step_files, uv_charts};

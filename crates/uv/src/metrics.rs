@@ -95,6 +95,11 @@ pub fn uv_boundary_segments(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32]) -
     out
 }
 
+/// How far under the gap found (in (u,v) units of the unit square) two segments' boxes must be
+/// apart for [`min_gap_texels`] to skip measuring them: far over the rounding of a distance
+/// (ulps of 1), far under a texel at any resolution.
+const GAP_SLACK: f64 = 1e-12;
+
 /// Smallest distance between two different charts, in texels at `resolution`, searched up
 /// to `max_texels` (returned when no two charts are closer; `f64::INFINITY` with fewer than
 /// two charts). Measured between chart boundaries; containment is caught by
@@ -110,7 +115,8 @@ pub fn min_gap_texels(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32], resolut
     let g = grid(&plain, radius.max(1e-12), 0.5 * radius);
     let mut best = radius;
     // A pair whose boxes are at least `best` apart on an axis is no nearer: the distance is
-    // measured only for the others.
+    // measured only for the others. (A distance can round a few ulps under its boxes' gap:
+    // the slack keeps such a pair measured, so the minimum is the one every pair gives.)
     let boxes: Vec<[f64; 4]> = plain
         .iter()
         .map(|s| [s[0][0].min(s[1][0]), s[0][0].max(s[1][0]), s[0][1].min(s[1][1]), s[0][1].max(s[1][1])])
@@ -121,7 +127,8 @@ pub fn min_gap_texels(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32], resolut
         for (i, &a) in list.iter().enumerate() {
             for &b in &list[i + 1..] {
                 let (sa, sb) = (&segs[a as usize], &segs[b as usize]);
-                if sa.1 != sb.1 && apart(&boxes[a as usize], &boxes[b as usize]) < best {
+                let near = best.is_nan() || apart(&boxes[a as usize], &boxes[b as usize]) < best + GAP_SLACK;
+                if sa.1 != sb.1 && near {
                     best = best.min(segment_distance(sa.0, sb.0));
                 }
             }
@@ -282,6 +289,46 @@ pub fn report(input: &UvInput, atlas: &Atlas, resolution: u32) -> AtlasReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The gap between charts skips far pairs but finds what measuring every pair of their
+    /// boundary segments finds: lone triangles (all their sides boundary) a few random
+    /// texels apart, in two, five or forty charts.
+    #[test]
+    fn the_gap_is_every_pairs_least() {
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for charts in [2u32, 5, 40] {
+            let mut uv = Vec::new();
+            let mut chart = Vec::new();
+            // One triangle in each cell of a 10 × 10 grid, its corners a random few
+            // thousandths in from the cell's: neighbours a few texels apart, none crossing.
+            for t in 0..100u32 {
+                let (x, y) = (f64::from(t % 10) * 0.09, f64::from(t / 10) * 0.09);
+                let mut inset = || 0.001 + 0.004 * next();
+                uv.push([
+                    [x + inset(), y + inset()],
+                    [x + 0.09 - inset(), y + inset()],
+                    [x + inset(), y + 0.09 - inset()],
+                ]);
+                chart.push(t % charts);
+            }
+            let max_texels = 8.0;
+            let gap = min_gap_texels(&uv, &chart, 1024, max_texels);
+            let segs = uv_boundary_segments(&uv, &chart);
+            let mut least = max_texels / 1024.0;
+            for (i, a) in segs.iter().enumerate() {
+                for b in &segs[i + 1..] {
+                    if a.1 != b.1 {
+                        least = least.min(segment_distance(a.0, b.0));
+                    }
+                }
+            }
+            assert_eq!(gap, least * 1024.0, "{charts} charts");
+        }
+    }
 
     #[test]
     fn detects_flip_overlap_and_gap() {
