@@ -9,7 +9,7 @@ use rustc_hash::FxHashMap;
 use crate::chart_quality::MAX_RATIO;
 use crate::geom::{area3, jacobian_singular_values, orient2, signed_area2, V2, V3};
 use crate::pack::obb_rotation;
-use crate::segments::{grid, segment_distance};
+use crate::segments::{bbox, grid, segment_distance};
 use crate::{Atlas, UvInput};
 
 /// Charts below this fraction of the total 3D area are left out of the density spread.
@@ -117,11 +117,10 @@ pub fn min_gap_texels(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32], resolut
     // A pair whose boxes are at least `best` apart on an axis is no nearer: the distance is
     // measured only for the others. (A distance can round a few ulps under its boxes' gap:
     // the slack keeps such a pair measured, so the minimum is the one every pair gives.)
-    let boxes: Vec<[f64; 4]> = plain
-        .iter()
-        .map(|s| [s[0][0].min(s[1][0]), s[0][0].max(s[1][0]), s[0][1].min(s[1][1]), s[0][1].max(s[1][1])])
-        .collect();
-    let apart = |a: &[f64; 4], b: &[f64; 4]| (a[0] - b[1]).max(b[0] - a[1]).max(a[2] - b[3]).max(b[2] - a[3]);
+    let boxes: Vec<(V2, V2)> = plain.iter().map(|s| bbox(std::slice::from_ref(s))).collect();
+    let apart = |(alo, ahi): &(V2, V2), (blo, bhi): &(V2, V2)| {
+        (alo[0] - bhi[0]).max(blo[0] - ahi[0]).max(alo[1] - bhi[1]).max(blo[1] - ahi[1])
+    };
     // The minimum does not depend on the visiting order.
     for list in g.values() {
         for (i, &a) in list.iter().enumerate() {

@@ -696,11 +696,6 @@ mod tests {
     use super::*;
     use crate::metrics::{min_gap_texels, overlap_texels};
 
-    /// Sets cell `x` of row `y` in a bitset of `words` words per row.
-    fn set(bits: &mut [u64], words: usize, x: usize, y: usize) {
-        bits[y * words + x / 64] |= 1u64 << (x % 64);
-    }
-
     /// `n` segments between radii `r` and `big` about the origin, segment i from angle(i) to
     /// angle(i + 1).
     fn band(n: usize, angle: impl Fn(usize) -> f64, r: f64, big: f64) -> Vec<[V2; 3]> {
@@ -872,26 +867,22 @@ mod tests {
     fn growing_by_words_marks_each_cells_block() {
         for w in [1usize, 5, 62, 63, 64, 65, 127, 130] {
             let h = 4;
-            let words = w.div_ceil(64);
-            let (gw, gwords) = (w + 2, (w + 2).div_ceil(64));
-            let mut rows = vec![0u64; words * h];
-            let mut naive = vec![0u64; gwords * (h + 2)];
+            let mut rows = Cells::new(w, h);
+            let mut naive = Cells::new(w + 2, h + 2);
             for y in 0..h {
                 for x in 0..w {
                     // A pattern with runs and gaps, and the last cells of each row.
                     if (x * 7 + y * 3) % 5 < 2 || x + 1 == w {
-                        set(&mut rows, words, x, y);
+                        rows.set_run(y, x, x);
                         for gy in y..y + 3 {
-                            for gx in x..(x + 3).min(gw) {
-                                set(&mut naive, gwords, gx, gy);
-                            }
+                            naive.set_run(gy, x, x + 2);
                         }
                     }
                 }
             }
-            let mut grown = vec![0u64; gwords * (h + 2)];
-            grow(&rows, words, h, &mut grown, gwords);
-            assert_eq!(grown, naive, "w {w}");
+            let mut grown = vec![0u64; naive.bits.len()];
+            grow(&rows.bits, rows.words, h, &mut grown, naive.words);
+            assert_eq!(grown, naive.bits, "w {w}");
         }
     }
 

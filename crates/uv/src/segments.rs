@@ -8,7 +8,8 @@ use crate::geom::{orient2, V2};
 /// segment length; this caps how many cells one segment may span.
 const MAX_CELLS_PER_SEGMENT: f64 = 64.0;
 
-fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
+/// The low and high corners of the box of `segs`.
+pub(crate) fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     for s in segs {
@@ -26,10 +27,11 @@ fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
 pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> FxHashMap<(i64, i64), Vec<u32>> {
     let mut g: FxHashMap<(i64, i64), Vec<u32>> = FxHashMap::default();
     for (i, s) in segs.iter().enumerate() {
-        let x0 = ((s[0][0].min(s[1][0]) - pad) / cell).floor() as i64;
-        let x1 = ((s[0][0].max(s[1][0]) + pad) / cell).floor() as i64;
-        let y0 = ((s[0][1].min(s[1][1]) - pad) / cell).floor() as i64;
-        let y1 = ((s[0][1].max(s[1][1]) + pad) / cell).floor() as i64;
+        let (lo, hi) = bbox(std::slice::from_ref(s));
+        let x0 = ((lo[0] - pad) / cell).floor() as i64;
+        let x1 = ((hi[0] + pad) / cell).floor() as i64;
+        let y0 = ((lo[1] - pad) / cell).floor() as i64;
+        let y1 = ((hi[1] + pad) / cell).floor() as i64;
         for x in x0..=x1 {
             for y in y0..=y1 {
                 g.entry((x, y)).or_default().push(i as u32);
