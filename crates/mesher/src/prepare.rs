@@ -9,6 +9,7 @@ use crate::face_domain::{surface_prep, SurfacePrep};
 use nurbs::{FaceId, Model, PartId, ShapeKind};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
+use std::sync::OnceLock;
 
 /// The faces of one shell of an item, each with whether the item uses it reversed, and the sign
 /// its enclosed volume must have when the shell is closed (`Some(true)`: outward, an outer shell;
@@ -56,9 +57,17 @@ pub(crate) struct PartPrep {
 }
 
 impl PartPrep {
-    fn new(model: &Model, part: PartId) -> PartPrep {
+    /// `model_diagonal` holds the model's bounding-box diagonal once a part without a box of
+    /// its own (an assembly's, or one of a single point) has needed it: the model's box is
+    /// every part's box again, and `assembly_parts`' 7 assemblies each measured it (4.7 % of
+    /// its conversion's instructions).
+    fn new(model: &Model, part: PartId, model_diagonal: &OnceLock<f64>) -> PartPrep {
         let diag = model.part_stats(part).bbox.diagonal();
-        let diagonal = if diag.is_finite() && diag > 0.0 { diag } else { model.model_bbox().diagonal().max(1.0) };
+        let diagonal = if diag.is_finite() && diag > 0.0 {
+            diag
+        } else {
+            *model_diagonal.get_or_init(|| model.model_bbox().diagonal().max(1.0))
+        };
         let items = model.parts[part.index()].items.iter().map(|i| shell_groups(model, i.kind)).collect();
         PartPrep { diagonal, items }
     }
@@ -93,7 +102,10 @@ impl Prepared {
 
     /// Prepares the given parts only.
     pub fn for_parts(model: &Model, parts: &[PartId]) -> Prepared {
-        let parts: BTreeMap<PartId, PartPrep> = parts.par_iter().map(|&p| (p, PartPrep::new(model, p))).collect();
+        let parts: BTreeMap<PartId, PartPrep> = {
+            let model_diagonal = OnceLock::new();
+            parts.par_iter().map(|&p| (p, PartPrep::new(model, p, &model_diagonal))).collect()
+        };
         // A face used by several parts is prepared at the largest of their sizes.
         let mut scale: BTreeMap<FaceId, f64> = BTreeMap::new();
         for pp in parts.values() {
@@ -123,7 +135,7 @@ impl Prepared {
     pub(crate) fn part(&self, model: &Model, part: PartId) -> std::borrow::Cow<'_, PartPrep> {
         match self.parts.get(&part) {
             Some(p) => std::borrow::Cow::Borrowed(p),
-            None => std::borrow::Cow::Owned(PartPrep::new(model, part)),
+            None => std::borrow::Cow::Owned(PartPrep::new(model, part, &OnceLock::new())),
         }
     }
 
