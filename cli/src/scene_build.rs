@@ -12,6 +12,44 @@ use nurbs::{ColourId, Model, PartId, ShapeKind, Transform};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
+/// A primitive's output vertex per (item vertex, (u,v) bits), the first id given to a pair: per
+/// item vertex the head of a short list of its (u,v)s, since most vertices have one and a seam
+/// vertex a few. (A `BTreeMap` of the pairs was 4 % of `assembly_parts`' conversion.)
+#[derive(Default)]
+struct Remap {
+    /// Per item vertex, its first entry, or `u32::MAX`.
+    head: Vec<u32>,
+    /// (u,v) bits, output vertex, next entry of the same item vertex (or `u32::MAX`).
+    entries: Vec<([u32; 2], u32, u32)>,
+}
+
+impl Remap {
+    /// The output vertex of `(v, uv)`: the one given before, else `new`.
+    fn id_or(&mut self, v: u32, uv: [u32; 2], new: u32) -> u32 {
+        let v = v as usize;
+        if v >= self.head.len() {
+            self.head.resize(v + 1, u32::MAX);
+        }
+        let mut e = self.head[v];
+        while e != u32::MAX {
+            let (bits, id, next) = self.entries[e as usize];
+            if bits == uv {
+                return id;
+            }
+            e = next;
+        }
+        self.entries.push((uv, new, self.head[v]));
+        self.head[v] = (self.entries.len() - 1) as u32;
+        new
+    }
+
+    /// Forgets every pair (the next item's vertices are others).
+    fn clear(&mut self) {
+        self.head.clear();
+        self.entries.clear();
+    }
+}
+
 /// Column-major 4×4 of a nurbs transform.
 fn matrix(t: &Transform) -> [f64; 16] {
     let m = &t.m;
@@ -140,7 +178,6 @@ pub fn build_scene_with_uvs(
         let part = &model.parts[pm.part.index()];
         // Primitives by material, each with its own compacted vertex list: a vertex is one
         // (mesh vertex, (u,v)) pair, so vertices split only where a UV seam runs.
-        type Remap = BTreeMap<(u32, [u32; 2]), u32>;
         let mut prims: BTreeMap<usize, (Primitive, Remap)> = BTreeMap::new();
         for (w, item) in written_items(model, pm).enumerate() {
             let shape = &part.items[item.item];
@@ -156,7 +193,7 @@ pub fn build_scene_with_uvs(
                 let mi = *materials.entry(key).or_insert(next);
                 let (prim, remap) = prims.entry(mi).or_insert_with(|| {
                     let uvs = item_uvs.map(|_| Vec::new());
-                    (Primitive { material: mi, uvs, ..Primitive::default() }, BTreeMap::new())
+                    (Primitive { material: mi, uvs, ..Primitive::default() }, Remap::default())
                 });
                 let corner_uvs = item_uvs.and_then(|u| u.get(ti));
                 let mut out = [0u32; 3];
@@ -164,7 +201,7 @@ pub fn build_scene_with_uvs(
                     let v = tri[k];
                     let uv = corner_uvs.map_or([0.0f32; 2], |c| c[k]);
                     let n = prim.positions.len() as u32;
-                    let id = *remap.entry((v, uv.map(f32::to_bits))).or_insert(n);
+                    let id = remap.id_or(v, uv.map(f32::to_bits), n);
                     if id == n {
                         let p = t.apply_point(item.mesh.positions[v as usize]);
                         let nn = t.apply_vector(item.mesh.normals[v as usize]).try_normalize().unwrap_or_default();
@@ -248,4 +285,25 @@ pub fn build_scene_with_uvs(
         }
     }
     SceneWithUvs { scene, uv: reports, uv_seconds }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Remap;
+
+    /// A pair keeps the id it was first given, a vertex's other (u,v) gets its own, and a
+    /// cleared remap gives new ids for the same pairs.
+    #[test]
+    fn a_pair_keeps_its_first_id_until_cleared() {
+        let mut r = Remap::default();
+        assert_eq!(r.id_or(5, [1, 2], 0), 0);
+        assert_eq!(r.id_or(2, [1, 2], 1), 1);
+        assert_eq!(r.id_or(5, [1, 3], 2), 2);
+        assert_eq!(r.id_or(5, [1, 2], 3), 0);
+        assert_eq!(r.id_or(5, [1, 3], 3), 2);
+        assert_eq!(r.id_or(2, [1, 2], 3), 1);
+        r.clear();
+        assert_eq!(r.id_or(5, [1, 2], 7), 7);
+        assert_eq!(r.id_or(2, [1, 2], 8), 8);
+    }
 }
