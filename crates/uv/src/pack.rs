@@ -252,13 +252,71 @@ const RASTER_BELOW: f64 = 0.6;
 /// quadratically with the number of free rectangles).
 const MAXRECTS_MAX_CHARTS: usize = 400;
 
-/// An axis-aligned free rectangle of the MaxRects packer: lower-left corner and extent.
-#[derive(Clone, Copy)]
+/// An axis-aligned free rectangle of the MaxRects packer: lower-left corner, extent, and upper
+/// right corner (`x + w`, `y + h`, summed once).
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Free {
     x: f64,
     y: f64,
     w: f64,
     h: f64,
+    x1: f64,
+    y1: f64,
+}
+
+impl Free {
+    fn new(x: f64, y: f64, w: f64, h: f64) -> Free {
+        Free { x, y, w, h, x1: x + w, y1: y + h }
+    }
+
+    /// True when `other` lies within `self`.
+    fn contains(&self, other: &Free) -> bool {
+        (self.x <= other.x) & (self.y <= other.y) & (self.x1 >= other.x1) & (self.y1 >= other.y1)
+    }
+}
+
+/// The corners of a list of free rectangles, coordinate by coordinate, for
+/// [`Corners::nested_with`]'s pass over all of them.
+#[derive(Default)]
+struct Corners {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    x1: Vec<f64>,
+    y1: Vec<f64>,
+}
+
+impl Corners {
+    fn set(&mut self, free: &[Free]) {
+        self.x.clear();
+        self.y.clear();
+        self.x1.clear();
+        self.y1.clear();
+        self.x.extend(free.iter().map(|f| f.x));
+        self.y.extend(free.iter().map(|f| f.y));
+        self.x1.extend(free.iter().map(|f| f.x1));
+        self.y1.extend(free.iter().map(|f| f.y1));
+    }
+
+    /// Bit `b % 64` of word `b / 64` set when rectangle `b` contains `f` or lies within it
+    /// ([`Free::contains`] either way): a pass without branches over the coordinates, 64
+    /// rectangles to a word, so that the few nested ones are found by their bits.
+    fn nested_with(&self, f: &Free, out: &mut Vec<u64>) {
+        out.clear();
+        let nested = |b: usize| {
+            let (x, y, x1, y1) = (self.x[b], self.y[b], self.x1[b], self.y1[b]);
+            let within = (f.x <= x) & (f.y <= y) & (f.x1 >= x1) & (f.y1 >= y1);
+            let around = (x <= f.x) & (y <= f.y) & (x1 >= f.x1) & (y1 >= f.y1);
+            within | around
+        };
+        let n = self.x.len();
+        for start in (0..n).step_by(64) {
+            let mut word = 0u64;
+            for b in start..n.min(start + 64) {
+                word |= u64::from(nested(b)) << (b - start);
+            }
+            out.push(word);
+        }
+    }
 }
 
 /// MaxRects packing (best short side fit, both orientations, ties to the lower then the
@@ -266,7 +324,8 @@ struct Free {
 /// convention as [`skyline`]. Unlike the skyline it keeps the holes left under placed
 /// rectangles available for later, smaller ones.
 fn maxrects(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
-    let mut free = vec![Free { x: 0.0, y: 0.0, w: 1.0, h: 1.0 }];
+    let mut free = vec![Free::new(0.0, 0.0, 1.0, 1.0)];
+    let (mut corners, mut nested) = (Corners::default(), Vec::new());
     let mut out = vec![(0.0, 0.0, false); rects.len()];
     for &i in order {
         // (short side leftover, long side leftover, y, x, turned)
@@ -298,46 +357,62 @@ fn maxrects(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
         out[i] = (x, y, turned);
         let (x1, y1) = (x + w, y + h);
         // Split every free rectangle the placed one intersects into up to four maximal parts.
-        let hit = |f: &Free| !(x >= f.x + f.w || x1 <= f.x || y >= f.y + f.h || y1 <= f.y);
+        let hit = |f: &Free| !(x >= f.x1 || x1 <= f.x || y >= f.y1 || y1 <= f.y);
         let mut next: Vec<Free> = free.iter().filter(|f| !hit(f)).copied().collect();
         let first_new = next.len();
         for f in free.iter().filter(|f| hit(f)) {
-            let (fx1, fy1) = (f.x + f.w, f.y + f.h);
+            let (fx1, fy1) = (f.x1, f.y1);
             if x > f.x {
-                next.push(Free { x: f.x, y: f.y, w: x - f.x, h: f.h });
+                next.push(Free::new(f.x, f.y, x - f.x, f.h));
             }
             if x1 < fx1 {
-                next.push(Free { x: x1, y: f.y, w: fx1 - x1, h: f.h });
+                next.push(Free::new(x1, f.y, fx1 - x1, f.h));
             }
             if y > f.y {
-                next.push(Free { x: f.x, y: f.y, w: f.w, h: y - f.y });
+                next.push(Free::new(f.x, f.y, f.w, y - f.y));
             }
             if y1 < fy1 {
-                next.push(Free { x: f.x, y: y1, w: f.w, h: fy1 - y1 });
+                next.push(Free::new(f.x, y1, f.w, fy1 - y1));
             }
         }
-        // Drop free rectangles contained in another (the first of two equal ones stays).
-        // The untouched ones were already maximal among themselves, so only pairs with a
-        // new part need a test.
-        let contains =
-            |a: &Free, b: &Free| a.x <= b.x && a.y <= b.y && a.x + a.w >= b.x + b.w && a.y + a.h >= b.y + b.h;
-        let mut keep = vec![true; next.len()];
-        for a in first_new..next.len() {
-            for b in 0..next.len() {
-                if a == b || !keep[b] || !keep[a] {
-                    continue;
-                }
-                match (contains(&next[a], &next[b]), contains(&next[b], &next[a])) {
-                    (true, true) => keep[a.max(b)] = false,
-                    (true, false) => keep[b] = false,
-                    (false, true) => keep[a] = false,
-                    (false, false) => {}
-                }
-            }
-        }
-        free = next.into_iter().zip(keep).filter_map(|(f, k)| k.then_some(f)).collect();
+        free = prune(next, first_new, &mut corners, &mut nested);
     }
     Some(out)
+}
+
+/// `next` without the free rectangles contained in another (the first of two equal ones
+/// stays). Those before `first_new` (the untouched ones) were already maximal among
+/// themselves, so only pairs with a later (new) part need a test. A part let go is tested no
+/// further. `corners` and `nested` are scratch space.
+fn prune(next: Vec<Free>, first_new: usize, corners: &mut Corners, nested: &mut Vec<u64>) -> Vec<Free> {
+    let mut keep = vec![true; next.len()];
+    corners.set(&next);
+    for a in first_new..next.len() {
+        if !keep[a] {
+            continue;
+        }
+        let fa = next[a];
+        corners.nested_with(&fa, nested);
+        'pairs: for (wi, &word) in nested.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let b = 64 * wi + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if a == b || !keep[b] {
+                    continue;
+                }
+                match (fa.contains(&next[b]), next[b].contains(&fa)) {
+                    (true, true) => keep[a.max(b)] = false,
+                    (true, false) => keep[b] = false,
+                    _ => keep[a] = false,
+                }
+                if !keep[a] {
+                    break 'pairs;
+                }
+            }
+        }
+    }
+    next.into_iter().zip(keep).filter_map(|(f, k)| k.then_some(f)).collect()
 }
 
 /// Per chart: density scale, rotation (cos, sin), lower corner and extent of the rotated box.
@@ -616,5 +691,114 @@ mod tests {
         let used: f64 = items.iter().zip(&placed).map(|(it, p)| it.area_uv * p.scale * p.scale).sum();
         assert!(used > 0.89, "utilisation {used}");
         Ok(())
+    }
+
+    /// MaxRects with its free rectangles pruned pair by pair, as before `Corners`: the same
+    /// free rectangles after every placement and the same spots, on 300 random sets of up to 120 rectangles (tall, flat, tiny, some too large to
+    /// fit, some of equal sizes so that free rectangles coincide), in both orders.
+    #[test]
+    fn the_prune_by_bits_keeps_the_spots_of_the_pairwise_one() {
+        let pruned = std::cell::Cell::new(0usize);
+        let pairwise = |rects: &[(f64, f64)], order: &[usize]| -> Option<Spots> {
+            let mut free = vec![Free::new(0.0, 0.0, 1.0, 1.0)];
+            let mut out = vec![(0.0, 0.0, false); rects.len()];
+            for &i in order {
+                let mut best: Option<(f64, f64, f64, f64, bool)> = None;
+                for f in &free {
+                    for turned in [false, true] {
+                        let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+                        if w > f.w || h > f.h {
+                            continue;
+                        }
+                        let (dw, dh) = (f.w - w, f.h - h);
+                        let key = (dw.min(dh), dw.max(dh), f.y, f.x, turned);
+                        if best.is_none_or(|b| {
+                            key.0
+                                .total_cmp(&b.0)
+                                .then(key.1.total_cmp(&b.1))
+                                .then(key.2.total_cmp(&b.2))
+                                .then(key.3.total_cmp(&b.3))
+                                .then(key.4.cmp(&b.4))
+                                .is_lt()
+                        }) {
+                            best = Some(key);
+                        }
+                    }
+                }
+                let (_, _, y, x, turned) = best?;
+                let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+                out[i] = (x, y, turned);
+                let (x1, y1) = (x + w, y + h);
+                let hit = |f: &Free| !(x >= f.x + f.w || x1 <= f.x || y >= f.y + f.h || y1 <= f.y);
+                let mut next: Vec<Free> = free.iter().filter(|f| !hit(f)).copied().collect();
+                let first_new = next.len();
+                for f in free.iter().filter(|f| hit(f)) {
+                    let (fx1, fy1) = (f.x + f.w, f.y + f.h);
+                    if x > f.x {
+                        next.push(Free::new(f.x, f.y, x - f.x, f.h));
+                    }
+                    if x1 < fx1 {
+                        next.push(Free::new(x1, f.y, fx1 - x1, f.h));
+                    }
+                    if y > f.y {
+                        next.push(Free::new(f.x, f.y, f.w, y - f.y));
+                    }
+                    if y1 < fy1 {
+                        next.push(Free::new(f.x, y1, f.w, fy1 - y1));
+                    }
+                }
+                let (mut corners, mut nested) = (Corners::default(), Vec::new());
+                let by_bits = prune(next.clone(), first_new, &mut corners, &mut nested);
+                let contains =
+                    |a: &Free, b: &Free| a.x <= b.x && a.y <= b.y && a.x + a.w >= b.x + b.w && a.y + a.h >= b.y + b.h;
+                let mut keep = vec![true; next.len()];
+                for a in first_new..next.len() {
+                    for b in 0..next.len() {
+                        if a == b || !keep[b] || !keep[a] {
+                            continue;
+                        }
+                        match (contains(&next[a], &next[b]), contains(&next[b], &next[a])) {
+                            (true, true) => keep[a.max(b)] = false,
+                            (true, false) => keep[b] = false,
+                            (false, true) => keep[a] = false,
+                            (false, false) => {}
+                        }
+                    }
+                }
+                free = next.into_iter().zip(keep).filter_map(|(f, k)| k.then_some(f)).collect();
+                assert_eq!(by_bits, free, "the free rectangles after placing {i}");
+                pruned.set(pruned.get() + 1);
+            }
+            Some(out)
+        };
+        let mut seed = 99u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut compared, mut full) = (0, 0);
+        for set in 0..300 {
+            let n = 1 + (rnd() * 120.0) as usize;
+            let scale = [0.02, 0.08, 0.3][set % 3];
+            let sizes: Vec<(f64, f64)> = (0..4).map(|_| (scale * rnd(), scale * rnd())).collect();
+            let rects: Vec<(f64, f64)> = (0..n)
+                .map(|k| match k % 5 {
+                    0 => sizes[k % 4],
+                    1 => (scale * 3.0 * rnd(), scale * 0.2 * rnd()),
+                    2 => (scale * 0.2 * rnd(), scale * 3.0 * rnd()),
+                    _ => (scale * rnd(), scale * rnd()),
+                })
+                .collect();
+            let forward: Vec<usize> = (0..n).collect();
+            let backward: Vec<usize> = (0..n).rev().collect();
+            for order in [forward, backward] {
+                let (got, want) = (maxrects(&rects, &order), pairwise(&rects, &order));
+                assert_eq!(got, want, "set {set}");
+                compared += 1;
+                full += usize::from(want.is_none());
+            }
+        }
+        assert!(full > 20 && full < compared - 20, "{full} of {compared} sets full: both outcomes are tested");
+        assert!(pruned.get() > 10_000, "{} prunes compared", pruned.get());
     }
 }
