@@ -6,9 +6,13 @@
 //! (`occt_bug29715`) came out of BFF at QC 1.055 at best and of this map at 1.043. It is a
 //! candidate beside BFF's, tried where BFF's best QC is poor.
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
+use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymmetricOrdering};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par, Side};
 
 use crate::bff::DiskMesh;
 use crate::error::UvError;
@@ -40,7 +44,7 @@ pub(crate) fn lscm(disk: &DiskMesh) -> Result<Vec<V2>, UvError> {
     let mut pinned: Vec<Option<V2>> = vec![None; nv];
     pinned[a] = Some([0.0, 0.0]);
     pinned[b] = Some([dist3(disk.positions[a], disk.positions[b]), 0.0]);
-    // Unknowns: u then v of every free vertex.
+    // Unknowns: the free vertices' u and v (interleaved, see `System`).
     let mut index = vec![u32::MAX; nv];
     let mut n = 0u32;
     for v in 0..nv {
@@ -50,70 +54,217 @@ pub(crate) fn lscm(disk: &DiskMesh) -> Result<Vec<V2>, UvError> {
         }
     }
     let free = n as usize;
-    // Degree of freedom `d` of vertex `v`: coordinate `c` (0 = u, 1 = v).
-    let dof = |v: usize, c: usize| -> Result<usize, f64> {
-        match pinned[v] {
-            Some(p) => Err(p[c]),
-            None => Ok(index[v] as usize + c * free),
-        }
-    };
-    let mut entries: Vec<Triplet<u32, u32, f64>> = Vec::new();
-    let mut rhs = vec![0.0; 2 * free];
-    // The Hessian entry (r, c) of ½ xᵀ H x, given once per unordered pair (both halves are
-    // added here): the lower triangle to the matrix, pinned columns to the right-hand side.
-    let mut add = |r: Result<usize, f64>, c: Result<usize, f64>, val: f64| {
-        for (x, y) in [(r, c), (c, r)] {
-            match (x, y) {
-                (Ok(i), Ok(j)) if i >= j => entries.push(Triplet::new(i as u32, j as u32, val)),
-                (Ok(i), Err(p)) => rhs[i] -= val * p,
-                _ => {}
-            }
-        }
-    };
     let intr = Intrinsic::new(&disk.positions, &disk.triangles);
+    let mut system = System::new(free);
+    let mut rhs = vec![0.0; 2 * free];
+    // The Dirichlet energy: per triangle side (i, j) with weight w, w (x_i − x_j)²/2 for both
+    // coordinates; a pinned end's term goes to the right-hand side.
     for (t, w) in disk.triangles.iter().zip(&intr.weights) {
         for k in 0..3 {
             let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
             if i == j {
                 continue;
             }
-            for c in 0..2 {
-                let (di, dj) = (dof(i, c), dof(j, c));
-                // w (x_i − x_j)²/2 per coordinate: w on each diagonal (a pair with itself
-                // counts once), −w between them.
-                add(di, di, 0.5 * w[k]);
-                add(dj, dj, 0.5 * w[k]);
-                add(di, dj, -w[k]);
+            match (pinned[i], pinned[j]) {
+                (None, None) => system.add_edge(index[i], index[j], w[k]),
+                (None, Some(p)) => {
+                    system.diag[index[i] as usize] += w[k];
+                    for c in 0..2 {
+                        rhs[2 * index[i] as usize + c] += w[k] * p[c];
+                    }
+                }
+                (Some(p), None) => {
+                    system.diag[index[j] as usize] += w[k];
+                    for c in 0..2 {
+                        rhs[2 * index[j] as usize + c] += w[k] * p[c];
+                    }
+                }
+                (Some(_), Some(_)) => {}
             }
         }
     }
-    // −A, A = ½ Σ over boundary edges i → j (interior on the left) of u_i v_j − u_j v_i.
+    // −A, A = ½ Σ over boundary edges i → j (interior on the left) of u_i v_j − u_j v_i: the
+    // Hessian entry (u_i, v_j) −½ and (u_j, v_i) +½.
     for s in 0..nb {
         let (i, j) = (boundary[s], boundary[(s + 1) % nb]);
-        add(dof(i, 0), dof(j, 1), -0.5);
-        add(dof(j, 0), dof(i, 1), 0.5);
+        for (a, b, val) in [(i, j, -0.5), (j, i, 0.5)] {
+            // The entry (u_a, v_b): both free, one pinned (to the right-hand side), or neither.
+            match (pinned[a], pinned[b]) {
+                (None, None) => system.add_coupling(index[a], index[b], val),
+                (None, Some(p)) => rhs[2 * index[a] as usize] -= val * p[1],
+                (Some(p), None) => rhs[2 * index[b] as usize + 1] -= val * p[0],
+                (Some(_), Some(_)) => {}
+            }
+        }
     }
-    let mat = SparseColMat::<u32, f64>::try_new_from_triplets(2 * free, 2 * free, &entries)
-        .map_err(|e| UvError::Internal(format!("least-squares conformal matrix: {e:?}")))?;
-    let llt = mat
-        .sp_cholesky(Side::Lower)
-        .map_err(|e| UvError::Internal(format!("cholesky of the conformal energy failed: {e:?}")))?;
-    let mut x = Mat::<f64>::zeros(2 * free, 1);
-    for (i, r) in rhs.iter().enumerate() {
-        x[(i, 0)] = *r;
-    }
-    llt.solve_in_place(x.as_mut());
+    let x = system.solve(rhs)?;
     let mut uv = vec![[0.0; 2]; nv];
     for v in 0..nv {
         uv[v] = match pinned[v] {
             Some(p) => p,
-            None => [x[(index[v] as usize, 0)], x[(index[v] as usize + free, 0)]],
+            None => [x[2 * index[v] as usize], x[2 * index[v] as usize + 1]],
         };
         if !uv[v][0].is_finite() || !uv[v][1].is_finite() {
             return Err(UvError::Internal("non-finite least-squares conformal solve".into()));
         }
     }
     Ok(uv)
+}
+
+/// The least-squares conformal system over the free vertices, unknowns interleaved (`u_p` at
+/// 2p, `v_p` at 2p + 1). Per free vertex its diagonal (the same for u and v); per pair of free
+/// vertices `lo < hi` the entry between their u's (and between their v's) and the area term's
+/// couplings `(u_lo, v_hi)` and `(v_lo, u_hi)`. The pattern of the vertices is ordered (AMD) and
+/// each vertex's two unknowns take its place: half the ordering's size, and the system built
+/// column by column, not from a sort of its triplets. On `occt_trj4_pm2` the maps' instructions
+/// went 1.66 → 0.89 G (callgrind); the sort of the triplets was a fifth of them.
+struct System {
+    diag: Vec<f64>,
+    /// `(lo, hi, [uu and vv, (u_lo, v_hi), (v_lo, u_hi)])` per contribution.
+    pairs: Vec<(u32, u32, [f64; 3])>,
+    /// Per vertex, its `(u_p, v_p)` entry (a boundary side from a vertex to itself only).
+    own: Vec<f64>,
+}
+
+impl System {
+    fn new(free: usize) -> System {
+        System { diag: vec![0.0; free], pairs: Vec::new(), own: vec![0.0; free] }
+    }
+
+    /// A side of weight `w` between free vertices `i` and `j`: `w (x_i − x_j)²/2` per coordinate.
+    fn add_edge(&mut self, i: u32, j: u32, w: f64) {
+        self.diag[i as usize] += w;
+        self.diag[j as usize] += w;
+        if i != j {
+            self.pairs.push((i.min(j), i.max(j), [-w, 0.0, 0.0]));
+        }
+    }
+
+    /// `val` on the Hessian entry `(u_a, v_b)` (and its mirror).
+    fn add_coupling(&mut self, a: u32, b: u32, val: f64) {
+        match a.cmp(&b) {
+            std::cmp::Ordering::Less => self.pairs.push((a, b, [0.0, val, 0.0])),
+            std::cmp::Ordering::Greater => self.pairs.push((b, a, [0.0, 0.0, val])),
+            std::cmp::Ordering::Equal => self.own[a as usize] += val,
+        }
+    }
+
+    /// Solves the system for `rhs` (interleaved like the unknowns).
+    fn solve(self, mut rhs: Vec<f64>) -> Result<Vec<f64>, UvError> {
+        let n = self.diag.len();
+        let internal = |what: &str, e: &dyn std::fmt::Debug| UvError::Internal(format!("{what}: {e:?}"));
+        // Per vertex its higher neighbours, sorted, each pair's contributions summed.
+        let mut start = vec![0usize; n + 1];
+        for &(lo, _, _) in &self.pairs {
+            start[lo as usize + 1] += 1;
+        }
+        for p in 0..n {
+            start[p + 1] += start[p];
+        }
+        let mut next = start.clone();
+        let mut by_lo: Vec<(u32, [f64; 3])> = vec![(0, [0.0; 3]); self.pairs.len()];
+        for &(lo, hi, v) in &self.pairs {
+            by_lo[next[lo as usize]] = (hi, v);
+            next[lo as usize] += 1;
+        }
+        let mut neighbours: Vec<Vec<(u32, [f64; 3])>> = Vec::with_capacity(n);
+        for p in 0..n {
+            let run = &mut by_lo[start[p]..start[p + 1]];
+            run.sort_unstable_by_key(|e| e.0);
+            let mut merged: Vec<(u32, [f64; 3])> = Vec::with_capacity(run.len());
+            for &(q, v) in run.iter() {
+                match merged.last_mut() {
+                    Some(last) if last.0 == q => {
+                        for k in 0..3 {
+                            last.1[k] += v[k];
+                        }
+                    }
+                    _ => merged.push((q, v)),
+                }
+            }
+            neighbours.push(merged);
+        }
+        // The vertices' pattern (lower, with the diagonal), ordered.
+        let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
+        let mut row_idx: Vec<u32> = Vec::new();
+        for (p, nb) in neighbours.iter().enumerate() {
+            col_ptr.push(row_idx.len() as u32);
+            row_idx.push(p as u32);
+            row_idx.extend(nb.iter().map(|e| e.0));
+        }
+        col_ptr.push(row_idx.len() as u32);
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let (mut perm, mut perm_inv) = (vec![0u32; n], vec![0u32; n]);
+        let mut mem = MemBuffer::try_new(amd::order_scratch::<u32>(n, pattern.compute_nnz()))
+            .map_err(|e| internal("memory for the ordering", &e))?;
+        amd::order(&mut perm, &mut perm_inv, pattern.as_ref(), amd::Control::default(), MemStack::new(&mut mem))
+            .map_err(|e| internal("ordering of the conformal energy", &e))?;
+        let fwd: Vec<u32> = perm.iter().flat_map(|&p| [2 * p, 2 * p + 1]).collect();
+        let inv: Vec<u32> = perm_inv.iter().flat_map(|&k| [2 * k, 2 * k + 1]).collect();
+        // The lower triangle of the 2n × 2n system, column by column (rows ascending).
+        let mut col_ptr: Vec<u32> = Vec::with_capacity(2 * n + 1);
+        let mut row_idx: Vec<u32> = Vec::new();
+        let mut values: Vec<f64> = Vec::new();
+        let push = |r: usize, v: f64, row_idx: &mut Vec<u32>, values: &mut Vec<f64>| {
+            row_idx.push(r as u32);
+            values.push(v);
+        };
+        for (p, nb) in neighbours.iter().enumerate() {
+            let (u, v) = (2 * p, 2 * p + 1);
+            col_ptr.push(row_idx.len() as u32);
+            push(u, self.diag[p], &mut row_idx, &mut values);
+            if self.own[p] != 0.0 {
+                push(v, self.own[p], &mut row_idx, &mut values);
+            }
+            for &(q, e) in nb {
+                push(2 * q as usize, e[0], &mut row_idx, &mut values);
+                if e[1] != 0.0 {
+                    push(2 * q as usize + 1, e[1], &mut row_idx, &mut values);
+                }
+            }
+            col_ptr.push(row_idx.len() as u32);
+            push(v, self.diag[p], &mut row_idx, &mut values);
+            for &(q, e) in nb {
+                if e[2] != 0.0 {
+                    push(2 * q as usize, e[2], &mut row_idx, &mut values);
+                }
+                push(2 * q as usize + 1, e[0], &mut row_idx, &mut values);
+            }
+        }
+        col_ptr.push(row_idx.len() as u32);
+        let m = 2 * n;
+        let mat = SparseColMat::new(SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx), values);
+        let symbolic = factorize_symbolic_cholesky(
+            mat.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, m)),
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| internal("symbolic cholesky of the conformal energy", &e))?;
+        let mut l_values = vec![0.0; symbolic.len_val()];
+        let scratch = symbolic
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+        let mut mem = MemBuffer::try_new(scratch).map_err(|e| internal("memory for the cholesky", &e))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut l_values,
+                mat.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| internal("cholesky of the conformal energy failed", &e))?;
+        LltRef::new(&symbolic, &l_values).solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut rhs, m, 1),
+            Par::Seq,
+            MemStack::new(&mut mem),
+        );
+        Ok(rhs)
+    }
 }
 
 #[cfg(test)]
