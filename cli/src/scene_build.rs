@@ -12,41 +12,44 @@ use nurbs::{ColourId, Model, PartId, ShapeKind, Transform};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
-/// A primitive's output vertex per (item vertex, (u,v) bits), the first id given to a pair: per
-/// item vertex the head of a short list of its (u,v)s, since most vertices have one and a seam
-/// vertex a few. (A `BTreeMap` of the pairs was 4 % of `assembly_parts`' conversion.)
+/// An item's output vertices per (item vertex, primitive, (u,v) bits), the id first given to
+/// each: per item vertex a short list, most recent first, since most vertices have one (u,v) in
+/// one primitive and a seam vertex a few. (A `BTreeMap` of the pairs per primitive was 2.5 % of
+/// `assembly_parts`' conversion.) One per item, shared by its primitives, so its size follows
+/// the item's vertices whatever the number of colours.
 #[derive(Default)]
 struct Remap {
-    /// Per item vertex, its first entry, or `u32::MAX`.
+    /// Per item vertex, its latest entry, or `u32::MAX`.
     head: Vec<u32>,
-    /// (u,v) bits, output vertex, next entry of the same item vertex (or `u32::MAX`).
-    entries: Vec<([u32; 2], u32, u32)>,
+    /// Primitive, (u,v) bits, output vertex, and the vertex's previous entry (or `u32::MAX`).
+    entries: Vec<(usize, [u32; 2], u32, u32)>,
 }
 
 impl Remap {
-    /// The output vertex of `(v, uv)`: the one given before, else `new`.
-    fn id_or(&mut self, v: u32, uv: [u32; 2], new: u32) -> u32 {
+    /// Starts an item of `vertices` vertices (those of the item before are others).
+    fn start(&mut self, vertices: usize) {
+        self.head.clear();
+        self.head.resize(vertices, u32::MAX);
+        self.entries.clear();
+    }
+
+    /// The output vertex of `(v, uv)` in primitive `prim`: the one given before, else `new`.
+    fn id_or(&mut self, v: u32, prim: usize, uv: [u32; 2], new: u32) -> u32 {
         let v = v as usize;
         if v >= self.head.len() {
             self.head.resize(v + 1, u32::MAX);
         }
         let mut e = self.head[v];
         while e != u32::MAX {
-            let (bits, id, next) = self.entries[e as usize];
-            if bits == uv {
+            let (p, bits, id, previous) = self.entries[e as usize];
+            if p == prim && bits == uv {
                 return id;
             }
-            e = next;
+            e = previous;
         }
-        self.entries.push((uv, new, self.head[v]));
+        self.entries.push((prim, uv, new, self.head[v]));
         self.head[v] = (self.entries.len() - 1) as u32;
         new
-    }
-
-    /// Forgets every pair (the next item's vertices are others).
-    fn clear(&mut self) {
-        self.head.clear();
-        self.entries.clear();
     }
 }
 
@@ -178,8 +181,11 @@ pub fn build_scene_with_uvs(
         let part = &model.parts[pm.part.index()];
         // Primitives by material, each with its own compacted vertex list: a vertex is one
         // (mesh vertex, (u,v)) pair, so vertices split only where a UV seam runs.
-        let mut prims: BTreeMap<usize, (Primitive, Remap)> = BTreeMap::new();
+        let mut prims: BTreeMap<usize, Primitive> = BTreeMap::new();
+        let mut remap = Remap::default();
         for (w, item) in written_items(model, pm).enumerate() {
+            // Vertices of different items are never shared.
+            remap.start(item.mesh.positions.len());
             let shape = &part.items[item.item];
             let item_uvs = uvs.as_ref().and_then(|u| u.get(w));
             let colours = triangle_colours(model, item);
@@ -191,9 +197,9 @@ pub fn build_scene_with_uvs(
                 let key = (colours[ti], double_sided);
                 let next = materials.len();
                 let mi = *materials.entry(key).or_insert(next);
-                let (prim, remap) = prims.entry(mi).or_insert_with(|| {
+                let prim = prims.entry(mi).or_insert_with(|| {
                     let uvs = item_uvs.map(|_| Vec::new());
-                    (Primitive { material: mi, uvs, ..Primitive::default() }, Remap::default())
+                    Primitive { material: mi, uvs, ..Primitive::default() }
                 });
                 let corner_uvs = item_uvs.and_then(|u| u.get(ti));
                 let mut out = [0u32; 3];
@@ -201,7 +207,7 @@ pub fn build_scene_with_uvs(
                     let v = tri[k];
                     let uv = corner_uvs.map_or([0.0f32; 2], |c| c[k]);
                     let n = prim.positions.len() as u32;
-                    let id = remap.id_or(v, uv.map(f32::to_bits), n);
+                    let id = remap.id_or(v, mi, uv.map(f32::to_bits), n);
                     if id == n {
                         let p = t.apply_point(item.mesh.positions[v as usize]);
                         let nn = t.apply_vector(item.mesh.normals[v as usize]).try_normalize().unwrap_or_default();
@@ -218,17 +224,13 @@ pub fn build_scene_with_uvs(
                 }
                 prim.triangles.push(out);
             }
-            // The remap is per item: vertices of different items are never shared.
-            for (_, remap) in prims.values_mut() {
-                remap.clear();
-            }
         }
         if prims.is_empty() {
             continue;
         }
         part_mesh[level][pm.part.index()] = Some(scene.meshes.len());
         let name = if lods { format!("{}_LOD{level}", part.name) } else { part.name.clone() };
-        scene.meshes.push(Mesh { name, primitives: prims.into_values().map(|(p, _)| p).collect() });
+        scene.meshes.push(Mesh { name, primitives: prims.into_values().collect() });
     }
     // Materials in index order.
     let mut mats: Vec<(usize, (Option<ColourId>, bool))> = materials.into_iter().map(|(k, v)| (v, k)).collect();
@@ -291,19 +293,31 @@ pub fn build_scene_with_uvs(
 mod tests {
     use super::Remap;
 
-    /// A pair keeps the id it was first given, a vertex's other (u,v) gets its own, and a
-    /// cleared remap gives new ids for the same pairs.
+    /// A pair keeps the id it was first given, a vertex's other (u,v) or primitive gets its
+    /// own, and a new item gives new ids for the same pairs.
     #[test]
-    fn a_pair_keeps_its_first_id_until_cleared() {
+    fn a_pair_keeps_its_first_id_within_its_item() -> Result<(), String> {
         let mut r = Remap::default();
-        assert_eq!(r.id_or(5, [1, 2], 0), 0);
-        assert_eq!(r.id_or(2, [1, 2], 1), 1);
-        assert_eq!(r.id_or(5, [1, 3], 2), 2);
-        assert_eq!(r.id_or(5, [1, 2], 3), 0);
-        assert_eq!(r.id_or(5, [1, 3], 3), 2);
-        assert_eq!(r.id_or(2, [1, 2], 3), 1);
-        r.clear();
-        assert_eq!(r.id_or(5, [1, 2], 7), 7);
-        assert_eq!(r.id_or(2, [1, 2], 8), 8);
+        r.start(6);
+        let ids = [
+            r.id_or(5, 0, [1, 2], 0),
+            r.id_or(2, 0, [1, 2], 1),
+            r.id_or(5, 0, [1, 3], 2),
+            r.id_or(5, 1, [1, 2], 0),
+            r.id_or(5, 0, [1, 2], 3),
+            r.id_or(5, 0, [1, 3], 3),
+            r.id_or(2, 0, [1, 2], 3),
+            r.id_or(5, 1, [1, 2], 1),
+            r.id_or(9, 0, [0, 0], 4),
+        ];
+        if ids != [0, 1, 2, 0, 0, 2, 1, 0, 4] {
+            return Err(format!("ids {ids:?}"));
+        }
+        r.start(6);
+        let again = [r.id_or(5, 0, [1, 2], 7), r.id_or(2, 0, [1, 2], 8)];
+        if again != [7, 8] {
+            return Err(format!("after a new item {again:?}"));
+        }
+        Ok(())
     }
 }

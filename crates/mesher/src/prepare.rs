@@ -57,10 +57,10 @@ pub(crate) struct PartPrep {
 }
 
 impl PartPrep {
-    /// `model_diagonal` holds the model's bounding-box diagonal once a part without a box of
-    /// its own (an assembly's, or one of a single point) has needed it: the model's box is
-    /// every part's box again, and `assembly_parts`' 7 assemblies each measured it (4.7 % of
-    /// its conversion's instructions).
+    /// `model_diagonal` holds the model's bounding-box diagonal (at least 1) once a part
+    /// without a box of its own (an assembly's, or one of a single point) has needed it: the
+    /// model's box is every part's box again, and `assembly_parts`' 7 assemblies each measured
+    /// it (4.7 % of its conversion's instructions).
     fn new(model: &Model, part: PartId, model_diagonal: &OnceLock<f64>) -> PartPrep {
         let diag = model.part_stats(part).bbox.diagonal();
         let diagonal = if diag.is_finite() && diag > 0.0 {

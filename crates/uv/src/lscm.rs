@@ -22,6 +22,36 @@ use crate::laplacian::Intrinsic;
 /// The least-squares conformal map of `disk`, per disk vertex (any rotation and scale: the
 /// pins set them).
 pub(crate) fn lscm(disk: &DiskMesh) -> Result<Vec<V2>, UvError> {
+    let Conformal { system, rhs, pinned, index } = conformal_system(disk)?;
+    let nv = disk.positions.len();
+    let x = system.solve(rhs)?;
+    let mut uv = vec![[0.0; 2]; nv];
+    for v in 0..nv {
+        uv[v] = match pinned[v] {
+            Some(p) => p,
+            None => [x[2 * index[v] as usize], x[2 * index[v] as usize + 1]],
+        };
+        if !uv[v][0].is_finite() || !uv[v][1].is_finite() {
+            return Err(UvError::Internal("non-finite least-squares conformal solve".into()));
+        }
+    }
+    Ok(uv)
+}
+
+/// The conformal energy of a disk with two pins.
+struct Conformal {
+    /// Over the free vertices.
+    system: System,
+    /// The pinned vertices' terms, interleaved like the unknowns.
+    rhs: Vec<f64>,
+    /// Per disk vertex, its pin.
+    pinned: Vec<Option<V2>>,
+    /// Per disk vertex, its free index (`u32::MAX` when pinned).
+    index: Vec<u32>,
+}
+
+/// The conformal energy's system over `disk`'s free vertices.
+fn conformal_system(disk: &DiskMesh) -> Result<Conformal, UvError> {
     let nv = disk.positions.len();
     let nb = disk.boundary.len();
     if nb < 3 {
@@ -87,28 +117,17 @@ pub(crate) fn lscm(disk: &DiskMesh) -> Result<Vec<V2>, UvError> {
     // Hessian entry (u_i, v_j) −½ and (u_j, v_i) +½.
     for s in 0..nb {
         let (i, j) = (boundary[s], boundary[(s + 1) % nb]);
-        for (a, b, val) in [(i, j, -0.5), (j, i, 0.5)] {
-            // The entry (u_a, v_b): both free, one pinned (to the right-hand side), or neither.
-            match (pinned[a], pinned[b]) {
-                (None, None) => system.add_coupling(index[a], index[b], val),
-                (None, Some(p)) => rhs[2 * index[a] as usize] -= val * p[1],
-                (Some(p), None) => rhs[2 * index[b] as usize + 1] -= val * p[0],
+        for (x, y, val) in [(i, j, -0.5), (j, i, 0.5)] {
+            // The entry (u_x, v_y): both free, one pinned (to the right-hand side), or neither.
+            match (pinned[x], pinned[y]) {
+                (None, None) => system.add_coupling(index[x], index[y], val),
+                (None, Some(p)) => rhs[2 * index[x] as usize] -= val * p[1],
+                (Some(p), None) => rhs[2 * index[y] as usize + 1] -= val * p[0],
                 (Some(_), Some(_)) => {}
             }
         }
     }
-    let x = system.solve(rhs)?;
-    let mut uv = vec![[0.0; 2]; nv];
-    for v in 0..nv {
-        uv[v] = match pinned[v] {
-            Some(p) => p,
-            None => [x[2 * index[v] as usize], x[2 * index[v] as usize + 1]],
-        };
-        if !uv[v][0].is_finite() || !uv[v][1].is_finite() {
-            return Err(UvError::Internal("non-finite least-squares conformal solve".into()));
-        }
-    }
-    Ok(uv)
+    Ok(Conformal { system, rhs, pinned, index })
 }
 
 /// The least-squares conformal system over the free vertices, unknowns interleaved (`u_p` at
@@ -122,13 +141,19 @@ struct System {
     diag: Vec<f64>,
     /// `(lo, hi, [uu and vv, (u_lo, v_hi), (v_lo, u_hi)])` per contribution.
     pairs: Vec<(u32, u32, [f64; 3])>,
-    /// Per vertex, its `(u_p, v_p)` entry (a boundary side from a vertex to itself only).
-    own: Vec<f64>,
+}
+
+/// A [`System`]'s lower triangle and the order of its unknowns (forward: the unknown at each
+/// position; inverse: each unknown's position).
+struct Assembled {
+    lower: SparseColMat<u32, f64>,
+    order: Vec<u32>,
+    inverse: Vec<u32>,
 }
 
 impl System {
     fn new(free: usize) -> System {
-        System { diag: vec![0.0; free], pairs: Vec::new(), own: vec![0.0; free] }
+        System { diag: vec![0.0; free], pairs: Vec::new() }
     }
 
     /// A side of weight `w` between free vertices `i` and `j`: `w (x_i − x_j)²/2` per coordinate.
@@ -140,17 +165,19 @@ impl System {
         }
     }
 
-    /// `val` on the Hessian entry `(u_a, v_b)` (and its mirror).
+    /// `val` on the Hessian entry `(u_a, v_b)` (and its mirror). For `a == b` (a boundary side
+    /// from a vertex to itself) the side's two terms, −½ and +½, cancel, and nothing is kept.
     fn add_coupling(&mut self, a: u32, b: u32, val: f64) {
         match a.cmp(&b) {
             std::cmp::Ordering::Less => self.pairs.push((a, b, [0.0, val, 0.0])),
             std::cmp::Ordering::Greater => self.pairs.push((b, a, [0.0, 0.0, val])),
-            std::cmp::Ordering::Equal => self.own[a as usize] += val,
+            std::cmp::Ordering::Equal => {}
         }
     }
 
-    /// Solves the system for `rhs` (interleaved like the unknowns).
-    fn solve(self, mut rhs: Vec<f64>) -> Result<Vec<f64>, UvError> {
+    /// The lower triangle of the system (rows ascending in each column), and the order of its
+    /// unknowns for the factorisation.
+    fn assemble(&self) -> Result<Assembled, UvError> {
         let n = self.diag.len();
         let internal = |what: &str, e: &dyn std::fmt::Debug| UvError::Internal(format!("{what}: {e:?}"));
         // Per vertex its higher neighbours, sorted, each pair's contributions summed.
@@ -170,7 +197,8 @@ impl System {
         let mut neighbours: Vec<Vec<(u32, [f64; 3])>> = Vec::with_capacity(n);
         for p in 0..n {
             let run = &mut by_lo[start[p]..start[p + 1]];
-            run.sort_unstable_by_key(|e| e.0);
+            // Stable, so that a pair's contributions are summed in the order they came.
+            run.sort_by_key(|e| e.0);
             let mut merged: Vec<(u32, [f64; 3])> = Vec::with_capacity(run.len());
             for &(q, v) in run.iter() {
                 match merged.last_mut() {
@@ -184,7 +212,7 @@ impl System {
             }
             neighbours.push(merged);
         }
-        // The vertices' pattern (lower, with the diagonal), ordered.
+        // The vertices' pattern (lower, with the diagonal), and AMD's order of it.
         let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
         let mut row_idx: Vec<u32> = Vec::new();
         for (p, nb) in neighbours.iter().enumerate() {
@@ -213,9 +241,6 @@ impl System {
             let (u, v) = (2 * p, 2 * p + 1);
             col_ptr.push(row_idx.len() as u32);
             push(u, self.diag[p], &mut row_idx, &mut values);
-            if self.own[p] != 0.0 {
-                push(v, self.own[p], &mut row_idx, &mut values);
-            }
             for &(q, e) in nb {
                 push(2 * q as usize, e[0], &mut row_idx, &mut values);
                 if e[1] != 0.0 {
@@ -233,7 +258,17 @@ impl System {
         }
         col_ptr.push(row_idx.len() as u32);
         let m = 2 * n;
+        // Columns and rows built in order above, so the checks hold.
         let mat = SparseColMat::new(SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx), values);
+        Ok(Assembled { lower: mat, order: fwd, inverse: inv })
+    }
+
+    /// Solves the system for `rhs` (interleaved like the unknowns).
+    fn solve(&self, mut rhs: Vec<f64>) -> Result<Vec<f64>, UvError> {
+        let internal = |what: &str, e: &dyn std::fmt::Debug| UvError::Internal(format!("{what}: {e:?}"));
+        let Assembled { lower: mat, order: fwd, inverse: inv } = self.assemble()?;
+        let m = mat.nrows();
+        // AMD's permutation of the vertices, each doubled: a permutation, so the check holds.
         let symbolic = factorize_symbolic_cholesky(
             mat.symbolic(),
             Side::Lower,
@@ -303,6 +338,81 @@ mod tests {
                 assert!(hi - lo < 1e-9, "scales {lo}..{hi}");
             }
         }
+        Ok(())
+    }
+
+    /// The system as built column by column is the one the triplets gave before (every free
+    /// vertex's u, then every v): entry by entry, with the right-hand side, on a bent and sheared
+    /// grid whose two pins sit on its boundary beside free vertices.
+    #[test]
+    fn the_system_is_the_triplets_one() -> Result<(), UvError> {
+        let disk = grid_disk(5, &|x, y| [x + 0.2 * y, y, 0.1 * x * y])?;
+        let Conformal { system, rhs, pinned, index } = conformal_system(&disk)?;
+        let free = system.diag.len();
+        let m = 2 * free;
+        // The triplets' assembly, dense and whole.
+        let dof = |v: usize, c: usize| match pinned[v] {
+            Some(p) => Err(p[c]),
+            None => Ok(index[v] as usize + c * free),
+        };
+        let mut old = vec![vec![0.0; m]; m];
+        let mut old_rhs = vec![0.0; m];
+        let mut add = |r: Result<usize, f64>, c: Result<usize, f64>, val: f64| {
+            for (x, y) in [(r, c), (c, r)] {
+                match (x, y) {
+                    (Ok(i), Ok(j)) => old[i][j] += val,
+                    (Ok(i), Err(p)) => old_rhs[i] -= val * p,
+                    _ => {}
+                }
+            }
+        };
+        let intr = Intrinsic::new(&disk.positions, &disk.triangles);
+        for (t, w) in disk.triangles.iter().zip(&intr.weights) {
+            for k in 0..3 {
+                let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
+                if i == j {
+                    continue;
+                }
+                for c in 0..2 {
+                    add(dof(i, c), dof(i, c), 0.5 * w[k]);
+                    add(dof(j, c), dof(j, c), 0.5 * w[k]);
+                    add(dof(i, c), dof(j, c), -w[k]);
+                }
+            }
+        }
+        let boundary: Vec<usize> = (0..disk.boundary.len()).map(|i| disk.boundary_vertex(i) as usize).collect();
+        let pins = boundary.iter().filter(|&&v| pinned[v].is_some()).count();
+        for s in 0..boundary.len() {
+            let (i, j) = (boundary[s], boundary[(s + 1) % boundary.len()]);
+            add(dof(i, 0), dof(j, 1), -0.5);
+            add(dof(j, 0), dof(i, 1), 0.5);
+        }
+        // The new one, its unknown 2p + c being the old p + c·free.
+        let mat = system.assemble()?.lower;
+        let was = |k: usize| k / 2 + (k % 2) * free;
+        let mut new = vec![vec![0.0; m]; m];
+        let (col_ptr, row_idx, values) = (mat.symbolic().col_ptr(), mat.symbolic().row_idx(), mat.val());
+        for c in 0..m {
+            for e in col_ptr[c] as usize..col_ptr[c + 1] as usize {
+                let r = row_idx[e] as usize;
+                if r < c {
+                    return Err(UvError::Internal(format!("entry ({r}, {c}) above the diagonal")));
+                }
+                new[was(r)][was(c)] += values[e];
+                if r != c {
+                    new[was(c)][was(r)] += values[e];
+                }
+            }
+        }
+        let scale = old.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+        for a in 0..m {
+            for b in 0..m {
+                assert!((old[a][b] - new[a][b]).abs() <= 1e-12 * scale, "({a}, {b}): {} vs {}", old[a][b], new[a][b]);
+            }
+            assert!((old_rhs[a] - rhs[2 * (a % free) + a / free]).abs() <= 1e-12 * scale, "rhs {a}");
+        }
+        assert_eq!(pins, 2, "both pins on the boundary");
+        assert!(old_rhs.iter().any(|x| x.abs() > 0.0), "the pins reach the right-hand side");
         Ok(())
     }
 }

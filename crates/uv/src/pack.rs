@@ -254,7 +254,8 @@ const MAXRECTS_MAX_CHARTS: usize = 400;
 
 /// An axis-aligned free rectangle of the MaxRects packer: lower-left corner, extent, and upper
 /// right corner (`x + w`, `y + h`, summed once).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy)]
+#[cfg_attr(test, derive(Debug, PartialEq))]
 struct Free {
     x: f64,
     y: f64,
@@ -694,10 +695,11 @@ mod tests {
     }
 
     /// MaxRects with its free rectangles pruned pair by pair, as before `Corners`: the same
-    /// free rectangles after every placement and the same spots, on 300 random sets of up to 120 rectangles (tall, flat, tiny, some too large to
-    /// fit, some of equal sizes so that free rectangles coincide), in both orders.
+    /// free rectangles after every placement and the same spots, on 300 random sets of up to
+    /// 120 rectangles (tall, flat, tiny, some too large to fit, some of equal sizes so that free
+    /// rectangles coincide), in both orders.
     #[test]
-    fn the_prune_by_bits_keeps_the_spots_of_the_pairwise_one() {
+    fn the_prune_by_bits_keeps_the_spots_of_the_pairwise_one() -> Result<(), UvError> {
         let pruned = std::cell::Cell::new(0usize);
         let pairwise = |rects: &[(f64, f64)], order: &[usize]| -> Option<Spots> {
             let mut free = vec![Free::new(0.0, 0.0, 1.0, 1.0)];
@@ -800,5 +802,6 @@ mod tests {
         }
         assert!(full > 20 && full < compared - 20, "{full} of {compared} sets full: both outcomes are tested");
         assert!(pruned.get() > 10_000, "{} prunes compared", pruned.get());
+        Ok(())
     }
 }
