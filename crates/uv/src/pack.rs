@@ -329,56 +329,68 @@ fn maxrects(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
     let (mut corners, mut nested) = (Corners::default(), Vec::new());
     let mut out = vec![(0.0, 0.0, false); rects.len()];
     for &i in order {
-        // (short side leftover, long side leftover, y, x, turned)
-        let mut best: Option<(f64, f64, f64, f64, bool)> = None;
-        for f in &free {
-            for turned in [false, true] {
-                let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
-                if w > f.w || h > f.h {
-                    continue;
-                }
-                let (dw, dh) = (f.w - w, f.h - h);
-                let key = (dw.min(dh), dw.max(dh), f.y, f.x, turned);
-                let better = best.is_none_or(|b| {
-                    key.0
-                        .total_cmp(&b.0)
-                        .then(key.1.total_cmp(&b.1))
-                        .then(key.2.total_cmp(&b.2))
-                        .then(key.3.total_cmp(&b.3))
-                        .then(key.4.cmp(&b.4))
-                        .is_lt()
-                });
-                if better {
-                    best = Some(key);
-                }
-            }
-        }
-        let (_, _, y, x, turned) = best?;
-        let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
+        let (x, y, turned) = best_fit(&free, rects[i])?;
         out[i] = (x, y, turned);
-        let (x1, y1) = (x + w, y + h);
-        // Split every free rectangle the placed one intersects into up to four maximal parts.
-        let hit = |f: &Free| !(x >= f.x1 || x1 <= f.x || y >= f.y1 || y1 <= f.y);
-        let mut next: Vec<Free> = free.iter().filter(|f| !hit(f)).copied().collect();
-        let first_new = next.len();
-        for f in free.iter().filter(|f| hit(f)) {
-            let (fx1, fy1) = (f.x1, f.y1);
-            if x > f.x {
-                next.push(Free::new(f.x, f.y, x - f.x, f.h));
-            }
-            if x1 < fx1 {
-                next.push(Free::new(x1, f.y, fx1 - x1, f.h));
-            }
-            if y > f.y {
-                next.push(Free::new(f.x, f.y, f.w, y - f.y));
-            }
-            if y1 < fy1 {
-                next.push(Free::new(f.x, y1, f.w, fy1 - y1));
-            }
-        }
+        let (next, first_new) = split(&free, (x, y, turned), rects[i]);
         free = prune(next, first_new, &mut corners, &mut nested);
     }
     Some(out)
+}
+
+/// The best short side fit of a `rect` among the `free` rectangles, either way round: its lower
+/// left corner and whether it is turned, ties to the lower then the left position.
+fn best_fit(free: &[Free], rect: (f64, f64)) -> Option<(f64, f64, bool)> {
+    // (short side leftover, long side leftover, y, x, turned)
+    let mut best: Option<(f64, f64, f64, f64, bool)> = None;
+    for f in free {
+        for turned in [false, true] {
+            let (w, h) = if turned { (rect.1, rect.0) } else { rect };
+            if w > f.w || h > f.h {
+                continue;
+            }
+            let (dw, dh) = (f.w - w, f.h - h);
+            let key = (dw.min(dh), dw.max(dh), f.y, f.x, turned);
+            let better = best.is_none_or(|b| {
+                key.0
+                    .total_cmp(&b.0)
+                    .then(key.1.total_cmp(&b.1))
+                    .then(key.2.total_cmp(&b.2))
+                    .then(key.3.total_cmp(&b.3))
+                    .then(key.4.cmp(&b.4))
+                    .is_lt()
+            });
+            if better {
+                best = Some(key);
+            }
+        }
+    }
+    best.map(|(_, _, y, x, turned)| (x, y, turned))
+}
+
+/// The free rectangles once `rect` is placed at `(x, y)` (turned or not): those it does not
+/// meet, then the up to four maximal parts of each one it meets; and where the parts start.
+fn split(free: &[Free], (x, y, turned): (f64, f64, bool), rect: (f64, f64)) -> (Vec<Free>, usize) {
+    let (w, h) = if turned { (rect.1, rect.0) } else { rect };
+    let (x1, y1) = (x + w, y + h);
+    let hit = |f: &Free| !(x >= f.x1 || x1 <= f.x || y >= f.y1 || y1 <= f.y);
+    let mut next: Vec<Free> = free.iter().filter(|f| !hit(f)).copied().collect();
+    let first_new = next.len();
+    for f in free.iter().filter(|f| hit(f)) {
+        let (fx1, fy1) = (f.x1, f.y1);
+        if x > f.x {
+            next.push(Free::new(f.x, f.y, x - f.x, f.h));
+        }
+        if x1 < fx1 {
+            next.push(Free::new(x1, f.y, fx1 - x1, f.h));
+        }
+        if y > f.y {
+            next.push(Free::new(f.x, f.y, f.w, y - f.y));
+        }
+        if y1 < fy1 {
+            next.push(Free::new(f.x, y1, f.w, fy1 - y1));
+        }
+    }
+    (next, first_new)
 }
 
 /// `next` without the free rectangles contained in another (the first of two equal ones
@@ -705,50 +717,9 @@ mod tests {
             let mut free = vec![Free::new(0.0, 0.0, 1.0, 1.0)];
             let mut out = vec![(0.0, 0.0, false); rects.len()];
             for &i in order {
-                let mut best: Option<(f64, f64, f64, f64, bool)> = None;
-                for f in &free {
-                    for turned in [false, true] {
-                        let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
-                        if w > f.w || h > f.h {
-                            continue;
-                        }
-                        let (dw, dh) = (f.w - w, f.h - h);
-                        let key = (dw.min(dh), dw.max(dh), f.y, f.x, turned);
-                        if best.is_none_or(|b| {
-                            key.0
-                                .total_cmp(&b.0)
-                                .then(key.1.total_cmp(&b.1))
-                                .then(key.2.total_cmp(&b.2))
-                                .then(key.3.total_cmp(&b.3))
-                                .then(key.4.cmp(&b.4))
-                                .is_lt()
-                        }) {
-                            best = Some(key);
-                        }
-                    }
-                }
-                let (_, _, y, x, turned) = best?;
-                let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
-                out[i] = (x, y, turned);
-                let (x1, y1) = (x + w, y + h);
-                let hit = |f: &Free| !(x >= f.x + f.w || x1 <= f.x || y >= f.y + f.h || y1 <= f.y);
-                let mut next: Vec<Free> = free.iter().filter(|f| !hit(f)).copied().collect();
-                let first_new = next.len();
-                for f in free.iter().filter(|f| hit(f)) {
-                    let (fx1, fy1) = (f.x + f.w, f.y + f.h);
-                    if x > f.x {
-                        next.push(Free::new(f.x, f.y, x - f.x, f.h));
-                    }
-                    if x1 < fx1 {
-                        next.push(Free::new(x1, f.y, fx1 - x1, f.h));
-                    }
-                    if y > f.y {
-                        next.push(Free::new(f.x, f.y, f.w, y - f.y));
-                    }
-                    if y1 < fy1 {
-                        next.push(Free::new(f.x, y1, f.w, fy1 - y1));
-                    }
-                }
+                let spot = best_fit(&free, rects[i])?;
+                out[i] = spot;
+                let (next, first_new) = split(&free, spot, rects[i]);
                 let (mut corners, mut nested) = (Corners::default(), Vec::new());
                 let by_bits = prune(next.clone(), first_new, &mut corners, &mut nested);
                 let contains =
