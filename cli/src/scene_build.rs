@@ -299,18 +299,21 @@ mod tests {
     fn a_pair_keeps_its_first_id_within_its_item() -> Result<(), String> {
         let mut r = Remap::default();
         r.start(6);
+        // Primitive 1 has a vertex of its own before (5, [1, 2]) comes to it, so a remap that
+        // ignored the primitive would give that pair primitive 0's id 0, not 1.
         let ids = [
             r.id_or(5, 0, [1, 2], 0),
             r.id_or(2, 0, [1, 2], 1),
             r.id_or(5, 0, [1, 3], 2),
-            r.id_or(5, 1, [1, 2], 0),
+            r.id_or(3, 1, [0, 0], 0),
+            r.id_or(5, 1, [1, 2], 1),
             r.id_or(5, 0, [1, 2], 3),
             r.id_or(5, 0, [1, 3], 3),
             r.id_or(2, 0, [1, 2], 3),
-            r.id_or(5, 1, [1, 2], 1),
+            r.id_or(5, 1, [1, 2], 2),
             r.id_or(9, 0, [0, 0], 4),
         ];
-        if ids != [0, 1, 2, 0, 0, 2, 1, 0, 4] {
+        if ids != [0, 1, 2, 0, 1, 0, 2, 1, 1, 4] {
             return Err(format!("ids {ids:?}"));
         }
         r.start(6);

@@ -143,8 +143,8 @@ struct System {
     pairs: Vec<(u32, u32, [f64; 3])>,
 }
 
-/// A [`System`]'s lower triangle and the order of its unknowns (forward: the unknown at each
-/// position; inverse: each unknown's position).
+/// A [`System`]'s lower triangle and the order of its unknowns (`order`: the unknown at each
+/// position; `inverse`: each unknown's position).
 struct Assembled {
     lower: SparseColMat<u32, f64>,
     order: Vec<u32>,
