@@ -104,6 +104,8 @@ pub struct MeshProgress {
 fn closed_in_keys(faces: &[(FaceId, bool, &FaceMesh)]) -> bool {
     let mut uses: rustc_hash::FxHashMap<(crate::face_domain::Key, crate::face_domain::Key), u32> =
         rustc_hash::FxHashMap::default();
+    // A closed shell has 3/2 edges per triangle: reserved, the map is not rehashed as it grows.
+    uses.reserve(3 * faces.iter().map(|(_, _, m)| m.triangles.len()).sum::<usize>() / 2 + 1);
     for (_, _, m) in faces {
         for t in &m.triangles {
             for k in 0..3 {

@@ -52,6 +52,8 @@ impl ShellMesh {
     /// 2-manifold, for a closed shell).
     pub fn is_watertight(&self) -> bool {
         let mut uses: FxHashMap<(u32, u32), u32> = FxHashMap::default();
+        // A closed mesh has 3/2 edges per triangle: reserved, the map is not rehashed as it grows.
+        uses.reserve(3 * self.triangles.len() / 2 + 1);
         for t in self.welded_triangles() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
