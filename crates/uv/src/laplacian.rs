@@ -237,7 +237,7 @@ fn corner_terms(l: &[f64; 3]) -> (f64, [f64; 3]) {
 /// The lower triangle of `L_II` (what a lower Cholesky reads), assembled column by column: a
 /// counting sort of the edges by column and a sort of each column's few rows, instead of a
 /// sort of every triplet of the matrix.
-fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32], n: usize) -> SparseColMat<u32, f64> {
+pub(crate) fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32], n: usize) -> SparseColMat<u32, f64> {
     let mut diag = vec![0.0; n];
     let mut count = vec![0usize; n + 1];
     let interior_edges = || {

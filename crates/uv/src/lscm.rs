@@ -17,7 +17,7 @@ use faer::{Conj, MatMut, Par, Side};
 use crate::bff::DiskMesh;
 use crate::error::UvError;
 use crate::geom::{dist3, V2};
-use crate::laplacian::Intrinsic;
+use crate::laplacian::{lower_laplacian, Intrinsic};
 
 /// The least-squares conformal map of `disk`, per disk vertex (any rotation and scale: the
 /// pins set them).
@@ -85,31 +85,19 @@ fn conformal_system(disk: &DiskMesh) -> Result<Conformal, UvError> {
     }
     let free = n as usize;
     let intr = Intrinsic::new(&disk.positions, &disk.triangles);
-    let mut system = System::new(free);
+    // The Dirichlet energy, w (x_i − x_j)²/2 per triangle side (i, j) of weight w and
+    // coordinate: its Hessian per coordinate is the cotan Laplacian with the pins fixed, and a
+    // pinned end's term goes to the right-hand side.
+    let mut system = System { laplacian: lower_laplacian(&intr, &disk.triangles, &index, free), couplings: Vec::new() };
     let mut rhs = vec![0.0; 2 * free];
-    // The Dirichlet energy: per triangle side (i, j) with weight w, w (x_i − x_j)²/2 for both
-    // coordinates; a pinned end's term goes to the right-hand side.
     for (t, w) in disk.triangles.iter().zip(&intr.weights) {
         for k in 0..3 {
             let (i, j) = (t[k] as usize, t[(k + 1) % 3] as usize);
-            if i == j {
-                continue;
-            }
-            match (pinned[i], pinned[j]) {
-                (None, None) => system.add_edge(index[i], index[j], w[k]),
-                (None, Some(p)) => {
-                    system.diag[index[i] as usize] += w[k];
-                    for c in 0..2 {
-                        rhs[2 * index[i] as usize + c] += w[k] * p[c];
-                    }
+            if let (None, Some(p)) | (Some(p), None) = (pinned[i], pinned[j]) {
+                let f = if pinned[i].is_none() { i } else { j };
+                for c in 0..2 {
+                    rhs[2 * index[f] as usize + c] += w[k] * p[c];
                 }
-                (Some(p), None) => {
-                    system.diag[index[j] as usize] += w[k];
-                    for c in 0..2 {
-                        rhs[2 * index[j] as usize + c] += w[k] * p[c];
-                    }
-                }
-                (Some(_), Some(_)) => {}
             }
         }
     }
@@ -131,16 +119,17 @@ fn conformal_system(disk: &DiskMesh) -> Result<Conformal, UvError> {
 }
 
 /// The least-squares conformal system over the free vertices, unknowns interleaved (`u_p` at
-/// 2p, `v_p` at 2p + 1). Per free vertex its diagonal (the same for u and v); per pair of free
-/// vertices `lo < hi` the entry between their u's (and between their v's) and the area term's
-/// couplings `(u_lo, v_hi)` and `(v_lo, u_hi)`. The pattern of the vertices is ordered (AMD) and
-/// each vertex's two unknowns take its place: half the ordering's size, and the system built
-/// column by column, not from a sort of its triplets. On `occt_trj4_pm2` the maps' instructions
-/// went 1.66 → 0.89 G (callgrind); the sort of the triplets was a fifth of them.
+/// 2p, `v_p` at 2p + 1): the cotan Laplacian between the u's and between the v's, and the area
+/// term's couplings `(u_lo, v_hi)` and `(v_lo, u_hi)` of free vertices `lo < hi`. The
+/// Laplacian's pattern is ordered (AMD) and each vertex's two unknowns take its place: half the
+/// ordering's size, and the system built column by column, not from a sort of its triplets. On
+/// `occt_trj4_pm2` the maps' instructions went 1.66 → 0.89 G (callgrind); the sort of the
+/// triplets was a fifth of them.
 struct System {
-    diag: Vec<f64>,
-    /// `(lo, hi, [uu and vv, (u_lo, v_hi), (v_lo, u_hi)])` per contribution.
-    pairs: Vec<(u32, u32, [f64; 3])>,
+    /// Lower triangle, over the free vertices ([`lower_laplacian`]).
+    laplacian: SparseColMat<u32, f64>,
+    /// `(lo, hi, [(u_lo, v_hi), (v_lo, u_hi)])` per contribution.
+    couplings: Vec<(u32, u32, [f64; 2])>,
 }
 
 /// A [`System`]'s lower triangle and the order of its unknowns (`order`: the unknown at each
@@ -151,26 +140,18 @@ struct Assembled {
     inverse: Vec<u32>,
 }
 
+/// An internal error naming what failed.
+fn internal(what: &str, e: &dyn std::fmt::Debug) -> UvError {
+    UvError::Internal(format!("{what}: {e:?}"))
+}
+
 impl System {
-    fn new(free: usize) -> System {
-        System { diag: vec![0.0; free], pairs: Vec::new() }
-    }
-
-    /// A side of weight `w` between free vertices `i` and `j`: `w (x_i − x_j)²/2` per coordinate.
-    fn add_edge(&mut self, i: u32, j: u32, w: f64) {
-        self.diag[i as usize] += w;
-        self.diag[j as usize] += w;
-        if i != j {
-            self.pairs.push((i.min(j), i.max(j), [-w, 0.0, 0.0]));
-        }
-    }
-
     /// `val` on the Hessian entry `(u_a, v_b)` (and its mirror). For `a == b` (a boundary side
     /// from a vertex to itself) the side's two terms, −½ and +½, cancel, and nothing is kept.
     fn add_coupling(&mut self, a: u32, b: u32, val: f64) {
         match a.cmp(&b) {
-            std::cmp::Ordering::Less => self.pairs.push((a, b, [0.0, val, 0.0])),
-            std::cmp::Ordering::Greater => self.pairs.push((b, a, [0.0, 0.0, val])),
+            std::cmp::Ordering::Less => self.couplings.push((a, b, [val, 0.0])),
+            std::cmp::Ordering::Greater => self.couplings.push((b, a, [0.0, val])),
             std::cmp::Ordering::Equal => {}
         }
     }
@@ -178,94 +159,79 @@ impl System {
     /// The lower triangle of the system (rows ascending in each column), and the order of its
     /// unknowns for the factorisation.
     fn assemble(&self) -> Result<Assembled, UvError> {
-        let n = self.diag.len();
-        let internal = |what: &str, e: &dyn std::fmt::Debug| UvError::Internal(format!("{what}: {e:?}"));
-        // Per vertex its higher neighbours, sorted, each pair's contributions summed.
-        let mut start = vec![0usize; n + 1];
-        for &(lo, _, _) in &self.pairs {
-            start[lo as usize + 1] += 1;
-        }
-        for p in 0..n {
-            start[p + 1] += start[p];
-        }
-        let mut next = start.clone();
-        let mut by_lo: Vec<(u32, [f64; 3])> = vec![(0, [0.0; 3]); self.pairs.len()];
-        for &(lo, hi, v) in &self.pairs {
-            by_lo[next[lo as usize]] = (hi, v);
-            next[lo as usize] += 1;
-        }
-        let mut neighbours: Vec<Vec<(u32, [f64; 3])>> = Vec::with_capacity(n);
-        for p in 0..n {
-            let run = &mut by_lo[start[p]..start[p + 1]];
-            // Stable, so that a pair's contributions are summed in the order they came.
-            run.sort_by_key(|e| e.0);
-            let mut merged: Vec<(u32, [f64; 3])> = Vec::with_capacity(run.len());
-            for &(q, v) in run.iter() {
-                match merged.last_mut() {
-                    Some(last) if last.0 == q => {
-                        for k in 0..3 {
-                            last.1[k] += v[k];
-                        }
-                    }
-                    _ => merged.push((q, v)),
-                }
+        let lap = &self.laplacian;
+        let n = lap.ncols();
+        let (col_ptr, row_idx, lap_values) = (lap.symbolic().col_ptr(), lap.symbolic().row_idx(), lap.val());
+        // The couplings by pair, each pair's summed in the order they came.
+        let mut couplings = self.couplings.clone();
+        couplings.sort_by_key(|c| (c.0, c.1));
+        couplings.dedup_by(|later, first| {
+            let same = (later.0, later.1) == (first.0, first.1);
+            if same {
+                first.2[0] += later.2[0];
+                first.2[1] += later.2[1];
             }
-            neighbours.push(merged);
-        }
-        // The vertices' pattern (lower, with the diagonal), and AMD's order of it.
-        let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
-        let mut row_idx: Vec<u32> = Vec::new();
-        for (p, nb) in neighbours.iter().enumerate() {
-            col_ptr.push(row_idx.len() as u32);
-            row_idx.push(p as u32);
-            row_idx.extend(nb.iter().map(|e| e.0));
-        }
-        col_ptr.push(row_idx.len() as u32);
-        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+            same
+        });
         let (mut perm, mut perm_inv) = (vec![0u32; n], vec![0u32; n]);
-        let mut mem = MemBuffer::try_new(amd::order_scratch::<u32>(n, pattern.compute_nnz()))
+        let mut mem = MemBuffer::try_new(amd::order_scratch::<u32>(n, lap.compute_nnz()))
             .map_err(|e| internal("memory for the ordering", &e))?;
-        amd::order(&mut perm, &mut perm_inv, pattern.as_ref(), amd::Control::default(), MemStack::new(&mut mem))
+        amd::order(&mut perm, &mut perm_inv, lap.symbolic(), amd::Control::default(), MemStack::new(&mut mem))
             .map_err(|e| internal("ordering of the conformal energy", &e))?;
         let fwd: Vec<u32> = perm.iter().flat_map(|&p| [2 * p, 2 * p + 1]).collect();
         let inv: Vec<u32> = perm_inv.iter().flat_map(|&k| [2 * k, 2 * k + 1]).collect();
-        // The lower triangle of the 2n × 2n system, column by column (rows ascending).
-        let mut col_ptr: Vec<u32> = Vec::with_capacity(2 * n + 1);
-        let mut row_idx: Vec<u32> = Vec::new();
-        let mut values: Vec<f64> = Vec::new();
-        let push = |r: usize, v: f64, row_idx: &mut Vec<u32>, values: &mut Vec<f64>| {
-            row_idx.push(r as u32);
-            values.push(v);
-        };
-        for (p, nb) in neighbours.iter().enumerate() {
-            let (u, v) = (2 * p, 2 * p + 1);
-            col_ptr.push(row_idx.len() as u32);
-            push(u, self.diag[p], &mut row_idx, &mut values);
-            for &(q, e) in nb {
-                push(2 * q as usize, e[0], &mut row_idx, &mut values);
-                if e[1] != 0.0 {
-                    push(2 * q as usize + 1, e[1], &mut row_idx, &mut values);
+        // Column p of the Laplacian: its diagonal first, then its rows q > p ascending
+        // (`lower_laplacian`'s layout), each pair's couplings beside its entries.
+        let mut out_ptr: Vec<u32> = Vec::with_capacity(2 * n + 1);
+        let (mut rows, mut values): (Vec<u32>, Vec<f64>) = (Vec::new(), Vec::new());
+        let mut next = 0;
+        for p in 0..n {
+            let entries = col_ptr[p] as usize..col_ptr[p + 1] as usize;
+            let here = &couplings[next..];
+            let here = &here[..here.iter().take_while(|c| c.0 as usize == p).count()];
+            next += here.len();
+            let coupling = |q: u32| here.iter().find(|c| c.1 == q).map_or([0.0; 2], |c| c.2);
+            if here.iter().any(|c| !row_idx[entries.clone()].contains(&c.1)) {
+                return Err(UvError::Internal("a boundary side that is no side of a triangle".into()));
+            }
+            let (diag, below) = (lap_values[entries.start], entries.start + 1..entries.end);
+            let (u, v) = (2 * p as u32, 2 * p as u32 + 1);
+            out_ptr.push(rows.len() as u32);
+            rows.push(u);
+            values.push(diag);
+            for e in below.clone() {
+                let q = row_idx[e];
+                rows.push(2 * q);
+                values.push(lap_values[e]);
+                let [uv, _] = coupling(q);
+                if uv != 0.0 {
+                    rows.push(2 * q + 1);
+                    values.push(uv);
                 }
             }
-            col_ptr.push(row_idx.len() as u32);
-            push(v, self.diag[p], &mut row_idx, &mut values);
-            for &(q, e) in nb {
-                if e[2] != 0.0 {
-                    push(2 * q as usize, e[2], &mut row_idx, &mut values);
+            out_ptr.push(rows.len() as u32);
+            rows.push(v);
+            values.push(diag);
+            for e in below {
+                let q = row_idx[e];
+                let [_, vu] = coupling(q);
+                if vu != 0.0 {
+                    rows.push(2 * q);
+                    values.push(vu);
                 }
-                push(2 * q as usize + 1, e[0], &mut row_idx, &mut values);
+                rows.push(2 * q + 1);
+                values.push(lap_values[e]);
             }
         }
-        col_ptr.push(row_idx.len() as u32);
+        out_ptr.push(rows.len() as u32);
         let m = 2 * n;
         // Columns and rows built in order above, so the checks hold.
-        let mat = SparseColMat::new(SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx), values);
-        Ok(Assembled { lower: mat, order: fwd, inverse: inv })
+        let lower = SparseColMat::new(SymbolicSparseColMat::new_checked(m, m, out_ptr, None, rows), values);
+        Ok(Assembled { lower, order: fwd, inverse: inv })
     }
 
     /// Solves the system for `rhs` (interleaved like the unknowns).
     fn solve(&self, mut rhs: Vec<f64>) -> Result<Vec<f64>, UvError> {
-        let internal = |what: &str, e: &dyn std::fmt::Debug| UvError::Internal(format!("{what}: {e:?}"));
         let Assembled { lower: mat, order: fwd, inverse: inv } = self.assemble()?;
         let m = mat.nrows();
         // AMD's permutation of the vertices, each doubled: a permutation, so the check holds.
@@ -348,7 +314,7 @@ mod tests {
     fn the_system_is_the_triplets_one() -> Result<(), UvError> {
         let disk = grid_disk(5, &|x, y| [x + 0.2 * y, y, 0.1 * x * y])?;
         let Conformal { system, rhs, pinned, index } = conformal_system(&disk)?;
-        let free = system.diag.len();
+        let free = system.laplacian.ncols();
         let m = 2 * free;
         // The triplets' assembly, dense and whole.
         let dof = |v: usize, c: usize| match pinned[v] {
