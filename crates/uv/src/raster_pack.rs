@@ -312,21 +312,36 @@ fn ceil_from(v: f64, lo: usize) -> usize {
 /// an odd count (an outline that does not close).
 fn fill_inside(edges: &[[V2; 2]], hit: &mut Cells) -> bool {
     let (w, h) = (hit.w, hit.h);
-    let mut crossings: Vec<Vec<f64>> = vec![Vec::new(); h];
-    for &[a, b] in edges {
-        let (p, q) = if a[1] <= b[1] { (a, b) } else { (b, a) };
-        if p[1] == q[1] {
-            continue;
-        }
-        // Rows whose centre j + ½ lies in [p.y, q.y).
-        let first = ceil_from(p[1] - 0.5, 0);
-        let end = ceil_from(q[1] - 0.5, 0).min(h);
-        for (j, row) in crossings.iter_mut().enumerate().take(end).skip(first) {
-            let y = j as f64 + 0.5;
-            row.push(p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1]));
+    // Each edge, lower end first, with the rows whose centre j + ½ lies in [p.y, q.y).
+    let spans = || {
+        edges.iter().filter_map(move |&[a, b]| {
+            let (p, q) = if a[1] <= b[1] { (a, b) } else { (b, a) };
+            (p[1] != q[1]).then(|| (p, q, ceil_from(p[1] - 0.5, 0), ceil_from(q[1] - 0.5, 0).min(h)))
+        })
+    };
+    // The crossings of all rows in one array, row after row (a vector per row was an
+    // allocation per row of every chart's every rasterisation: on assembly_parts, 7 % of the
+    // conversion's instructions in growing and freeing them).
+    let mut start = vec![0usize; h + 1];
+    for (_, _, first, end) in spans() {
+        for j in first..end {
+            start[j + 1] += 1;
         }
     }
-    for (j, row) in crossings.iter_mut().enumerate() {
+    for j in 0..h {
+        start[j + 1] += start[j];
+    }
+    let mut next = start.clone();
+    let mut crossings = vec![0.0f64; start[h]];
+    for (p, q, first, end) in spans() {
+        for j in first..end {
+            let y = j as f64 + 0.5;
+            crossings[next[j]] = p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1]);
+            next[j] += 1;
+        }
+    }
+    for j in 0..h {
+        let row = &mut crossings[start[j]..start[j + 1]];
         if row.len() % 2 == 1 {
             return false;
         }
