@@ -23,9 +23,28 @@ pub(crate) fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
     (lo, hi)
 }
 
-/// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`).
-pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> FxHashMap<(i64, i64), Vec<u32>> {
-    let mut g: FxHashMap<(i64, i64), Vec<u32>> = FxHashMap::default();
+/// Segment indices bucketed into square cells: the cells' lists one after the other.
+pub(crate) struct Grid {
+    /// Where each cell's list starts in `segments` (one more entry than cells).
+    start: Vec<u32>,
+    segments: Vec<u32>,
+}
+
+impl Grid {
+    /// Each cell's segments, in index order (cells in the order of their first segment).
+    pub(crate) fn cells(&self) -> impl Iterator<Item = &[u32]> {
+        self.start.windows(2).map(|w| &self.segments[w[0] as usize..w[1] as usize])
+    }
+}
+
+/// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`). The
+/// cells are numbered as first met and their lists laid out by a counting sort: a vector per
+/// cell cost an allocation per cell (on `assembly_parts`, two thirds of the boundary checks'
+/// time).
+pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
+    let mut ids: FxHashMap<(i64, i64), u32> = FxHashMap::default();
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * segs.len());
+    let mut count: Vec<u32> = Vec::new();
     for (i, s) in segs.iter().enumerate() {
         let (lo, hi) = bbox(std::slice::from_ref(s));
         let x0 = ((lo[0] - pad) / cell).floor() as i64;
@@ -34,11 +53,27 @@ pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> FxHashMap<(i64, i64
         let y1 = ((hi[1] + pad) / cell).floor() as i64;
         for x in x0..=x1 {
             for y in y0..=y1 {
-                g.entry((x, y)).or_default().push(i as u32);
+                let id = *ids.entry((x, y)).or_insert_with(|| {
+                    count.push(0);
+                    (count.len() - 1) as u32
+                });
+                count[id as usize] += 1;
+                pairs.push((id, i as u32));
             }
         }
     }
-    g
+    let mut start = Vec::with_capacity(count.len() + 1);
+    start.push(0u32);
+    for c in &count {
+        start.push(start[start.len() - 1] + c);
+    }
+    let mut next = start.clone();
+    let mut segments = vec![0u32; pairs.len()];
+    for (id, i) in pairs {
+        segments[next[id as usize] as usize] = i;
+        next[id as usize] += 1;
+    }
+    Grid { start, segments }
 }
 
 /// Cell size for a set of segments: about the mean length, but never so small that one
@@ -79,10 +114,7 @@ pub(crate) fn any_proper_intersection(segs: &[[V2; 2]]) -> bool {
     }
     let cell = cell_size(segs);
     let g = grid(segs, cell, 0.0);
-    let mut keys: Vec<&(i64, i64)> = g.keys().collect();
-    keys.sort_unstable();
-    for k in keys {
-        let list = &g[k];
+    for list in g.cells() {
         for (i, &a) in list.iter().enumerate() {
             for &b in &list[i + 1..] {
                 if cross(segs[a as usize], segs[b as usize]) {
@@ -107,4 +139,38 @@ fn point_segment(p: V2, s: [V2; 2]) -> f64 {
     let l2 = d[0] * d[0] + d[1] * d[1];
     let t = if l2 > 0.0 { (((p[0] - s[0][0]) * d[0] + (p[1] - s[0][1]) * d[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
     (p[0] - s[0][0] - t * d[0]).hypot(p[1] - s[0][1] - t * d[1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    /// The grid holds, per cell, the segments whose padded box meets it, each once and in index
+    /// order: the lists a map of a vector per cell gives, cell for cell.
+    #[test]
+    fn the_grid_lists_each_cells_segments_in_order() {
+        let segs: Vec<[V2; 2]> = (0..200)
+            .map(|i| {
+                let t = f64::from(i);
+                let a = [(t * 0.37).sin() * 3.0, (t * 0.11).cos() * 2.0];
+                [a, [a[0] + (t * 0.7).cos() * 0.4, a[1] - (t * 0.3).sin() * 0.9]]
+            })
+            .collect();
+        let (cell, pad) = (0.25, 0.05);
+        let mut expected: BTreeMap<(i64, i64), Vec<u32>> = BTreeMap::new();
+        for (i, s) in segs.iter().enumerate() {
+            let (lo, hi) = bbox(std::slice::from_ref(s));
+            for x in ((lo[0] - pad) / cell).floor() as i64..=((hi[0] + pad) / cell).floor() as i64 {
+                for y in ((lo[1] - pad) / cell).floor() as i64..=((hi[1] + pad) / cell).floor() as i64 {
+                    expected.entry((x, y)).or_default().push(i as u32);
+                }
+            }
+        }
+        let mut got: Vec<Vec<u32>> = grid(&segs, cell, pad).cells().map(<[u32]>::to_vec).collect();
+        let mut want: Vec<Vec<u32>> = expected.into_values().collect();
+        got.sort();
+        want.sort();
+        assert_eq!(got, want);
+    }
 }
