@@ -250,6 +250,25 @@ pub fn mesh_prepared(
     options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
     progress: &(dyn Fn(MeshProgress) + Sync),
 ) -> Result<ModelMesh, MeshError> {
+    // The whole call runs on one of the thread pool's workers. Each parallel section entered
+    // from outside the pool waits for a worker to wake (64–180 µs measured here), and a call
+    // has at least three (edges, faces, welding): a millisecond of a small part's
+    // re-tessellation, a third of its time. From inside, the sections cost no wake-up.
+    if rayon::current_thread_index().is_some() {
+        mesh_in_pool(model, prepared, parts, options_of, progress)
+    } else {
+        rayon::scope(|_| mesh_in_pool(model, prepared, parts, options_of, progress))
+    }
+}
+
+/// [`mesh_prepared`], on a worker of the thread pool.
+fn mesh_in_pool(
+    model: &Model,
+    prepared: &Prepared,
+    parts: &[PartId],
+    options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
+    progress: &(dyn Fn(MeshProgress) + Sync),
+) -> Result<ModelMesh, MeshError> {
     let topo = &model.topology;
     // Bounds per part, then per face and per edge (the finest of the parts using them).
     let mut plan: Vec<(PartId, MeshOptions, EdgeBounds, Cow<'_, crate::prepare::PartPrep>)> =
