@@ -11,7 +11,7 @@ use crate::error::UvError;
 use crate::geom::{dist3, V3};
 use crate::laplacian::Intrinsic;
 use crate::mesh_topology::{HalfEdge, Topology};
-use crate::paths::{farthest, path_edges, Graph};
+use crate::paths::{farthest, path_edges, Graph, Search};
 
 /// How to make a chart a disk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -281,21 +281,21 @@ pub(crate) fn seams_to_boundary(topo: &Topology, positions: &[V3], cones: &[u32]
         is_cone[v as usize] = true;
     }
     let graph = Graph::new(nv, &topo.interior_vertex_pairs(), positions);
-    let (mut dist, mut pred) = (Vec::new(), Vec::new());
-    let mut sources: Vec<u32> = topo.loops.iter().flatten().map(|&h| topo.start(h)).collect();
-    sources.sort_unstable();
-    sources.dedup();
+    let mut search = Search::new(nv);
+    for v in topo.loops.iter().flatten().map(|&h| topo.start(h)) {
+        search.add_source(v);
+    }
     let mut seams = FxHashSet::default();
     for _ in 0..cones.len() {
-        let t = graph.dijkstra(&sources, &|v| is_cone[v as usize], &mut dist, &mut pred)?;
+        // Resumed with each seam's vertices as sources: one search in all, where one from
+        // scratch per cone was a third of the cone placement's time (kcl_ball-bearing's balls).
+        let t = graph.resume(&mut search, &|v| is_cone[v as usize])?;
         is_cone[t as usize] = false;
-        for (a, b) in path_edges(&pred, t) {
+        for (a, b) in path_edges(&search.pred, t) {
             seams.insert((a.min(b), a.max(b)));
-            sources.push(a);
-            sources.push(b);
+            search.add_source(a);
+            search.add_source(b);
         }
-        sources.sort_unstable();
-        sources.dedup();
     }
     Some(seams)
 }

@@ -64,15 +64,23 @@ impl Graph {
         pred: &mut Vec<u32>,
     ) -> Option<u32> {
         let nv = self.start.len() - 1;
-        dist.clear();
-        dist.resize(nv, f64::INFINITY);
-        pred.clear();
-        pred.resize(nv, u32::MAX);
-        let mut heap = BinaryHeap::new();
+        let mut search = Search { dist: std::mem::take(dist), pred: std::mem::take(pred), heap: BinaryHeap::new() };
+        search.dist.clear();
+        search.dist.resize(nv, f64::INFINITY);
+        search.pred.clear();
+        search.pred.resize(nv, u32::MAX);
         for &s in sources {
-            dist[s as usize] = 0.0;
-            heap.push(Item(0.0, s));
+            search.add_source(s);
         }
+        let found = self.resume(&mut search, is_target);
+        (*dist, *pred) = (search.dist, search.pred);
+        found
+    }
+
+    /// Goes on with `search` until a vertex with `is_target` is settled (returned), or to
+    /// completion (`None`).
+    pub(crate) fn resume(&self, search: &mut Search, is_target: &dyn Fn(u32) -> bool) -> Option<u32> {
+        let Search { dist, pred, heap } = search;
         while let Some(Item(d, v)) = heap.pop() {
             if d > dist[v as usize] {
                 continue;
@@ -90,6 +98,33 @@ impl Graph {
             }
         }
         None
+    }
+}
+
+/// A multi-source Dijkstra that takes more sources as it goes: a source only lowers
+/// distances, so the search resumes from where it stopped, the new sources at 0 (the vertices
+/// they bring nearer are settled again), instead of starting over.
+pub(crate) struct Search {
+    pub dist: Vec<f64>,
+    pub pred: Vec<u32>,
+    heap: BinaryHeap<Item>,
+}
+
+impl Search {
+    /// A search on `nv` vertices with no source yet.
+    pub(crate) fn new(nv: usize) -> Self {
+        Search { dist: vec![f64::INFINITY; nv], pred: vec![u32::MAX; nv], heap: BinaryHeap::new() }
+    }
+
+    /// Makes `v` a source (a vertex that is one already is left as it is).
+    pub(crate) fn add_source(&mut self, v: u32) {
+        let i = v as usize;
+        if self.dist[i] == 0.0 && self.pred[i] == u32::MAX {
+            return;
+        }
+        self.dist[i] = 0.0;
+        self.pred[i] = u32::MAX;
+        self.heap.push(Item(0.0, v));
     }
 }
 
@@ -113,4 +148,65 @@ pub(crate) fn farthest(dist: &[f64]) -> Option<u32> {
         }
     }
     best.map(|b| b.1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Seams grown target by target: the search resumed with each path's vertices as sources
+    /// finds the same targets, at the same distances and by the same paths, as a search
+    /// started over from all the sources each time.
+    #[test]
+    fn a_resumed_search_is_the_search_started_over() -> Result<(), String> {
+        let n = 24u32;
+        let id = |i: u32, j: u32| i * n + j;
+        let positions: Vec<V3> = (0..n * n)
+            .map(|v| {
+                let (i, j) = (f64::from(v / n), f64::from(v % n));
+                [i + 0.3 * (j * 0.7).sin(), j + 0.2 * (i * 1.3).cos(), 0.1 * (i * j * 0.05).sin()]
+            })
+            .collect();
+        let mut edges = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                if i + 1 < n {
+                    edges.push((id(i, j), id(i + 1, j)));
+                }
+                if j + 1 < n {
+                    edges.push((id(i, j), id(i, j + 1)));
+                }
+                if i + 1 < n && j + 1 < n {
+                    edges.push((id(i, j), id(i + 1, j + 1)));
+                }
+            }
+        }
+        let graph = Graph::new((n * n) as usize, &edges, &positions);
+        let targets = [id(12, 12), id(5, 17), id(18, 6), id(9, 9), id(20, 20)];
+        let mut sources: Vec<u32> = (0..n).map(|j| id(0, j)).collect();
+        let mut search = Search::new((n * n) as usize);
+        for &s in &sources {
+            search.add_source(s);
+        }
+        let mut left = targets.to_vec();
+        let (mut dist, mut pred) = (Vec::new(), Vec::new());
+        while !left.is_empty() {
+            let fresh = graph.dijkstra(&sources, &|v| left.contains(&v), &mut dist, &mut pred);
+            let resumed = graph.resume(&mut search, &|v| left.contains(&v));
+            assert_eq!(fresh, resumed);
+            let t = fresh.ok_or("a target out of reach")?;
+            assert_eq!(dist[t as usize].to_bits(), search.dist[t as usize].to_bits());
+            let path = path_edges(&pred, t);
+            assert_eq!(path, path_edges(&search.pred, t));
+            left.retain(|&v| v != t);
+            for (a, b) in path {
+                sources.extend([a, b]);
+                search.add_source(a);
+                search.add_source(b);
+            }
+            sources.sort_unstable();
+            sources.dedup();
+        }
+        Ok(())
+    }
 }
