@@ -2,24 +2,29 @@
 """cadto3d's atlases against xatlas on the same meshes, one core each, in the same run.
 
 For every STEP file, one after the other on CPU 0:
-1. `cadto3d convert FILE --report` with RAYON_NUM_THREADS=1: the report's UV seconds, its
-   triangles, charts and per-part utilisation (the fraction of [0,1]² the charts cover);
+1. `cadto3d convert FILE --report` with RAYON_NUM_THREADS=1: the report's UV seconds (the whole
+   UV stage: charts, flattening, packing, a long part's split and second unwrap, the report's
+   gap measure), its triangles, charts and per-part utilisation (the fraction of [0,1]² the
+   charts cover; parts whose unwrap failed are left out);
 2. `cadto3d convert FILE --uv off`: the same tessellation without atlases, read back from the
-   GLB, each glTF mesh (a part) welded by exact position, the input xatlas is given;
+   GLB, each glTF mesh (a part) welded by exact position, the input xatlas is given (two items
+   of a part that touch at a vertex are joined there, which ours never are);
 3. xatlas (the `xatlas` package of PyPI, https://github.com/jpcy/xatlas) on each of those meshes
    in a child process of its own (xatlas can crash on a mesh: that file is then reported as
-   failed, and the others go on), packed into one 1024² square at the same padding in texels
-   (`PackOptions.resolution` 1024, texels per unit estimated to fit, rotations on), timed from
-   `add_mesh` to the end of `generate`.
+   failed, and the others go on), packed onto one 1024² page with the same gutter between
+   charts (`padding` half of ours, no bilinear border: xatlas dilates both charts of a pair),
+   rotations on, at the largest texels per unit that fits one page (see `xatlas_worker`), timed
+   from `add_mesh` to the end of `generate` on that run.
 
-A part whose charts fit no 1024² page at any scale tried is counted in the `unfit` column and has
-no utilisation. Utilisation is the same measure for both:
-the triangles' (u,v) area in the unit square, the mean over parts weighted by triangles (what
-`uv_figures` reports). Each side's seconds per 100k triangles are over its own triangle count (an
-atlas of cadto3d's may split a long part's triangles for packing, see `triangles_added`).
+A part whose charts fit no 1024² page at any scale tried is counted in the `unfit` column, has no
+utilisation, and is timed at xatlas's own estimate of the scale. Utilisation is the same measure
+for both: the triangles' (u,v) area in the unit square, the mean over parts weighted by
+triangles (what `uv_figures` reports). Each side's seconds per 100k triangles are over its own
+triangle count (an atlas of cadto3d's may split a long part's triangles for packing, see
+`triangles_added`).
 
 The same-run ratio (`ours / xatlas`) is the figure to quote on a shared machine whose speed
-moves by a third from one hour to the next: both sides see the same minute.
+moves by a third from one hour to the next: both sides see the same minutes.
 
 Needs `pip install xatlas numpy` in the python that runs it (this script re-runs itself with the
 project venv's python, `~/.cache/cadto3d/venv` or CADTO3D_VENV, when that has xatlas and this
@@ -31,6 +36,7 @@ one does not). Usage:
 
 import argparse
 import json
+import math
 import os
 import statistics
 import struct
@@ -41,25 +47,9 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from script_common import collect_files, read_json, venv_python  # noqa: E402
+from script_common import collect_files, ensure_modules, read_json  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-
-
-def ensure_xatlas():
-    """Import xatlas and numpy, or re-exec this script with the venv's python if it has them."""
-    try:
-        import numpy  # noqa: F401
-        import xatlas  # noqa: F401
-
-        return
-    except ImportError:
-        pass
-    venv, py = venv_python()
-    in_venv = os.path.realpath(sys.prefix) == os.path.realpath(venv)
-    if os.path.isfile(py) and not in_venv:
-        os.execv(py, [py, os.path.abspath(__file__)] + sys.argv[1:])
-    sys.exit(f"error: xatlas and numpy are not importable here nor with {py}: pip install xatlas numpy")
 
 
 def on_cpu0():
@@ -142,8 +132,11 @@ def xatlas_pack(pos, faces, padding, texels_per_unit):
     atlas.add_mesh(pos, faces)
     pack = xatlas.PackOptions()
     pack.resolution = 1024
-    pack.padding = int(round(padding))
-    pack.bilinear = True
+    # Our padding is the whole gutter between two charts; xatlas dilates every chart by its
+    # padding (and by one texel more with `bilinear`) before packing dilated against dilated,
+    # so half of ours, without bilinear, leaves the same gutter.
+    pack.padding = int(math.ceil(padding / 2.0))
+    pack.bilinear = False
     pack.rotate_charts = True
     pack.texels_per_unit = texels_per_unit
     atlas.generate(pack_options=pack)
@@ -153,44 +146,53 @@ def xatlas_pack(pos, faces, padding, texels_per_unit):
 def xatlas_worker(npz, padding, fit_steps, out_json):
     """In a child process: xatlas on every mesh of `npz`, one atlas per mesh; writes its figures.
 
-    The time is xatlas's own run, texels per unit estimated by xatlas for a 1024² page. That
-    estimate leaves most of the page empty (the bracket: 166 × 169 texels, cropped to what it
-    used), so the utilisation is measured on further, untimed runs: the largest texels per unit
-    (bisected, `fit_steps` runs) at which the charts still fit one 1024² page, the gutter in that
-    page's texels, as cadto3d's are."""
+    xatlas's own estimate of the texels per unit for a 1024² page packs onto an atlas of its own
+    size, not onto the page (the bracket: 1021 × 1218 texels). So the atlas measured is the one
+    at the largest texels per unit at which the charts still fit one 1024² page, found by
+    bisection (`fit_steps` runs, after halving from a tenth of the bound until one fits), and
+    its run is the time reported (`seconds`): charts, parametrisation and packing onto a full
+    page, as ours. The run at xatlas's own estimate is reported too (`seconds_estimate`). Our
+    time includes our own search for the scale; xatlas's does not include the bisection."""
     import numpy as np
 
     d = np.load(npz)
     rows = []
     for i in range(int(d["count"])):
         pos, faces = d[f"p{i}"].astype(np.float32), d[f"f{i}"]
-        atlas, seconds = xatlas_pack(pos, faces, padding, 0.0)
+        atlas, estimate_s = xatlas_pack(pos, faces, padding, 0.0)
         charts = int(atlas.chart_count)
-        # Bisection on log(texels per unit) between a scale that fits one page and one that
-        # does not: 3D area × texels² = 1024² cannot fit (the gutters need room).
+        # 3D area × texels² = 1024² cannot fit (the gutters need room): the upper bound.
         v = pos[faces].astype(np.float64)
         area3d = float(np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1).sum() / 2.0)
         hi = 1024.0 / max(area3d, 1e-30) ** 0.5
         lo, best = hi * 0.1, None
-        for _ in range(fit_steps):
+        for _ in range(8):
+            trial = xatlas_pack(pos, faces, padding, lo)
+            if trial[0].atlas_count == 1:
+                best = trial
+                break
+            hi, lo = lo, lo * 0.5
+        for _ in range(fit_steps if best is not None else 0):
             mid = (lo * hi) ** 0.5
-            trial, _ = xatlas_pack(pos, faces, padding, mid)
-            if trial.atlas_count == 1:
+            trial = xatlas_pack(pos, faces, padding, mid)
+            if trial[0].atlas_count == 1:
                 lo, best = mid, trial
             else:
                 hi = mid
-        utilisation = None
+        utilisation, seconds = None, None
         if best is not None:
-            _, idx, uvs = best[0]
+            page, seconds = best
+            _, idx, uvs = page[0]
             tri = uvs[idx]
             a = tri[:, 1] - tri[:, 0]
             b = tri[:, 2] - tri[:, 0]
             area = float(np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum() / 2.0)
             # (u,v) come normalised by the atlas's own width and height.
-            utilisation = area * best.width * best.height / 1024.0**2
+            utilisation = area * page.width * page.height / 1024.0**2
         rows.append({
             "triangles": int(len(faces)),
             "seconds": seconds,
+            "seconds_estimate": estimate_s,
             "charts": charts,
             "fits": best is not None,
             "utilisation": utilisation,
@@ -212,6 +214,7 @@ def weighted(pairs):
 
 
 def compare(step, args, work):
+    """One file's row; `work` is a folder of its own (nothing of another file can be read back)."""
     stem = Path(step).name
     env = dict(os.environ, RAYON_NUM_THREADS="1")
     report, atlas_glb, plain_glb = work / f"{stem}.json", work / f"{stem}.uv.glb", work / f"{stem}.off.glb"
@@ -220,7 +223,7 @@ def compare(step, args, work):
     r = read_json(report)
     if r is None:
         return {"file": stem, "error": f"cadto3d convert failed ({rc}): {err.strip()[-200:]}"}
-    parts = [p for p in r.get("parts", []) if p.get("uv") and p.get("triangles")]
+    parts = [p for p in r.get("parts", []) if p.get("uv") and p.get("triangles") and p["uv"].get("error") is None]
     ours = {
         "triangles": r.get("triangles"),
         "seconds": r.get("timings", {}).get("uv_s"),
@@ -249,7 +252,9 @@ def compare(step, args, work):
     paged = [x for x in rows if x["utilisation"] is not None]
     theirs = {
         "triangles": sum(x["triangles"] for x in rows),
-        "seconds": sum(x["seconds"] for x in rows),
+        # A part that fits no page is timed at xatlas's own estimate.
+        "seconds": sum(x["seconds"] if x["fits"] else x["seconds_estimate"] for x in rows),
+        "seconds_estimate": sum(x["seconds_estimate"] for x in rows),
         "charts": sum(x["charts"] for x in rows),
         "unfit": sum(not x["fits"] for x in rows),
         "utilisation": weighted([(x["triangles"], x["utilisation"]) for x in paged]),
@@ -265,7 +270,7 @@ def main():
     if len(sys.argv) > 1 and sys.argv[1] == "--worker":
         xatlas_worker(sys.argv[2], float(sys.argv[3]), int(sys.argv[4]), sys.argv[5])
         return
-    ensure_xatlas()
+    ensure_modules(__file__, ["numpy", "xatlas"], "pip install xatlas numpy")
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("inputs", nargs="+", help="STEP files or folders of them")
     ap.add_argument("--padding", type=float, default=4.0, help="gutter between charts, texels at 1024² (default 4)")
@@ -283,8 +288,13 @@ def main():
     print(head)
     rows = []
     with tempfile.TemporaryDirectory(prefix="cadto3d-xatlas-") as tmp:
-        for step in files:
-            row = compare(step, args, Path(tmp))
+        for k, step in enumerate(files):
+            work = Path(tmp) / str(k)
+            work.mkdir()
+            try:
+                row = compare(step, args, work)
+            except Exception as e:  # a GLB or report this script cannot read: that file fails
+                row = {"file": Path(step).name, "error": f"{type(e).__name__}: {e}"}
             rows.append(row)
             o, x = row.get("ours"), row.get("xatlas")
             if not o or not x:
@@ -299,18 +309,21 @@ def main():
                   f"{x['unfit']:>5}", flush=True)
     both = [r for r in rows if r.get("ours") and r.get("xatlas") and r["ours"]["triangles"] and r["xatlas"]["triangles"]]
     if both:
-        def total(side):
-            return sum(r[side]["seconds"] for r in both) / sum(r[side]["triangles"] for r in both) * 1e5
+        def total(side, key="seconds"):
+            return sum(r[side][key] for r in both) / sum(r[side]["triangles"] for r in both) * 1e5
 
         ratios = [per_100k(r["ours"]) / per_100k(r["xatlas"]) for r in both]
         print(f"\n{len(both)} of {len(rows)} files with triangles and both atlases")
         print(f"seconds per 100k triangles, all files together: ours {total('ours'):.3f}, xatlas {total('xatlas'):.3f}, "
               f"ratio {total('ours') / total('xatlas'):.3f}")
         print(f"per-file ratio ours/xatlas: median {statistics.median(ratios):.3f}, max {max(ratios):.3f}")
-        for key, label in (("utilisation", "utilisation"), ("charts", "charts")):
-            mo = statistics.median(r["ours"][key] for r in both)
-            xs = [r["xatlas"][key] for r in both if r["xatlas"][key] == r["xatlas"][key]]
-            print(f"{label}: median ours {mo:.3f}, xatlas {statistics.median(xs):.3f}" if xs else "")
+        print(f"xatlas at its own estimate of the scale (an atlas of its own size): "
+              f"{total('xatlas', 'seconds_estimate'):.3f} s per 100k")
+        for key in ("utilisation", "charts"):
+            ours = [r["ours"][key] for r in both if r["ours"][key] == r["ours"][key]]
+            theirs = [r["xatlas"][key] for r in both if r["xatlas"][key] == r["xatlas"][key]]
+            if ours and theirs:
+                print(f"{key}: median ours {statistics.median(ours):.3f}, xatlas {statistics.median(theirs):.3f}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
 

@@ -15,11 +15,12 @@ def venv_python():
     return venv, os.path.join(venv, "bin", "python")
 
 
-def ensure_cadquery(script):
-    """Import cadquery, or re-exec `script` with the venv's python if that has it."""
+def ensure_modules(script, modules, hint):
+    """Import `modules`, or re-exec `script` with the venv's python if this one lacks them; exits
+    with `hint` when neither has them."""
     try:
-        import cadquery  # noqa: F401
-
+        for m in modules:
+            __import__(m)
         return
     except ImportError:
         pass
@@ -27,7 +28,12 @@ def ensure_cadquery(script):
     in_venv = os.path.realpath(sys.prefix) == os.path.realpath(venv)
     if os.path.isfile(py) and not in_venv:
         os.execv(py, [py, os.path.abspath(script)] + sys.argv[1:])
-    sys.exit(f"error: cadquery is not importable and no venv python at {py}")
+    sys.exit(f"error: {', '.join(modules)} not importable here nor with {py}: {hint}")
+
+
+def ensure_cadquery(script):
+    """Import cadquery, or re-exec `script` with the venv's python if that has it."""
+    ensure_modules(script, ["cadquery"], "run scripts/test once to make the venv")
 
 
 def find_python(explicit):
