@@ -233,12 +233,15 @@ pub fn mesh_parts(
     options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
     progress: &(dyn Fn(MeshProgress) + Sync),
 ) -> Result<ModelMesh, MeshError> {
-    let t = Instant::now();
-    let prepared = Prepared::for_parts(model, parts);
-    let prepare_s = t.elapsed().as_secs_f64();
-    let mut out = mesh_prepared(model, &prepared, parts, options_of, progress)?;
-    out.timings.prepare_s = prepare_s;
-    Ok(out)
+    // On one worker, preparation included (see `mesh_prepared`).
+    rayon::scope(|_| {
+        let t = Instant::now();
+        let prepared = Prepared::for_parts(model, parts);
+        let prepare_s = t.elapsed().as_secs_f64();
+        let mut out = mesh_prepared(model, &prepared, parts, options_of, progress)?;
+        out.timings.prepare_s = prepare_s;
+        Ok(out)
+    })
 }
 
 /// [`mesh_parts`] with the tolerance-independent work already done ([`Prepared`], made from this
@@ -250,15 +253,12 @@ pub fn mesh_prepared(
     options_of: &(dyn Fn(PartId) -> MeshOptions + Sync),
     progress: &(dyn Fn(MeshProgress) + Sync),
 ) -> Result<ModelMesh, MeshError> {
-    // The whole call runs on one of the thread pool's workers. Each parallel section entered
-    // from outside the pool waits for a worker to wake (64–180 µs measured here), and a call
-    // has at least three (edges, faces, welding): a millisecond of a small part's
-    // re-tessellation, a third of its time. From inside, the sections cost no wake-up.
-    if rayon::current_thread_index().is_some() {
-        mesh_in_pool(model, prepared, parts, options_of, progress)
-    } else {
-        rayon::scope(|_| mesh_in_pool(model, prepared, parts, options_of, progress))
-    }
+    // The whole call runs on one of the thread pool's workers (in place when called from one).
+    // Each parallel section entered from outside the pool waits for a worker to wake (64–180 µs
+    // measured here), and a call has at least three (edges, faces, welding): 0.2–0.5 ms, a
+    // tenth to a quarter of a small part's re-tessellation. From inside, the sections cost no
+    // wake-up. `options_of` and `progress` are called on workers.
+    rayon::scope(|_| mesh_in_pool(model, prepared, parts, options_of, progress))
 }
 
 /// [`mesh_prepared`], on a worker of the thread pool.

@@ -271,8 +271,14 @@ fn pack_items(charts: &[candidates::FlatChart]) -> Vec<pack::PackItem<'_>> {
 }
 
 /// Computes a UV atlas of the mesh. Errors only on invalid input or options, or when the
-/// charts cannot fit the square at the requested padding.
+/// charts cannot fit the square at the requested padding. Runs on a worker of rayon's pool
+/// (from outside it, each of the unwrap's parallel sections would wait for a worker to wake).
 pub fn unwrap(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
+    rayon::scope(|_| unwrap_in_pool(input, options))
+}
+
+/// [`unwrap`], on a worker of the thread pool.
+fn unwrap_in_pool(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError> {
     input.validate()?;
     options.validate()?;
     let seg = charts::segment(input, options.crease_angle);

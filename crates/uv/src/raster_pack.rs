@@ -319,9 +319,9 @@ fn fill_inside(edges: &[[V2; 2]], hit: &mut Cells) -> bool {
             (p[1] != q[1]).then(|| (p, q, ceil_from(p[1] - 0.5, 0), ceil_from(q[1] - 0.5, 0).min(h)))
         })
     };
-    // The crossings of all rows in one array, row after row (a vector per row was an
-    // allocation per row of every chart's every rasterisation: on assembly_parts, 7 % of the
-    // conversion's instructions in growing and freeing them).
+    // The crossings of all rows in one array, row after row: a vector per row was an
+    // allocation per row of every chart's every rasterisation (on assembly_parts, growing and
+    // freeing them took the rasterisation from 1.47 to 1.67 G instructions).
     let mut start = vec![0usize; h + 1];
     for (_, _, first, end) in spans() {
         for j in first..end {

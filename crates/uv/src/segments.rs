@@ -26,25 +26,25 @@ pub(crate) fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
 /// Segment indices bucketed into square cells: the cells' lists one after the other.
 pub(crate) struct Grid {
     /// Where each cell's list starts in `segments` (one more entry than cells).
-    start: Vec<u32>,
+    start: Vec<usize>,
     segments: Vec<u32>,
 }
 
 impl Grid {
     /// Each cell's segments, in index order (cells in the order of their first segment).
     pub(crate) fn cells(&self) -> impl Iterator<Item = &[u32]> {
-        self.start.windows(2).map(|w| &self.segments[w[0] as usize..w[1] as usize])
+        self.start.windows(2).map(|w| &self.segments[w[0]..w[1]])
     }
 }
 
 /// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`). The
 /// cells are numbered as first met and their lists laid out by a counting sort: a vector per
-/// cell cost an allocation per cell (on `assembly_parts`, two thirds of the boundary checks'
-/// time).
+/// cell cost an allocation per cell (on `assembly_parts` the report's gap measure went 149 →
+/// 128 M instructions, and the flattenings' crossing test under a third of its 59 M).
 pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
     let mut ids: FxHashMap<(i64, i64), u32> = FxHashMap::default();
     let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * segs.len());
-    let mut count: Vec<u32> = Vec::new();
+    let mut count: Vec<usize> = Vec::new();
     for (i, s) in segs.iter().enumerate() {
         let (lo, hi) = bbox(std::slice::from_ref(s));
         let x0 = ((lo[0] - pad) / cell).floor() as i64;
@@ -63,14 +63,14 @@ pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
         }
     }
     let mut start = Vec::with_capacity(count.len() + 1);
-    start.push(0u32);
+    start.push(0usize);
     for c in &count {
         start.push(start[start.len() - 1] + c);
     }
     let mut next = start.clone();
     let mut segments = vec![0u32; pairs.len()];
     for (id, i) in pairs {
-        segments[next[id as usize] as usize] = i;
+        segments[next[id as usize]] = i;
         next[id as usize] += 1;
     }
     Grid { start, segments }
