@@ -11,10 +11,13 @@ For every STEP file, one after the other on CPU 0:
    of a part that touch at a vertex are joined there, which ours never are);
 3. xatlas (the `xatlas` package of PyPI, https://github.com/jpcy/xatlas) on each of those meshes
    in a child process of its own (xatlas can crash on a mesh: that file is then reported as
-   failed, and the others go on), packed onto one 1024² page with the same gutter between
-   charts (`padding` half of ours, no bilinear border: xatlas dilates both charts of a pair),
-   rotations on, at the largest texels per unit that fits one page (see `xatlas_worker`), timed
-   from `add_mesh` to the end of `generate` on that run.
+   failed, and the others go on), packed onto one 1024² page with at least our gutter between
+   charts (`padding` half of ours rounded up, no bilinear border: xatlas dilates both charts of
+   a pair), rotations on, at the largest texels per unit that fits one page (see
+   `xatlas_worker`; xatlas shrinks a chart wider than the page, so for a part that is one big
+   chart the scale found overstates what fits), timed from `add_mesh` to the end of `generate`
+   on that run. That run comes after the bisection's runs on the same mesh in a warm process,
+   where ours is one conversion.
 
 A part whose charts fit no 1024² page at any scale tried is counted in the `unfit` column, has no
 utilisation, and is timed at xatlas's own estimate of the scale. Utilisation is the same measure
@@ -31,7 +34,7 @@ project venv's python, `~/.cache/cadto3d/venv` or CADTO3D_VENV, when that has xa
 one does not). Usage:
 
     python3 scripts/compare_xatlas.py ../shared/corpus target/fixtures [--padding 4] \
-        [--cadto3d target/release/cadto3d] [--timeout 600] [--json rows.json]
+        [--cadto3d target/release/cadto3d] [--timeout 600] [--fit-steps 7] [--json rows.json]
 """
 
 import argparse
@@ -277,7 +280,8 @@ def main():
     ap.add_argument("--cadto3d", default=str(ROOT / "target" / "release" / "cadto3d"))
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds per run of either tool")
     ap.add_argument("--fit-steps", type=int, default=7,
-                    help="untimed xatlas runs per part to find the scale that fills one 1024² page (default 7)")
+                    help="bisection steps per part for the scale that fills one 1024² page, after halving from a "
+                         "tenth of the bound until one fits (default 7)")
     ap.add_argument("--json", help="write the rows here")
     args = ap.parse_args()
     if not os.path.isfile(args.cadto3d):

@@ -255,9 +255,10 @@ pub fn mesh_prepared(
 ) -> Result<ModelMesh, MeshError> {
     // The whole call runs on one of the thread pool's workers (in place when called from one).
     // Each parallel section entered from outside the pool waits for a worker to wake (64–180 µs
-    // measured here), and a call has at least three (edges, faces, welding): 0.2–0.5 ms, a
-    // tenth to a quarter of a small part's re-tessellation. From inside, the sections cost no
-    // wake-up. `options_of` and `progress` are called on workers.
+    // measured here), and a call has at least three (edges, faces, welding): 0.2–0.5 ms (on
+    // assembly_parts, one part re-tessellated alone went from 1.34 and 1.28 to 1.20 and 1.13
+    // of its share of the whole, medians of two alternating runs). From inside, the sections
+    // cost no wake-up. `options_of` and `progress` are called on workers.
     rayon::scope(|_| mesh_in_pool(model, prepared, parts, options_of, progress))
 }
 

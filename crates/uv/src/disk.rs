@@ -288,7 +288,7 @@ pub(crate) fn seams_to_boundary(topo: &Topology, positions: &[V3], cones: &[u32]
     let mut seams = FxHashSet::default();
     for _ in 0..cones.len() {
         // Resumed with each seam's vertices as sources: one search in all, where one from
-        // scratch per cone was a third of the cone placement's time (kcl_ball-bearing's balls).
+        // scratch per cone was a third of the cone placement's instructions (occt_bug28414).
         let t = graph.resume(&mut search, &|v| is_cone[v as usize])?;
         is_cone[t as usize] = false;
         for (a, b) in path_edges(&search.pred, t) {

@@ -86,6 +86,9 @@ impl Graph {
                 continue;
             }
             if is_target(v) {
+                // Put back, unrelaxed: the search stands as it was before this pop, so that a
+                // resume relaxes it (a target that is a source already is pushed by nothing else).
+                heap.push(Item(d, v));
                 return Some(v);
             }
             for &(w, l) in &self.adj[self.start[v as usize]..self.start[v as usize + 1]] {
@@ -94,6 +97,16 @@ impl Graph {
                     dist[w as usize] = nd;
                     pred[w as usize] = v;
                     heap.push(Item(nd, w));
+                } else if nd == dist[w as usize] && pred[w as usize] != u32::MAX {
+                    // A tie goes to the predecessor first in (distance, vertex) order, which is
+                    // the one a search from scratch keeps: a resumed search can reach a vertex
+                    // settled in an earlier round by a path of the same length from a new
+                    // source that comes first. (From scratch, vertices are relaxed in that order
+                    // and this never changes a predecessor.)
+                    let p = pred[w as usize];
+                    if Item(d, v) > Item(dist[p as usize], p) {
+                        pred[w as usize] = v;
+                    }
                 }
             }
         }
@@ -154,17 +167,53 @@ pub(crate) fn farthest(dist: &[f64]) -> Option<u32> {
 mod tests {
     use super::*;
 
-    /// Seams grown target by target: the search resumed with each path's vertices as sources
-    /// finds the same targets, at the same distances and by the same paths, as a search
-    /// started over from all the sources each time.
-    #[test]
-    fn a_resumed_search_is_the_search_started_over() -> Result<(), String> {
-        let n = 24u32;
+    /// Seams grown target by target from `sources`: the search resumed with each path's
+    /// vertices as sources finds the same targets, at the same distance (to the bit) and by
+    /// the same paths, as a search started over from all the sources each time.
+    fn resumed_is_started_over(graph: &Graph, nv: usize, sources: &[u32], targets: &[u32]) -> Result<(), String> {
+        let mut sources = sources.to_vec();
+        let mut search = Search::new(nv);
+        for &s in &sources {
+            search.add_source(s);
+        }
+        let mut left = targets.to_vec();
+        let (mut dist, mut pred) = (Vec::new(), Vec::new());
+        while !left.is_empty() {
+            let fresh = graph.dijkstra(&sources, &|v| left.contains(&v), &mut dist, &mut pred);
+            let resumed = graph.resume(&mut search, &|v| left.contains(&v));
+            if fresh != resumed {
+                return Err(format!("target {resumed:?}, from scratch {fresh:?}"));
+            }
+            let t = fresh.ok_or("a target out of reach")?;
+            // (Only the target's: a search stopped at its target has reached different vertices
+            // beyond it.)
+            if dist[t as usize].to_bits() != search.dist[t as usize].to_bits() {
+                return Err(format!("the distance to {t} differs"));
+            }
+            let path = path_edges(&pred, t);
+            if path != path_edges(&search.pred, t) {
+                return Err(format!("paths to {t} differ: {path:?}, resumed {:?}", path_edges(&search.pred, t)));
+            }
+            left.retain(|&v| v != t);
+            for (a, b) in path {
+                sources.extend([a, b]);
+                search.add_source(a);
+                search.add_source(b);
+            }
+            sources.sort_unstable();
+            sources.dedup();
+        }
+        Ok(())
+    }
+
+    /// An `n` × `n` grid with diagonals, its rows bent by `jitter` (0: every length 1 or √2,
+    /// and many paths of exactly the same length).
+    fn grid(n: u32, jitter: f64) -> Graph {
         let id = |i: u32, j: u32| i * n + j;
         let positions: Vec<V3> = (0..n * n)
             .map(|v| {
                 let (i, j) = (f64::from(v / n), f64::from(v % n));
-                [i + 0.3 * (j * 0.7).sin(), j + 0.2 * (i * 1.3).cos(), 0.1 * (i * j * 0.05).sin()]
+                [i + jitter * (j * 0.7).sin(), j + jitter * (i * 1.3).cos(), jitter * (i * j * 0.05).sin()]
             })
             .collect();
         let mut edges = Vec::new();
@@ -181,32 +230,27 @@ mod tests {
                 }
             }
         }
-        let graph = Graph::new((n * n) as usize, &edges, &positions);
-        let targets = [id(12, 12), id(5, 17), id(18, 6), id(9, 9), id(20, 20)];
-        let mut sources: Vec<u32> = (0..n).map(|j| id(0, j)).collect();
-        let mut search = Search::new((n * n) as usize);
-        for &s in &sources {
-            search.add_source(s);
+        Graph::new((n * n) as usize, &edges, &positions)
+    }
+
+    #[test]
+    fn a_resumed_search_is_the_search_started_over() -> Result<(), String> {
+        let n = 24u32;
+        let id = |i: u32, j: u32| i * n + j;
+        let row0: Vec<u32> = (0..n).map(|j| id(0, j)).collect();
+        // The last target is a source already.
+        let targets = [id(12, 12), id(5, 17), id(18, 6), id(9, 9), id(20, 20), id(0, 3)];
+        for jitter in [0.3, 0.0] {
+            resumed_is_started_over(&grid(n, jitter), (n * n) as usize, &row0, &targets)?;
         }
-        let mut left = targets.to_vec();
-        let (mut dist, mut pred) = (Vec::new(), Vec::new());
-        while !left.is_empty() {
-            let fresh = graph.dijkstra(&sources, &|v| left.contains(&v), &mut dist, &mut pred);
-            let resumed = graph.resume(&mut search, &|v| left.contains(&v));
-            assert_eq!(fresh, resumed);
-            let t = fresh.ok_or("a target out of reach")?;
-            assert_eq!(dist[t as usize].to_bits(), search.dist[t as usize].to_bits());
-            let path = path_edges(&pred, t);
-            assert_eq!(path, path_edges(&search.pred, t));
-            left.retain(|&v| v != t);
-            for (a, b) in path {
-                sources.extend([a, b]);
-                search.add_source(a);
-                search.add_source(b);
-            }
-            sources.sort_unstable();
-            sources.dedup();
-        }
-        Ok(())
+        // Two paths of length 3 to w = 5 in the second round: from the new source q = 0 (it
+        // comes first) and by p = 1, settled in the first round (a resumed search that keeps
+        // p's path as it was differs from one started over).
+        let positions: Vec<V3> =
+            vec![[2.0, 2.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0; 3], [0.0, 1.0, 0.0], [2.0, 1.0, 0.0]];
+        let small = Graph::new(6, &[(3, 4), (4, 2), (3, 1), (1, 5), (2, 0), (0, 5)], &positions);
+        resumed_is_started_over(&small, 6, &[3], &[2, 5])?;
+        // A target that is a source: the search goes on from it.
+        resumed_is_started_over(&small, 6, &[3], &[3, 5])
     }
 }

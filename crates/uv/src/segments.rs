@@ -40,7 +40,7 @@ impl Grid {
 /// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`). The
 /// cells are numbered as first met and their lists laid out by a counting sort: a vector per
 /// cell cost an allocation per cell (on `assembly_parts` the report's gap measure went 149 →
-/// 128 M instructions, and the flattenings' crossing test under a third of its 59 M).
+/// 128 M instructions and the flattenings' crossing test 113 → 67 M).
 pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
     let mut ids: FxHashMap<(i64, i64), u32> = FxHashMap::default();
     let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * segs.len());
