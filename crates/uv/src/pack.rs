@@ -187,6 +187,7 @@ struct Seg {
 fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
     let mut sky = vec![Seg { x: 0.0, y: 0.0, w: 1.0 }];
     let mut out = vec![(0.0, 0.0, false); rects.len()];
+    let mut next: Vec<Seg> = Vec::new();
     for &i in order {
         let mut best: Option<(f64, f64, usize, bool)> = None; // top, x, seg index, turned
         for turned in [false, true] {
@@ -211,32 +212,40 @@ fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
         let (top, x, _, turned) = best?;
         let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
         out[i] = (x, top - h, turned);
-        // Insert the new segment [x, x + w) at height `top`.
+        // Insert the new segment [x, x + w) at height `top`, in one pass in x order: the pieces
+        // left of x (a cut one ends at x), the new segment, the pieces from x + w on (every
+        // piece has width > 0, so none starts at x). That is the order sorting by x gave, where
+        // the new segment was pushed last and the list sorted and copied for each rectangle.
         let x1 = x + w;
-        let mut next = Vec::with_capacity(sky.len() + 2);
+        next.clear();
+        let mut placed = false;
+        let put = |next: &mut Vec<Seg>, sg: Seg| match next.last_mut() {
+            Some(l) if l.y == sg.y => l.w = sg.x + sg.w - l.x,
+            _ => next.push(sg),
+        };
         for sg in &sky {
             let (a, b) = (sg.x, sg.x + sg.w);
-            if b <= x || a >= x1 {
-                next.push(*sg);
+            if b <= x {
+                put(&mut next, *sg);
                 continue;
             }
             if a < x {
-                next.push(Seg { x: a, y: sg.y, w: x - a });
+                put(&mut next, Seg { x: a, y: sg.y, w: x - a });
             }
-            if b > x1 {
-                next.push(Seg { x: x1, y: sg.y, w: b - x1 });
+            if !placed {
+                put(&mut next, Seg { x, y: top, w });
+                placed = true;
             }
-        }
-        next.push(Seg { x, y: top, w });
-        next.sort_by(|p, q| p.x.total_cmp(&q.x));
-        let mut merged: Vec<Seg> = Vec::with_capacity(next.len());
-        for sg in next {
-            match merged.last_mut() {
-                Some(l) if l.y == sg.y => l.w = sg.x + sg.w - l.x,
-                _ => merged.push(sg),
+            if a >= x1 {
+                put(&mut next, *sg);
+            } else if b > x1 {
+                put(&mut next, Seg { x: x1, y: sg.y, w: b - x1 });
             }
         }
-        sky = merged;
+        if !placed {
+            put(&mut next, Seg { x, y: top, w });
+        }
+        std::mem::swap(&mut sky, &mut next);
     }
     Some(out)
 }
