@@ -213,16 +213,20 @@ fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
         let (w, h) = if turned { (rects[i].1, rects[i].0) } else { rects[i] };
         out[i] = (x, top - h, turned);
         // Insert the new segment [x, x + w) at height `top`, in one pass in x order: the pieces
-        // left of x (a cut one ends at x), the new segment, the pieces from x + w on (every
-        // piece has width > 0, so none starts at x). That is the order sorting by x gave, where
-        // the new segment was pushed last and the list sorted and copied for each rectangle.
+        // that start left of x (whole, or cut to end at x), the new segment, the pieces from
+        // x + w on (a piece has width > 0, so none starts at x; the skyline is sorted, and its
+        // segments do not overlap by a rectangle's width, so every left piece comes before
+        // every right one). That is the order sorting by x gave, where the new segment was
+        // pushed last and the list sorted and copied for each rectangle; neighbours at one
+        // height are joined as they come, as they were after the sort.
         let x1 = x + w;
         next.clear();
-        let mut placed = false;
         let put = |next: &mut Vec<Seg>, sg: Seg| match next.last_mut() {
             Some(l) if l.y == sg.y => l.w = sg.x + sg.w - l.x,
             _ => next.push(sg),
         };
+        let new = Seg { x, y: top, w };
+        let mut placed = false;
         for sg in &sky {
             let (a, b) = (sg.x, sg.x + sg.w);
             if b <= x {
@@ -232,18 +236,17 @@ fn skyline(rects: &[(f64, f64)], order: &[usize]) -> Option<Spots> {
             if a < x {
                 put(&mut next, Seg { x: a, y: sg.y, w: x - a });
             }
-            if !placed {
-                put(&mut next, Seg { x, y: top, w });
-                placed = true;
-            }
-            if a >= x1 {
-                put(&mut next, *sg);
-            } else if b > x1 {
-                put(&mut next, Seg { x: x1, y: sg.y, w: b - x1 });
+            let right = if a >= x1 { Some(*sg) } else { (b > x1).then_some(Seg { x: x1, y: sg.y, w: b - x1 }) };
+            if let Some(r) = right {
+                if !placed {
+                    put(&mut next, new);
+                    placed = true;
+                }
+                put(&mut next, r);
             }
         }
         if !placed {
-            put(&mut next, Seg { x, y: top, w });
+            put(&mut next, new);
         }
         std::mem::swap(&mut sky, &mut next);
     }
