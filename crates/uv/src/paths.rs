@@ -63,12 +63,7 @@ impl Graph {
         dist: &mut Vec<f64>,
         pred: &mut Vec<u32>,
     ) -> Option<u32> {
-        let nv = self.start.len() - 1;
-        let mut search = Search { dist: std::mem::take(dist), pred: std::mem::take(pred), heap: BinaryHeap::new() };
-        search.dist.clear();
-        search.dist.resize(nv, f64::INFINITY);
-        search.pred.clear();
-        search.pred.resize(nv, u32::MAX);
+        let mut search = Search::reusing(std::mem::take(dist), std::mem::take(pred), self.start.len() - 1);
         for &s in sources {
             search.add_source(s);
         }
@@ -126,7 +121,16 @@ pub(crate) struct Search {
 impl Search {
     /// A search on `nv` vertices with no source yet.
     pub(crate) fn new(nv: usize) -> Self {
-        Search { dist: vec![f64::INFINITY; nv], pred: vec![u32::MAX; nv], heap: BinaryHeap::new() }
+        Search::reusing(Vec::new(), Vec::new(), nv)
+    }
+
+    /// [`Search::new`] in the given buffers (their contents are dropped, their room kept).
+    fn reusing(mut dist: Vec<f64>, mut pred: Vec<u32>, nv: usize) -> Self {
+        dist.clear();
+        dist.resize(nv, f64::INFINITY);
+        pred.clear();
+        pred.resize(nv, u32::MAX);
+        Search { dist, pred, heap: BinaryHeap::new() }
     }
 
     /// Makes `v` a source (a vertex that is one already is left as it is).
