@@ -119,15 +119,22 @@ type Flattening = (Candidate, Vec<[V2; 3]>, Quality);
 type Judge<'a> = dyn Fn(&crate::disk::Prepared, Vec<V2>) -> (Vec<[V2; 3]>, Quality) + 'a;
 
 /// Flattens `prep`'s disk with `boundary` as candidate `cand` on the intrinsic Delaunay
-/// triangulation and then, unless that one stands (`no_retry`) or the two are the same
-/// triangulation, on the input's. `judge` turns a flattening into per-corner (u,v) and its
-/// quality. Returns the results, Delaunay's first.
+/// triangulation and then, unless that one stands (`no_retry`), its area distortion is over
+/// `split_bound` or the two are the same triangulation, on the input's. `judge` turns a
+/// flattening into per-corner (u,v) and its quality. Returns the results, Delaunay's first.
+///
+/// The retry is for the QC of needle triangles. The area distortion is the conformal map's
+/// and barely moves with the triangulation (a tube's hole-filled disk on `kcl_ball-bearing`:
+/// 1.8434 on both). A candidate over the split bound loses to any within it, and when none is
+/// within, the chart is split whichever wins: `split_bound` is the bound for a chart that is
+/// split then, and infinite for one that is not.
 fn flatten_both(
     flatteners: &mut Flatteners,
     prep: &crate::disk::Prepared,
     boundary: Boundary,
     cand: Candidate,
     judge: &Judge,
+    split_bound: f64,
 ) -> Vec<Flattening> {
     let mut out = Vec::new();
     for delaunay in [true, false] {
@@ -136,7 +143,7 @@ fn flatten_both(
         }
         if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
             let (uv, q) = judge(prep, uvv);
-            let done = no_retry(&q);
+            let done = no_retry(&q) || q.area_distortion > split_bound;
             out.push((cand, uv, q));
             if done {
                 break;
@@ -364,6 +371,10 @@ fn unwrap_whole(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec
     }
     let mut results: Vec<Flattening> = Vec::new();
     let mut preps = Vec::new();
+    // A chart this big, this few splits down, is split when its best candidate is over the
+    // area bound (`too_distorted` below).
+    let splittable = tris.len() >= MIN_SPLIT_TRIANGLES && level < MAX_DISTORTION_SPLITS;
+    let split_bound = if splittable { ctx.max_area_distortion } else { f64::INFINITY };
     let judge = |prep: &crate::disk::Prepared, uvv: Vec<V2>| judge(topo, &p3, prep, uvv);
     for (cand, how) in plans {
         let Ok(Some(prep)) = prepare(topo, &positions, how) else { continue };
@@ -384,7 +395,7 @@ fn unwrap_whole(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec
             let boundary = k.as_deref().map_or(Boundary::MinArea, Boundary::Curvature);
             // Intrinsic Delaunay Laplacian first; the input triangulation's when that one
             // flips a 3D sliver, fails, or is over `RETRY_QC` (see `no_retry`).
-            results.extend(flatten_both(&mut flatteners, &prep, boundary, cand, &judge));
+            results.extend(flatten_both(&mut flatteners, &prep, boundary, cand, &judge, split_bound));
         }
         // The intrinsic Delaunay factorisation serves this plan's targets only (kept on as the
         // input triangulation's when it is that one, for the cones).
@@ -422,7 +433,14 @@ fn unwrap_whole(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec
             let Some(plain) = flatteners.get(&prep.disk, false) else { continue };
             let Ok(Some(cd)) = place_cones(prep, plain.solver(), target, MAX_PLACED_CONES) else { continue };
             let boundary = Boundary::Scale(&cd.scale);
-            results.extend(flatten_both(&mut Flatteners::default(), &cd.prep, boundary, Candidate::Cones, &judge));
+            results.extend(flatten_both(
+                &mut Flatteners::default(),
+                &cd.prep,
+                boundary,
+                Candidate::Cones,
+                &judge,
+                split_bound,
+            ));
         }
     }
     // A poor QC everywhere: the least-squares conformal map of each disk, which measures
@@ -449,9 +467,7 @@ fn unwrap_whole(ctx: &Context, tris: &[u32], topo: &Topology, level: u32) -> Vec
         })
         .min_by(|a, b| preference(a.0).cmp(&preference(b.0)).then(a.2.qc.total_cmp(&b.2.qc)));
     if let Some((cand, uv, q)) = best {
-        let too_distorted = q.area_distortion > ctx.max_area_distortion
-            && tris.len() >= MIN_SPLIT_TRIANGLES
-            && level < MAX_DISTORTION_SPLITS;
+        let too_distorted = q.area_distortion > ctx.max_area_distortion && splittable;
         if !too_distorted {
             return vec![FlatChart::new(tris.to_vec(), uv, cand, q, level)];
         }
@@ -485,4 +501,58 @@ fn split_in_two(ctx: &Context, tris: &[u32], topo: Option<(&Topology, &[V3])>, l
         parts = vec![tris[..mid].to_vec(), tris[mid..].to_vec()];
     }
     parts.par_iter().map(|p| unwrap_chart(ctx, p, level + 1)).collect::<Vec<_>>().into_iter().flatten().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::UvError;
+    use crate::geom::V3;
+
+    /// An open tube of `nu` × `nv` quads, each cut in two along its longer diagonal (each ring
+    /// turned by a third of a quad against the one before), radius 1, length `len`.
+    fn tube(nu: u32, nv: u32, len: f64) -> (Vec<V3>, Vec<[u32; 3]>) {
+        let mut positions = Vec::new();
+        for j in 0..=nv {
+            for i in 0..nu {
+                let a = 2.0 * std::f64::consts::PI * (f64::from(i) + f64::from(j) / 3.0) / f64::from(nu);
+                positions.push([a.cos(), a.sin(), len * f64::from(j) / f64::from(nv)]);
+            }
+        }
+        let id = |i: u32, j: u32| j * nu + i % nu;
+        let mut tris = Vec::new();
+        for j in 0..nv {
+            for i in 0..nu {
+                tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        (positions, tris)
+    }
+
+    /// A long tube with one end filled flattens far over the area bound (its fan's cone takes
+    /// the whole end), at a QC that would be retried on the input triangulation: with a split
+    /// bound under its area distortion the retry is not made, without one it is, and it does
+    /// not bring the area distortion under the bound.
+    #[test]
+    fn a_candidate_over_the_split_bound_is_not_flattened_again() -> Result<(), UvError> {
+        let (positions, tris) = tube(48, 16, 1.0);
+        let topo = Topology::build(&tris, &|_, _| false)?;
+        let pos: Vec<V3> = topo.vertex_source.iter().map(|&v| positions[v as usize]).collect();
+        let p3: Vec<[V3; 3]> = topo.triangles.iter().map(|t| t.map(|v| pos[v as usize])).collect();
+        let prep = prepare(&topo, &pos, Diskify::FillAndCut { keep: 1 })?.ok_or(UvError::Internal("no disk".into()))?;
+        let judge = |prep: &crate::disk::Prepared, uvv: Vec<V2>| judge(&topo, &p3, prep, uvv);
+        let run = |bound: f64| {
+            flatten_both(&mut Flatteners::default(), &prep, Boundary::MinArea, Candidate::HoleFill, &judge, bound)
+        };
+        let both = run(f64::INFINITY);
+        assert_eq!(both.len(), 2, "{:?}", both.iter().map(|r| r.2).collect::<Vec<_>>());
+        assert!(!no_retry(&both[0].2), "{:?}", both[0].2);
+        let bound = 1.2;
+        assert!(both.iter().all(|r| r.2.area_distortion > bound), "{:?}", both.iter().map(|r| r.2).collect::<Vec<_>>());
+        let one = run(bound);
+        assert_eq!(one.len(), 1);
+        assert_eq!(one[0].1, both[0].1);
+        Ok(())
+    }
 }
