@@ -36,6 +36,11 @@ pub(crate) const MIN_TURNING_PIECE: f64 = 1e-2;
 
 /// Deepest bisection of one initial segment (2^24 pieces: far beyond any sane tolerance).
 const MAX_DEPTH: u32 = 24;
+/// An edge that would take more points than this fails instead. A B-spline curve with one
+/// control point moved to 10³⁰⁰ (a damaged file) has chords whose distances overflow, and it
+/// was bisected towards 2^24 pieces per initial segment: hours for one edge. A million points
+/// is a 1 km edge at 1 mm apart, a few seconds of sampling.
+const MAX_EDGE_POINTS: usize = 1 << 20;
 /// Initial segments for a full turn of a closed edge, so that a chord test cannot be fooled by
 /// a segment whose probes all happen to lie on its chord.
 const CLOSED_START_SEGMENTS: usize = 4;
@@ -230,6 +235,13 @@ pub(crate) fn discretize_prepared(
                 stack.push((t0, tm, depth + 1));
             } else {
                 params.push(t1);
+                if params.len() > MAX_EDGE_POINTS {
+                    return Err(err(format!(
+                        "more than {MAX_EDGE_POINTS} points would be needed to hold the curve to the chord \
+                         {} and the angle (between {:?} and {:?}: are its coordinates sane?)",
+                        bounds.chord, c0.point, c1.point
+                    )));
+                }
             }
         }
     }
@@ -331,6 +343,24 @@ mod tests {
         let short = discretize_edge(&m, EdgeId(0), &EdgeBounds { chord: 10.0, angle: 3.0, max_edge: Some(0.1) }, &[])?;
         assert!(short.points.windows(2).all(|w| (w[1] - w[0]).length() <= 0.1 + 1e-12));
         Ok(())
+    }
+
+    /// An edge that would take more than `MAX_EDGE_POINTS` points fails, naming why, rather than
+    /// running on: a circle 2π · 200 km round, its quarters halved until the pieces are within
+    /// 1 m, takes 4 · 2¹⁹ of them, and within 4 m, 4 · 2¹⁷.
+    #[test]
+    fn an_edge_past_the_point_budget_fails_with_its_reason() {
+        let m = circle_model(2e5);
+        let b = EdgeBounds { chord: 1e9, angle: 3.0, max_edge: Some(1.0) };
+        match discretize_edge(&m, EdgeId(0), &b, &[]) {
+            Err(MeshError::Edge { entity, reason }) => {
+                assert_eq!(entity, EntityId(4));
+                assert!(reason.contains("points would be needed"), "{reason}");
+            }
+            other => panic!("expected an edge failure, got {:?}", other.map(|p| p.points.len())),
+        }
+        let coarser = EdgeBounds { max_edge: Some(4.0), ..b };
+        assert_eq!(discretize_edge(&m, EdgeId(0), &coarser, &[]).map(|p| p.points.len()).ok(), Some(4 << 17 | 1));
     }
 
     /// A straight edge along a twisted bilinear patch (corners (0,0,0), (1,0,0), (0,1,0),

@@ -272,13 +272,19 @@ impl BBox {
         min: Vec3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY),
         max: Vec3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
     };
+    /// The largest coordinate a box takes in, in model units (10⁹ km in millimetres): past it
+    /// a point is a damaged file's. One B-spline control point at 10³⁰⁰ gave its part an
+    /// infinite diagonal, and every face of the part a chord relative to it.
+    pub const MAX_COORDINATE: f64 = 1e15;
     /// True when nothing was added.
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
     }
-    /// Grows the box to hold `p` (non-finite points are ignored).
+    /// Grows the box to hold `p`. Points not finite or farther than [`BBox::MAX_COORDINATE`]
+    /// from the origin along an axis are ignored.
     pub fn add(&mut self, p: Point3) {
-        if p.is_finite() {
+        let sane = |x: f64| x.abs() <= Self::MAX_COORDINATE;
+        if sane(p.x) && sane(p.y) && sane(p.z) {
             self.min = self.min.min(p);
             self.max = self.max.max(p);
         }
@@ -336,6 +342,20 @@ mod tests {
             .flatten()
             .zip(Transform::IDENTITY.m.iter().flatten())
             .all(|(a, b)| (a - b).abs() < 1e-12));
+    }
+
+    /// A damaged file's control point (10³⁰⁰, or not finite) does not grow a box.
+    #[test]
+    fn a_box_ignores_points_past_the_largest_coordinate() {
+        let mut b = BBox::EMPTY;
+        b.add(Vec3::new(0.0, 0.0, 0.0));
+        b.add(Vec3::new(1.0, 2.0, 2.0));
+        b.add(Vec3::new(1.0, 1e300, 0.0));
+        b.add(Vec3::new(f64::NAN, 0.0, 0.0));
+        b.add(Vec3::new(0.0, 0.0, -2.0 * BBox::MAX_COORDINATE));
+        assert_eq!(b.diagonal(), 3.0);
+        b.add(Vec3::new(0.0, 0.0, BBox::MAX_COORDINATE));
+        assert!(b.diagonal() >= BBox::MAX_COORDINATE);
     }
 
     #[test]
