@@ -1,5 +1,7 @@
 //! Mutated corpus files (truncations, flipped bytes, deleted lines, a stray quote) give a clean
-//! error or a clean read: never a panic, never a hang. Skips when `CADTO3D_CORPUS` is unset.
+//! error or a clean read, and files with damaged numbers a clean conversion or error: never a
+//! panic, never a hang. Those skip when `CADTO3D_CORPUS` is unset; a hand-written sphere of
+//! radius 10³⁰⁰ does not.
 
 use cadto3d_tests::corpus_dir;
 use std::sync::mpsc;
@@ -97,5 +99,127 @@ fn mutated_corpus_files_never_panic_or_hang() -> Result<(), Box<dyn std::error::
         }
     }
     eprintln!("{total} mutated files: {reads} read (with warnings where damaged), {errors} clean errors");
+    Ok(())
+}
+
+/// Real numbers of a file replaced by values a damaged file can hold: zero, negative, 10³⁰⁰,
+/// 10⁻³⁰⁰, a thousand times larger or smaller. Each yields (what it changed, the bytes).
+fn number_mutations(bytes: &[u8], rng: &mut Rng, count: usize) -> Vec<(String, Vec<u8>)> {
+    // Start and end of every real literal (digits, a point, digits, an exponent) that is not
+    // part of a name or an entity reference.
+    let mut reals = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        let starts = (bytes[i].is_ascii_digit() || bytes[i] == b'-')
+            && (i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || matches!(bytes[i - 1], b'#' | b'.' | b'_')));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        i += 1;
+        while i < bytes.len() && (bytes[i].is_ascii_digit() || matches!(bytes[i], b'.' | b'E' | b'e' | b'-' | b'+')) {
+            i += 1;
+        }
+        if bytes[s..i].contains(&b'.') {
+            reals.push((s, i));
+        }
+    }
+    let values: [&[u8]; 6] = [b"0.", b"-1.", b"1.E300", b"1.E-300", b"1.E3", b"-1.E-3"];
+    let mut out = Vec::new();
+    if reals.is_empty() {
+        return out;
+    }
+    for _ in 0..count {
+        let mut picks: Vec<usize> = (0..1 + rng.below(3)).map(|_| rng.below(reals.len())).collect();
+        picks.sort_unstable();
+        picks.dedup();
+        let mut b = Vec::with_capacity(bytes.len() + 16);
+        let mut at = 0;
+        let mut what = Vec::new();
+        for &k in &picks {
+            let (s, e) = reals[k];
+            let v = values[rng.below(values.len())];
+            b.extend_from_slice(&bytes[at..s]);
+            b.extend_from_slice(v);
+            at = e;
+            what.push(format!(
+                "{} → {} at byte {s}",
+                String::from_utf8_lossy(&bytes[s..e]),
+                String::from_utf8_lossy(v)
+            ));
+        }
+        b.extend_from_slice(&bytes[at..]);
+        out.push((what.join(", "), b));
+    }
+    out
+}
+
+/// Converting (reading, meshing, unwrapping) corpus files with damaged numbers gives a model
+/// or a clean error, never a panic or a hang. The smaller half of the corpus, two mutations
+/// each, seeded. A B-spline control point moved to 10³⁰⁰ once took a conversion past 120 s.
+#[test]
+fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(dir) = corpus_dir() else {
+        eprintln!("skipped: CADTO3D_CORPUS is not set");
+        return Ok(());
+    };
+    let mut files: Vec<(u64, std::path::PathBuf)> = cadto3d_tests::step_files(&dir)
+        .into_iter()
+        .filter_map(|p| std::fs::metadata(&p).ok().map(|m| (m.len(), p)))
+        .collect();
+    files.sort();
+    files.truncate(files.len() / 2);
+    let mut rng = Rng(0x5EED_CAD7_03D0_0002);
+    let (mut converted, mut errors, mut total) = (0, 0, 0);
+    for (_, path) in files {
+        let bytes = std::fs::read(&path)?;
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        for (what, data) in number_mutations(&bytes, &mut rng, 2) {
+            total += 1;
+            let (tx, rx) = mpsc::channel();
+            std::thread::spawn(move || {
+                let r = std::panic::catch_unwind(|| {
+                    cadto3d::convert(&data, &cadto3d::Options::default()).map(|c| c.report.triangles)
+                });
+                let _ = tx.send(r.map(|r| r.map_err(|e| e.to_string())));
+            });
+            match rx.recv_timeout(HANG_LIMIT) {
+                Ok(Ok(Ok(_))) => converted += 1,
+                Ok(Ok(Err(_))) => errors += 1,
+                Ok(Err(_)) => panic!("{name} ({what}): the conversion panicked"),
+                Err(_) => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
+            }
+        }
+    }
+    eprintln!("{total} files with damaged numbers: {converted} converted, {errors} clean errors");
+    Ok(())
+}
+
+/// A sphere of radius 10³⁰⁰ (its vertex moved with it): its face fails with its reason within
+/// a second or so, and the conversion goes on. Its seam was being cut into 2^24 pieces.
+#[test]
+fn a_sphere_of_radius_1e300_fails_its_face_and_the_conversion_goes_on() -> Result<(), Box<dyn std::error::Error>> {
+    let step = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('','',(''),(''),'','','');\n\
+        FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n\
+        #1=APPLICATION_CONTEXT('');\n#2=PRODUCT_CONTEXT('',#1,'mechanical');\n#3=PRODUCT('ball','ball','',(#2));\n\
+        #4=PRODUCT_DEFINITION_FORMATION('','',#3);\n#5=PRODUCT_DEFINITION_CONTEXT('part definition',#1,'design');\n\
+        #6=PRODUCT_DEFINITION('design','',#4,#5);\n#7=PRODUCT_DEFINITION_SHAPE('','',#6);\n\
+        #8=SHAPE_DEFINITION_REPRESENTATION(#7,#9);\n#9=ADVANCED_BREP_SHAPE_REPRESENTATION('',(#10),#20);\n\
+        #10=MANIFOLD_SOLID_BREP('',#11);\n#11=CLOSED_SHELL('',(#12));\n#12=ADVANCED_FACE('',(#13),#16,.T.);\n\
+        #13=FACE_BOUND('',#14,.T.);\n#14=VERTEX_LOOP('',#15);\n#15=VERTEX_POINT('',#21);\n\
+        #16=SPHERICAL_SURFACE('',#17,1.E300);\n#17=AXIS2_PLACEMENT_3D('',#18,#19,$);\n\
+        #18=CARTESIAN_POINT('',(0.,0.,0.));\n#19=DIRECTION('',(0.,0.,1.));\n\
+        #20=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#22)) REPRESENTATION_CONTEXT('',''));\n\
+        #21=CARTESIAN_POINT('',(0.,0.,-1.E300));\n#22=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));\n\
+        ENDSEC;\nEND-ISO-10303-21;\n";
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(cadto3d::convert(step.as_bytes(), &cadto3d::Options::default()).map_err(|e| e.to_string()));
+    });
+    let out = rx.recv_timeout(HANG_LIMIT).map_err(|_| format!("no result within {HANG_LIMIT:?}"))??;
+    let failures: Vec<&String> = out.report.parts.iter().flat_map(|p| &p.failures).map(|f| &f.reason).collect();
+    assert_eq!(out.report.faces_meshed, 0);
+    assert!(failures.iter().any(|r| r.contains("points would be needed")), "{failures:?}");
     Ok(())
 }

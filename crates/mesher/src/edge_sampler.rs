@@ -40,7 +40,7 @@ const MAX_DEPTH: u32 = 24;
 /// control point moved to 10³⁰⁰ (a damaged file) has chords whose distances overflow, and it
 /// was bisected towards 2^24 pieces per initial segment: hours for one edge. A million points
 /// is a 1 km edge at 1 mm apart, a few seconds of sampling.
-const MAX_EDGE_POINTS: usize = 1 << 20;
+pub(crate) const MAX_EDGE_POINTS: usize = 1 << 20;
 /// Initial segments for a full turn of a closed edge, so that a chord test cannot be fooled by
 /// a segment whose probes all happen to lie on its chord.
 const CLOSED_START_SEGMENTS: usize = 4;
@@ -157,7 +157,7 @@ pub(crate) fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<EdgeRang
     let wrap = if tb <= ta && dom.closed && finite && dom.period.is_none() { dom.end - dom.start } else { 0.0 };
     let tb = tb + wrap;
     if !ta.is_finite() || !tb.is_finite() || tb <= ta {
-        return Err(err(format!("empty parameter range [{ta}, {tb}]")));
+        return Err(err(format!("empty parameter range [{ta:?}, {tb:?}]")));
     }
     Ok(EdgeRange { curve: c, start: ta, end: tb, wrap })
 }

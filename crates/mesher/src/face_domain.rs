@@ -13,7 +13,7 @@
 //! - a face bounded by its natural boundary gets the domain's rectangle, with periodic sides
 //!   identified and collapsed sides reduced to one key.
 
-use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, MIN_TURNING_PIECE};
+use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, MAX_EDGE_POINTS, MIN_TURNING_PIECE};
 use crate::natural_boundary::{
     is_closed_surface, outer_rectangle, shift_holes_into_window, signed_area, window_clear_of,
 };
@@ -229,6 +229,15 @@ impl Synth<'_> {
                 stack.push((t0, 0.5 * (t0 + t1), depth + 1));
             } else if t1 < 1.0 {
                 out.push(t1);
+                // As for an edge (`MAX_EDGE_POINTS`): a sphere of radius 10³⁰⁰ in a damaged
+                // file sagged off every piece, and its seam was being cut into 2^24.
+                if out.len() > MAX_EDGE_POINTS {
+                    return Err(format!(
+                        "more than {MAX_EDGE_POINTS} points would be needed to hold a seam or pole line to the \
+                         chord {} and the angle (between {:?} and {:?}: is the surface's size sane?)",
+                        self.bounds.chord, p0.point, p1.point
+                    ));
+                }
             }
         }
         out.sort_by(f64::total_cmp);

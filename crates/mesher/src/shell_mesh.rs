@@ -99,11 +99,29 @@ pub(crate) fn mesh_face_isolated(
         mesh_face(model, face, prep.as_ref().map_err(Clone::clone)?, polylines, bounds, scale)
     }));
     let reason = match r {
-        Ok(Ok(m)) => return Ok(m),
+        Ok(Ok(m)) => match insane_vertex(&m) {
+            None => return Ok(m),
+            Some(p) => format!(
+                "a vertex at {p:?}: beyond {:e} model units or not finite, from damaged geometry",
+                nurbs::BBox::MAX_COORDINATE
+            ),
+        },
         Ok(Err(reason)) => reason,
         Err(_) => "the triangulation panicked".to_string(),
     };
     Err(MeshError::Face { entity: f.entity, surface, reason })
+}
+
+/// A position of `m` past [`nurbs::BBox::MAX_COORDINATE`] or not finite, or a position whose
+/// normal is not finite. A damaged file's point at 10³⁰⁰ meshed into its faces, and the GLB
+/// writer (rightly) refused the whole scene: the faces fail instead, and the rest is written.
+fn insane_vertex(m: &FaceMesh) -> Option<Vec3> {
+    let sane = |x: f64| x.abs() <= nurbs::BBox::MAX_COORDINATE;
+    m.positions
+        .iter()
+        .zip(&m.normals)
+        .find(|(p, n)| !(sane(p.x) && sane(p.y) && sane(p.z) && n.is_finite()))
+        .map(|(p, _)| *p)
 }
 
 /// Welds face meshes (each with whether the item uses it reversed) into one mesh, splitting
