@@ -352,6 +352,16 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
             a.file.display()
         );
     }
+    if r.read_warnings > 0 {
+        // What the reader skipped or mended (a damaged record, triangles at 10³⁰⁰) is in the
+        // report's count only, otherwise.
+        eprintln!(
+            "note: {} read warning{}; `cadto3d info --all-warnings {}` lists them",
+            r.read_warnings,
+            if r.read_warnings == 1 { "" } else { "s" },
+            a.file.display()
+        );
+    }
     for l in &r.levels {
         eprintln!(
             "LOD{}: chord x{:.3}, {} triangles, {} faces meshed",

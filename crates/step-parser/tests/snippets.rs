@@ -396,6 +396,30 @@ fn tessellated_triangles_follow_their_normals() -> Result<(), ParseError> {
     Ok(())
 }
 
+/// A point at 10³⁰⁰ (a damaged coordinate list): the triangles using it are left out, with a
+/// warning naming the face and the list, and the rest is kept.
+#[test]
+fn tessellated_triangles_at_a_damaged_point_are_left_out() -> Result<(), ParseError> {
+    let data =
+        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901)) REPRESENTATION_CONTEXT('',''));
+#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
+#1=COORDINATES_LIST('',4,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.),(0.,0.,1.E300)));
+#2=TRIANGULATED_FACE('',#1,3,((0.,0.,-1.)),$,(1,3,2),((1,2,3)));
+#3=COMPLEX_TRIANGULATED_FACE('',#1,4,(),$,(),((1,2,4,3)),());
+#4=TESSELLATED_SOLID('tet',(#2,#3),$);
+"
+        .to_string()
+            + &product(100, "tet", "#4")
+                .replace("SHAPE_REPRESENTATION('tet'", "TESSELLATED_SHAPE_REPRESENTATION('tet'");
+    let r = read(&file(&data))?;
+    let mesh = &r.model.topology.meshes[0];
+    assert_eq!(mesh.triangles, [[0, 2, 1]], "the strip's two triangles use the point at 1e300");
+    assert_eq!(r.report.warnings.len(), 1, "{:?}", r.report.warnings);
+    let w = r.report.warnings[0].to_string();
+    assert!(w.contains("#3") && w.contains("#1") && w.contains("2 triangles left out"), "{w}");
+    Ok(())
+}
+
 #[test]
 fn voids_oriented_shells_and_faceted_breps() -> Result<(), ParseError> {
     let data = format!(

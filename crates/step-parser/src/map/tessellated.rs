@@ -2,7 +2,7 @@
 
 use super::{deref, real, Ctx, MapResult, Memo};
 use crate::arena::{Args, Entity};
-use nurbs::{MeshId, TriangleMesh, Vec3};
+use nurbs::{BBox, MeshId, TriangleMesh, Vec3};
 use std::collections::HashMap;
 
 /// Where each coordinate list's points start in the mesh, and how many there are.
@@ -153,8 +153,16 @@ impl<'r, 'a> Ctx<'r, 'a> {
             }
         };
         let face = if is_face { mesh.num_faces } else { TriangleMesh::NO_FACE };
+        // A point past the largest coordinate a box takes in is a damaged file's: one at 10³⁰⁰
+        // made the GLB writer refuse the whole scene. Its triangles go, with a warning.
+        let sane = |p: Vec3| [p.x, p.y, p.z].iter().all(|x| x.abs() <= BBox::MAX_COORDINATE);
+        let mut dropped = 0usize;
         for t0 in tris {
             let t = [resolve(t0[0])?, resolve(t0[1])?, resolve(t0[2])?];
+            if !t.iter().all(|&i| sane(mesh.positions[(base + i) as usize])) {
+                dropped += 1;
+                continue;
+            }
             if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
                 let mut tri = [base + t[0], base + t[1], base + t[2]];
                 if let Some(n) = normal_of(t0) {
@@ -168,6 +176,17 @@ impl<'r, 'a> Ctx<'r, 'a> {
             }
         }
         mesh.num_faces += u32::from(is_face);
+        if dropped > 0 {
+            self.warn(
+                e,
+                format!(
+                    "{dropped} triangle{} left out: a point of {} lies past {:e} model units or is not finite",
+                    if dropped == 1 { "" } else { "s" },
+                    coords_e.id(),
+                    BBox::MAX_COORDINATE
+                ),
+            );
+        }
         Ok(())
     }
 }
