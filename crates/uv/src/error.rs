@@ -3,8 +3,8 @@
 /// Why [`unwrap`](crate::unwrap) refused its input or could not build an atlas.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum UvError {
-    /// A vertex position is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate")]
+    /// A vertex position is NaN, infinite or past ±10¹⁵⁰ (where lengths and areas overflow).
+    #[error("vertex {vertex} has a coordinate that is not finite or past ±1e150")]
     NonFinitePosition {
         /// Index of the vertex in `UvInput::positions`.
         vertex: usize,

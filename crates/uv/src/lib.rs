@@ -406,5 +406,8 @@ fn unwrap_in_pool(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError
     if chart_of_triangle.contains(&u32::MAX) {
         return Err(UvError::Internal("a triangle got no chart".into()));
     }
+    if let Some(t) = corner_uvs.iter().position(|q| q.iter().flatten().any(|x| !x.is_finite())) {
+        return Err(UvError::Internal(format!("triangle {t} got a (u,v) that is not finite")));
+    }
     Ok(Atlas { corner_uvs, chart_of_triangle, charts, splits })
 }

@@ -40,8 +40,12 @@ impl<'a> UvInput<'a> {
 
     /// Checks indices, lengths and finiteness.
     pub(crate) fn validate(&self) -> Result<(), UvError> {
+        /// Past this, squares of coordinate differences (lengths, areas) overflow.
+        const MAX_COORDINATE: f64 = 1e150;
         let num_vertices = self.positions.len();
-        if let Some(v) = self.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+        if let Some(v) =
+            self.positions.iter().position(|p| p.iter().any(|c| !c.is_finite() || c.abs() > MAX_COORDINATE))
+        {
             return Err(UvError::NonFinitePosition { vertex: v });
         }
         for (t, tri) in self.triangles.iter().enumerate() {
