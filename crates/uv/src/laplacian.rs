@@ -7,6 +7,7 @@ use faer::sparse::SparseColMat;
 use faer::{Mat, Side};
 use rustc_hash::FxHashMap;
 
+use crate::buckets::Buckets;
 use crate::error::UvError;
 use crate::geom::{dist3, V3};
 
@@ -239,46 +240,37 @@ fn corner_terms(l: &[f64; 3]) -> (f64, [f64; 3]) {
 /// sort of every triplet of the matrix.
 pub(crate) fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32], n: usize) -> SparseColMat<u32, f64> {
     let mut diag = vec![0.0; n];
-    let mut count = vec![0usize; n + 1];
+    // A collapsed edge (i == j) is left out: its diagonal and off-diagonal terms cancel.
     let interior_edges = || {
         tris.iter()
             .zip(&intr.weights)
             .flat_map(|(t, w)| (0..3).map(move |k| (index[t[k] as usize], index[t[(k + 1) % 3] as usize], w[k])))
+            .filter(|&(i, j, _)| i != j)
     };
-    for (i, j, w) in interior_edges() {
-        if i == j {
-            continue; // a collapsed edge: its diagonal and off-diagonal terms cancel
-        }
-        if i != u32::MAX {
-            diag[i as usize] += w;
-        }
-        if j != u32::MAX {
-            diag[j as usize] += w;
-        }
-        if i != u32::MAX && j != u32::MAX {
-            count[i.min(j) as usize + 1] += 1;
-        }
-    }
-    for c in 0..n {
-        count[c + 1] += count[c];
-    }
-    let mut next = count.clone();
-    let mut below: Vec<(u32, f64)> = vec![(0, 0.0); count[n]];
-    for (i, j, w) in interior_edges() {
-        if i != j && i != u32::MAX && j != u32::MAX {
-            let c = i.min(j) as usize;
-            below[next[c]] = (i.max(j), -w);
-            next[c] += 1;
-        }
-    }
+    // The diagonal is summed on the counting pass.
+    let keys = interior_edges()
+        .inspect(|&(i, j, w)| {
+            for v in [i, j] {
+                if v != u32::MAX {
+                    diag[v as usize] += w;
+                }
+            }
+        })
+        .filter(|&(i, j, _)| i != u32::MAX && j != u32::MAX)
+        .map(|(i, j, _)| i.min(j) as usize);
+    let pairs = interior_edges()
+        .filter(|&(i, j, _)| i != u32::MAX && j != u32::MAX)
+        .map(|(i, j, w)| (i.min(j) as usize, (i.max(j), -w)));
+    let mut below: Buckets<(u32, f64)> = Buckets::new(n, keys, pairs);
+    let nnz = below.items.len();
     let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);
-    let mut row_idx: Vec<u32> = Vec::with_capacity(n + count[n]);
-    let mut values: Vec<f64> = Vec::with_capacity(n + count[n]);
+    let mut row_idx: Vec<u32> = Vec::with_capacity(n + nnz);
+    let mut values: Vec<f64> = Vec::with_capacity(n + nnz);
     for c in 0..n {
         col_ptr.push(row_idx.len() as u32);
         row_idx.push(c as u32);
         values.push(diag[c]);
-        let rows = &mut below[count[c]..count[c + 1]];
+        let rows = below.get_mut(c);
         rows.sort_unstable_by_key(|&(r, _)| r);
         for &(r, w) in rows.iter() {
             if row_idx.last() == Some(&r) {

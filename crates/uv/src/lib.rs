@@ -114,6 +114,7 @@
 #![deny(rustdoc::broken_intra_doc_links)]
 
 mod bff;
+mod buckets;
 mod candidates;
 mod chart_quality;
 mod charts;

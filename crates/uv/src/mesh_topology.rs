@@ -7,6 +7,7 @@
 //! so non-manifold edges and bow-tie vertices are split rather than rejected, and a seam
 //! (a cut) is just an edge declared non-interior.
 
+use crate::buckets::Buckets;
 use crate::error::UvError;
 use crate::union_find::UnionFind;
 
@@ -60,29 +61,17 @@ fn sorted_half_edges(tris: &[[u32; 3]]) -> Result<Vec<u128>, UvError> {
         packed.sort_unstable();
         return Ok(packed);
     }
-    let mut start = vec![0u32; nv + 1];
-    for tri in tris {
-        for k in 0..3 {
-            start[tri[k].min(tri[(k + 1) % 3]) as usize + 1] += 1;
-        }
-    }
+    let sides =
+        || tris.iter().enumerate().flat_map(|(t, tri)| (0..3).map(move |k| (3 * t + k, tri[k], tri[(k + 1) % 3])));
+    let mut by_low = Buckets::new(
+        nv,
+        sides().map(|(_, a, b)| a.min(b) as usize),
+        sides().map(|(h, a, b)| (a.min(b) as usize, key(a, b, h))),
+    );
     for v in 0..nv {
-        start[v + 1] += start[v];
+        by_low.get_mut(v).sort_unstable();
     }
-    let mut next = start.clone();
-    let mut packed = vec![0u128; 3 * tris.len()];
-    for (t, tri) in tris.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (tri[k], tri[(k + 1) % 3]);
-            let slot = &mut next[a.min(b) as usize];
-            packed[*slot as usize] = key(a, b, 3 * t + k);
-            *slot += 1;
-        }
-    }
-    for v in 0..nv {
-        packed[start[v] as usize..start[v + 1] as usize].sort_unstable();
-    }
-    Ok(packed)
+    Ok(by_low.items)
 }
 
 impl Topology {

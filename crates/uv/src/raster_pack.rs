@@ -12,6 +12,7 @@
 //! packer's, and the grid's result is kept only when it packs larger. A few charts are then
 //! searched again on the finest grid, each in the rotation found (see [`pack`]).
 
+use crate::buckets::Buckets;
 use crate::geom::{signed_area2, V2};
 use crate::pack::{rotated_bounds, Placement};
 use rustc_hash::FxHashMap;
@@ -322,26 +323,15 @@ fn fill_inside(edges: &[[V2; 2]], hit: &mut Cells) -> bool {
     // The crossings of all rows in one array, row after row: a vector per row was an
     // allocation per row of every chart's every rasterisation (on assembly_parts, growing and
     // freeing them took the rasterisation from 1.47 to 1.67 G instructions).
-    let mut start = vec![0usize; h + 1];
-    for (_, _, first, end) in spans() {
-        for j in first..end {
-            start[j + 1] += 1;
-        }
-    }
+    let mut crossings = Buckets::new(
+        h,
+        spans().flat_map(|(_, _, first, end)| first..end),
+        spans().flat_map(|(p, q, first, end)| {
+            (first..end).map(move |j| (j, p[0] + (j as f64 + 0.5 - p[1]) * (q[0] - p[0]) / (q[1] - p[1])))
+        }),
+    );
     for j in 0..h {
-        start[j + 1] += start[j];
-    }
-    let mut next = start.clone();
-    let mut crossings = vec![0.0f64; start[h]];
-    for (p, q, first, end) in spans() {
-        for j in first..end {
-            let y = j as f64 + 0.5;
-            crossings[next[j]] = p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1]);
-            next[j] += 1;
-        }
-    }
-    for j in 0..h {
-        let row = &mut crossings[start[j]..start[j + 1]];
+        let row = crossings.get_mut(j);
         if row.len() % 2 == 1 {
             return false;
         }

@@ -2,6 +2,7 @@
 
 use rustc_hash::FxHashMap;
 
+use crate::buckets::Buckets;
 use crate::geom::{orient2, V2};
 
 /// Grid cells per segment on average is kept near one by sizing cells to the mean
@@ -25,15 +26,13 @@ pub(crate) fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
 
 /// Segment indices bucketed into square cells: the cells' lists one after the other.
 pub(crate) struct Grid {
-    /// Where each cell's list starts in `segments` (one more entry than cells).
-    start: Vec<usize>,
-    segments: Vec<u32>,
+    cells: Buckets<u32>,
 }
 
 impl Grid {
     /// Each cell's segments, in index order (cells in the order of their first segment).
     pub(crate) fn cells(&self) -> impl Iterator<Item = &[u32]> {
-        self.start.windows(2).map(|w| &self.segments[w[0]..w[1]])
+        self.cells.iter()
     }
 }
 
@@ -43,8 +42,7 @@ impl Grid {
 /// 128 M instructions and the flattenings' crossing test 113 → 67 M).
 pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
     let mut ids: FxHashMap<(i64, i64), u32> = FxHashMap::default();
-    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(2 * segs.len());
-    let mut count: Vec<usize> = Vec::new();
+    let mut pairs: Vec<(usize, u32)> = Vec::with_capacity(2 * segs.len());
     for (i, s) in segs.iter().enumerate() {
         let (lo, hi) = bbox(std::slice::from_ref(s));
         let x0 = ((lo[0] - pad) / cell).floor() as i64;
@@ -53,27 +51,14 @@ pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
         let y1 = ((hi[1] + pad) / cell).floor() as i64;
         for x in x0..=x1 {
             for y in y0..=y1 {
-                let id = *ids.entry((x, y)).or_insert_with(|| {
-                    count.push(0);
-                    (count.len() - 1) as u32
-                });
-                count[id as usize] += 1;
-                pairs.push((id, i as u32));
+                let n = ids.len() as u32;
+                let id = *ids.entry((x, y)).or_insert(n);
+                pairs.push((id as usize, i as u32));
             }
         }
     }
-    let mut start = Vec::with_capacity(count.len() + 1);
-    start.push(0usize);
-    for c in &count {
-        start.push(start[start.len() - 1] + c);
-    }
-    let mut next = start.clone();
-    let mut segments = vec![0u32; pairs.len()];
-    for (id, i) in pairs {
-        segments[next[id as usize]] = i;
-        next[id as usize] += 1;
-    }
-    Grid { start, segments }
+    let cells = Buckets::new(ids.len(), pairs.iter().map(|p| p.0), pairs.iter().copied());
+    Grid { cells }
 }
 
 /// Cell size for a set of segments: about the mean length, but never so small that one
