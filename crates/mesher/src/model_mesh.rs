@@ -6,7 +6,7 @@ use crate::edge_sampler::{discretize_edge, discretize_prepared, EdgeBounds, Edge
 use crate::face_mesh::{FaceMesh, CROSSING};
 use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
-use crate::shell_mesh::{crease_normals, mesh_face_isolated, weld, ShellMesh};
+use crate::shell_mesh::{crease_normals, every_edge_twice, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
 use nurbs::{EdgeId, FaceId, Model, PartId, ShapeKind};
 use rayon::prelude::*;
@@ -102,19 +102,8 @@ pub struct MeshProgress {
 
 /// True when every edge of the face meshes, in weld-key space, is used by exactly two triangles.
 fn closed_in_keys(faces: &[(FaceId, bool, &FaceMesh)]) -> bool {
-    let mut uses: rustc_hash::FxHashMap<(crate::face_domain::Key, crate::face_domain::Key), u32> =
-        rustc_hash::FxHashMap::default();
-    // A closed shell has 3/2 edges per triangle: reserved, the map is not rehashed as it grows.
-    uses.reserve(3 * faces.iter().map(|(_, _, m)| m.triangles.len()).sum::<usize>() / 2 + 1);
-    for (_, _, m) in faces {
-        for t in &m.triangles {
-            for k in 0..3 {
-                let (a, b) = (m.keys[t[k] as usize], m.keys[t[(k + 1) % 3] as usize]);
-                *uses.entry(if a < b { (a, b) } else { (b, a) }).or_default() += 1;
-            }
-        }
-    }
-    !uses.is_empty() && uses.values().all(|&n| n == 2)
+    let triangles = faces.iter().flat_map(|(_, _, m)| m.triangles.iter().map(|t| t.map(|i| m.keys[i as usize])));
+    every_edge_twice(triangles, faces.iter().map(|(_, _, m)| m.triangles.len()).sum())
 }
 
 /// Signed volume enclosed by face meshes with their flips (positive: normals point out), summed

@@ -51,16 +51,7 @@ impl ShellMesh {
     /// True when every edge of the welded mesh is used by exactly two triangles (a closed
     /// 2-manifold, for a closed shell).
     pub fn is_watertight(&self) -> bool {
-        let mut uses: FxHashMap<(u32, u32), u32> = FxHashMap::default();
-        // A closed mesh has 3/2 edges per triangle: reserved, the map is not rehashed as it grows.
-        uses.reserve(3 * self.triangles.len() / 2 + 1);
-        for t in self.welded_triangles() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                *uses.entry((a.min(b), a.max(b))).or_default() += 1;
-            }
-        }
-        !uses.is_empty() && uses.values().all(|&n| n == 2)
+        every_edge_twice(self.welded_triangles().into_iter(), self.triangles.len())
     }
 
     /// The position of each welded vertex.
@@ -71,6 +62,25 @@ impl ShellMesh {
         }
         out
     }
+}
+
+/// True when every undirected edge of `triangles` (over any vertex ids: welded vertices, weld
+/// keys) is used by exactly two of them, and there is one: they close up into a 2-manifold.
+/// `count` is about how many triangles there are.
+pub(crate) fn every_edge_twice<K: Copy + Ord + std::hash::Hash>(
+    triangles: impl Iterator<Item = [K; 3]>,
+    count: usize,
+) -> bool {
+    let mut uses: FxHashMap<(K, K), u32> = FxHashMap::default();
+    // A closed mesh has 3/2 edges per triangle: reserved, the map is not rehashed as it grows.
+    uses.reserve(3 * count / 2 + 1);
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            *uses.entry(if a < b { (a, b) } else { (b, a) }).or_default() += 1;
+        }
+    }
+    !uses.is_empty() && uses.values().all(|&n| n == 2)
 }
 
 /// Meshes one face, catching a panic inside the triangulation (a library bug on near-degenerate
