@@ -10,6 +10,16 @@ use std::time::Duration;
 /// Per-read limit; a read of the largest corpus file takes well under a second.
 const HANG_LIMIT: Duration = Duration::from_secs(60);
 
+/// How `f` ended, run on a thread of its own: `None` when it took longer than [`HANG_LIMIT`]
+/// (the thread is left behind), `Some(Err(_))` when it panicked.
+fn within_limit<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Option<std::thread::Result<T>> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
+    });
+    rx.recv_timeout(HANG_LIMIT).ok()
+}
+
 /// xorshift64*: seeded, so every run mutates the same way.
 struct Rng(u64);
 
@@ -71,30 +81,28 @@ fn mutated_corpus_files_never_panic_or_hang() -> Result<(), Box<dyn std::error::
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         for (what, data) in mutations(&bytes, &mut rng) {
             total += 1;
-            let (tx, rx) = mpsc::channel();
             let strict = total % 2 == 0;
-            std::thread::spawn(move || {
+            let outcome = within_limit(move || {
                 let opts = step_parser::ReadOptions::default().with_strict(strict);
-                let r = std::panic::catch_unwind(|| {
-                    step_parser::read_with(&data, &opts).map(|m| {
+                step_parser::read_with(&data, &opts)
+                    .map(|m| {
                         // Walk the model as a consumer would.
                         let n: usize = m.model.instances().iter().map(|i| m.model.part_stats(i.part).faces).sum();
                         n
                     })
-                });
-                let _ = tx.send(r.map(|r| r.map_err(|e| e.to_string())));
+                    .map_err(|e| e.to_string())
             });
-            match rx.recv_timeout(HANG_LIMIT) {
-                Ok(Ok(Ok(_))) => reads += 1,
-                Ok(Ok(Err(msg))) => {
+            match outcome {
+                Some(Ok(Ok(_))) => reads += 1,
+                Some(Ok(Err(msg))) => {
                     errors += 1;
                     assert!(
                         msg.contains("line") || msg.contains("STEP") || msg.contains("DATA"),
                         "{name} ({what}): unclear error {msg}"
                     );
                 }
-                Ok(Err(_)) => panic!("{name} ({what}): the reader panicked"),
-                Err(_) => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
+                Some(Err(_)) => panic!("{name} ({what}): the reader panicked"),
+                None => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
             }
         }
     }
@@ -177,18 +185,13 @@ fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         for (what, data) in number_mutations(&bytes, &mut rng, 2) {
             total += 1;
-            let (tx, rx) = mpsc::channel();
-            std::thread::spawn(move || {
-                let r = std::panic::catch_unwind(|| {
-                    cadto3d::convert(&data, &cadto3d::Options::default()).map(|c| c.report.triangles)
-                });
-                let _ = tx.send(r.map(|r| r.map_err(|e| e.to_string())));
-            });
-            match rx.recv_timeout(HANG_LIMIT) {
-                Ok(Ok(Ok(_))) => converted += 1,
-                Ok(Ok(Err(_))) => errors += 1,
-                Ok(Err(_)) => panic!("{name} ({what}): the conversion panicked"),
-                Err(_) => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
+            match within_limit(move || {
+                cadto3d::convert(&data, &cadto3d::Options::default()).map(|c| c.report.triangles)
+            }) {
+                Some(Ok(Ok(_))) => converted += 1,
+                Some(Ok(Err(_))) => errors += 1,
+                Some(Err(_)) => panic!("{name} ({what}): the conversion panicked"),
+                None => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
             }
         }
     }
@@ -213,11 +216,9 @@ fn a_sphere_of_radius_1e300_fails_its_face_and_the_conversion_goes_on() -> Resul
         #20=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#22)) REPRESENTATION_CONTEXT('',''));\n\
         #21=CARTESIAN_POINT('',(0.,0.,-1.E300));\n#22=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));\n\
         ENDSEC;\nEND-ISO-10303-21;\n";
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(cadto3d::convert(step.as_bytes(), &cadto3d::Options::default()).map_err(|e| e.to_string()));
-    });
-    let out = rx.recv_timeout(HANG_LIMIT).map_err(|_| format!("no result within {HANG_LIMIT:?}"))??;
+    let out = within_limit(move || cadto3d::convert(step.as_bytes(), &cadto3d::Options::default()))
+        .ok_or(format!("no result within {HANG_LIMIT:?}"))?
+        .map_err(|_| "the conversion panicked")??;
     let failures: Vec<&String> = out.report.parts.iter().flat_map(|p| &p.failures).map(|f| &f.reason).collect();
     assert_eq!(out.report.faces_meshed, 0);
     assert!(failures.iter().any(|r| r.contains("points would be needed")), "{failures:?}");

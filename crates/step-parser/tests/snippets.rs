@@ -346,19 +346,23 @@ fn colours_overrides_transparency_layers_and_invisibility() -> Result<(), ParseE
     Ok(())
 }
 
-#[test]
-fn tessellated_shell_is_read_as_triangles() -> Result<(), ParseError> {
-    let data =
+/// A tessellated solid of a triangle and a strip of two over one coordinate list: its fourth
+/// point, the triangle's normals and the strip's.
+fn tessellated_tet(fourth: &str, triangle_normals: &str, strip_normals: &str) -> String {
+    format!(
         "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901)) REPRESENTATION_CONTEXT('',''));
 #901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
-#1=COORDINATES_LIST('',4,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.),(0.,0.,1.)));
-#2=TRIANGULATED_FACE('',#1,3,((0.,0.,-1.)),$,(1,3,2),((1,2,3)));
-#3=COMPLEX_TRIANGULATED_FACE('',#1,4,(),$,(),((1,2,4,3)),());
+#1=COORDINATES_LIST('',4,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.),{fourth}));
+#2=TRIANGULATED_FACE('',#1,3,({triangle_normals}),$,(1,3,2),((1,2,3)));
+#3=COMPLEX_TRIANGULATED_FACE('',#1,4,({strip_normals}),$,(),((1,2,4,3)),());
 #4=TESSELLATED_SOLID('tet',(#2,#3),$);
 "
-        .to_string()
-            + &product(100, "tet", "#4")
-                .replace("SHAPE_REPRESENTATION('tet'", "TESSELLATED_SHAPE_REPRESENTATION('tet'");
+    ) + &product(100, "tet", "#4").replace("SHAPE_REPRESENTATION('tet'", "TESSELLATED_SHAPE_REPRESENTATION('tet'")
+}
+
+#[test]
+fn tessellated_shell_is_read_as_triangles() -> Result<(), ParseError> {
+    let data = tessellated_tet("(0.,0.,1.)", "(0.,0.,-1.)", "");
     let r = read(&file(&data))?;
     assert!(r.report.warnings.is_empty(), "{:?}", r.report.warnings);
     let mesh = &r.model.topology.meshes[0];
@@ -377,17 +381,7 @@ fn tessellated_shell_is_read_as_triangles() -> Result<(), ParseError> {
 fn tessellated_triangles_follow_their_normals() -> Result<(), ParseError> {
     // The same triangle and strip as above, with normals that say the other side is out: one
     // for the whole face, and one per point for the strip.
-    let data =
-        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901)) REPRESENTATION_CONTEXT('',''));
-#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
-#1=COORDINATES_LIST('',4,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.),(0.,0.,1.)));
-#2=TRIANGULATED_FACE('',#1,3,((0.,0.,1.)),$,(1,3,2),((1,2,3)));
-#3=COMPLEX_TRIANGULATED_FACE('',#1,4,((0.,1.,0.),(0.,1.,0.),(0.,1.,0.),(0.,1.,0.)),$,(),((1,2,4,3)),());
-#4=TESSELLATED_SOLID('tet',(#2,#3),$);
-"
-        .to_string()
-            + &product(100, "tet", "#4")
-                .replace("SHAPE_REPRESENTATION('tet'", "TESSELLATED_SHAPE_REPRESENTATION('tet'");
+    let data = tessellated_tet("(0.,0.,1.)", "(0.,0.,1.)", "(0.,1.,0.),(0.,1.,0.),(0.,1.,0.),(0.,1.,0.)");
     let r = read(&file(&data))?;
     let mesh = &r.model.topology.meshes[0];
     // [0,2,1] faces −z: turned to face +z. The strip's [0,1,3] faces −y: turned to +y; its
@@ -400,17 +394,7 @@ fn tessellated_triangles_follow_their_normals() -> Result<(), ParseError> {
 /// warning naming the face and the list, and the rest is kept.
 #[test]
 fn tessellated_triangles_at_a_damaged_point_are_left_out() -> Result<(), ParseError> {
-    let data =
-        "#900=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#901)) REPRESENTATION_CONTEXT('',''));
-#901=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));
-#1=COORDINATES_LIST('',4,((0.,0.,0.),(1.,0.,0.),(0.,1.,0.),(0.,0.,1.E300)));
-#2=TRIANGULATED_FACE('',#1,3,((0.,0.,-1.)),$,(1,3,2),((1,2,3)));
-#3=COMPLEX_TRIANGULATED_FACE('',#1,4,(),$,(),((1,2,4,3)),());
-#4=TESSELLATED_SOLID('tet',(#2,#3),$);
-"
-        .to_string()
-            + &product(100, "tet", "#4")
-                .replace("SHAPE_REPRESENTATION('tet'", "TESSELLATED_SHAPE_REPRESENTATION('tet'");
+    let data = tessellated_tet("(0.,0.,1.E300)", "(0.,0.,-1.)", "");
     let r = read(&file(&data))?;
     let mesh = &r.model.topology.meshes[0];
     assert_eq!(mesh.triangles, [[0, 2, 1]], "the strip's two triangles use the point at 1e300");
