@@ -356,7 +356,7 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         // What the reader skipped or mended (a damaged record, triangles at 10³⁰⁰) is in the
         // report's count only, otherwise.
         eprintln!(
-            "note: {} read warning{}; `cadto3d info --all-warnings {}` lists them",
+            "note: {} read warning{}; `cadto3d info --all-warnings {:?}` lists them",
             r.read_warnings,
             if r.read_warnings == 1 { "" } else { "s" },
             a.file.display()

@@ -7,7 +7,8 @@ use cadto3d_tests::corpus_dir;
 use std::sync::mpsc;
 use std::time::Duration;
 
-/// Per-read limit; a read of the largest corpus file takes well under a second.
+/// Per-read or per-conversion limit; a read of the largest corpus file takes well under a
+/// second, and a conversion of the files converted here a few.
 const HANG_LIMIT: Duration = Duration::from_secs(60);
 
 /// How `f` ended, run on a thread of its own: `None` when it took longer than [`HANG_LIMIT`]
@@ -18,6 +19,11 @@ fn within_limit<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> Op
         let _ = tx.send(std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)));
     });
     rx.recv_timeout(HANG_LIMIT).ok()
+}
+
+/// The GLB of a conversion, or why the writer refused its scene.
+fn glb_of(c: &cadto3d::Converted) -> Result<usize, String> {
+    export::to_glb(&c.scene).map(|g| g.len()).map_err(|e| e.to_string())
 }
 
 /// xorshift64*: seeded, so every run mutates the same way.
@@ -185,10 +191,9 @@ fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         for (what, data) in number_mutations(&bytes, &mut rng, 2) {
             total += 1;
-            match within_limit(move || {
-                cadto3d::convert(&data, &cadto3d::Options::default()).map(|c| c.report.triangles)
-            }) {
-                Some(Ok(Ok(_))) => converted += 1,
+            match within_limit(move || cadto3d::convert(&data, &cadto3d::Options::default()).map(|c| glb_of(&c))) {
+                Some(Ok(Ok(Ok(_)))) => converted += 1,
+                Some(Ok(Ok(Err(e)))) => panic!("{name} ({what}): converted, but the GLB writer refused it: {e}"),
                 Some(Ok(Err(_))) => errors += 1,
                 Some(Err(_)) => panic!("{name} ({what}): the conversion panicked"),
                 None => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
@@ -222,5 +227,55 @@ fn a_sphere_of_radius_1e300_fails_its_face_and_the_conversion_goes_on() -> Resul
     let failures: Vec<&String> = out.report.parts.iter().flat_map(|p| &p.failures).map(|f| &f.reason).collect();
     assert_eq!(out.report.faces_meshed, 0);
     assert!(failures.iter().any(|r| r.contains("points would be needed")), "{failures:?}");
+    Ok(())
+}
+
+/// Damage that once cost a whole file or a minute, each in the corpus file it was found in:
+/// the file converts within the limit, its GLB is written, and what was left out is reported
+/// (a face not meshed, or a read warning).
+#[test]
+fn damaged_records_cost_only_their_items() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(dir) = corpus_dir() else {
+        eprintln!("skipped: CADTO3D_CORPUS is not set");
+        return Ok(());
+    };
+    // (file, record as written, record damaged, faces at least meshed)
+    let cases: [(&str, &str, &str, usize); 4] = [
+        // A B-spline control point at 1e300: 2^24 pieces per edge, and an infinite diagonal.
+        (
+            "occt_trj4_k1_geo-tc-214.stp",
+            "#346=CARTESIAN_POINT('#346',(1.27836006,0.03748652254,0.19647109281))",
+            "#346=CARTESIAN_POINT('#346',(1.27836006,1.E300,0.19647109281))",
+            58,
+        ),
+        // A vertex at 1e300 meshed into its faces: the GLB writer refused the scene.
+        (
+            "sparkfun_sot-490.step",
+            "#708=CARTESIAN_POINT('',(0.4,-0.15,0.275))",
+            "#708=CARTESIAN_POINT('',(0.4,1.E300,0.275))",
+            27,
+        ),
+        // A tessellated point at 1e300: the same.
+        ("occt_bug33638.stp", "COORDINATES_LIST(' ',8,((0.,0.,100.)", "COORDINATES_LIST(' ',8,((1.E300,0.,100.)", 6),
+        // An assembly placement at 1e300: a node matrix out of f32, the same.
+        (
+            "occt_as1-oc-214-mat.stp",
+            "#46 = CARTESIAN_POINT('',(-10.,-7.5,185.))",
+            "#46 = CARTESIAN_POINT('',(1.E300,-7.5,185.))",
+            53,
+        ),
+    ];
+    for (name, was, damaged, faces) in cases {
+        let text = String::from_utf8_lossy(&std::fs::read(dir.join(name))?).into_owned();
+        assert_eq!(text.matches(was).count(), 1, "{name}: {was} is not in the file once");
+        let data = text.replace(was, damaged).into_bytes();
+        let c = within_limit(move || cadto3d::convert(&data, &cadto3d::Options::default()))
+            .ok_or(format!("{name}: no result within {HANG_LIMIT:?}"))?
+            .map_err(|_| format!("{name}: the conversion panicked"))??;
+        glb_of(&c).map_err(|e| format!("{name}: the GLB writer refused the scene: {e}"))?;
+        let failed = c.report.parts.iter().map(|p| p.failures.len()).sum::<usize>();
+        assert!(failed + c.report.read_warnings > 0, "{name}: nothing reported");
+        assert!(c.report.faces_meshed >= faces, "{name}: {} faces meshed", c.report.faces_meshed);
+    }
     Ok(())
 }

@@ -35,11 +35,12 @@ pub(crate) const CHORD_MARGIN: f64 = 0.98;
 pub(crate) const MIN_TURNING_PIECE: f64 = 1e-2;
 
 /// Deepest bisection of one initial segment (2^24 pieces: far beyond any sane tolerance).
-const MAX_DEPTH: u32 = 24;
+pub(crate) const MAX_DEPTH: u32 = 24;
 /// An edge that would take more points than this fails instead. A B-spline curve with one
 /// control point moved to 10³⁰⁰ (a damaged file) has chords whose distances overflow, and it
-/// was bisected towards 2^24 pieces per initial segment: hours for one edge. A million points
-/// is a 1 km edge at 1 mm apart, a few seconds of sampling.
+/// was bisected towards 2^24 pieces per initial segment (`occt_trj4_k1` so damaged ran past
+/// 120 s and was stopped). A million points is a 1 km edge at 1 mm apart; reaching the budget
+/// took that file 1.7 s.
 pub(crate) const MAX_EDGE_POINTS: usize = 1 << 20;
 /// Initial segments for a full turn of a closed edge, so that a chord test cannot be fooled by
 /// a segment whose probes all happen to lie on its chord.
@@ -143,7 +144,12 @@ pub(crate) fn edge_range_wrapped(model: &Model, edge: EdgeId) -> Result<EdgeRang
     } else {
         let hint_b = finite.then_some(dom.end);
         let mut tb = geo.invert_curve(c, to, hint_b, &opts).map_err(|x| err(x.to_string()))?.t;
-        if let Some(p) = dom.period {
+        if let Some(p) = dom.period.filter(|&p| p > 0.0) {
+            // Into (ta, ta + p]. Far off (a diverged inversion), first in one step: adding p
+            // would not end once tb is 2^53 periods away.
+            if (tb - ta).abs() > 4.0 * p {
+                tb = ta + (tb - ta).rem_euclid(p);
+            }
             while tb <= ta {
                 tb += p;
             }

@@ -13,7 +13,7 @@
 //! - a face bounded by its natural boundary gets the domain's rectangle, with periodic sides
 //!   identified and collapsed sides reduced to one key.
 
-use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, MAX_EDGE_POINTS, MIN_TURNING_PIECE};
+use crate::edge_sampler::{angle_between, EdgeBounds, EdgePolyline, MAX_DEPTH, MAX_EDGE_POINTS, MIN_TURNING_PIECE};
 use crate::natural_boundary::{
     is_closed_surface, outer_rectangle, shift_holes_into_window, signed_area, window_clear_of,
 };
@@ -224,7 +224,7 @@ impl Synth<'_> {
             let turns = angle_between(p0.normal, p1.normal) > self.bounds.angle
                 && (p1.point - p0.point).length() >= MIN_TURNING_PIECE * self.bounds.chord;
             let bad = depth < 2 || sag > 0.9 * self.bounds.chord || turns || long;
-            if bad && depth < 24 {
+            if bad && depth < MAX_DEPTH {
                 stack.push((0.5 * (t0 + t1), t1, depth + 1));
                 stack.push((t0, 0.5 * (t0 + t1), depth + 1));
             } else if t1 < 1.0 {

@@ -6,9 +6,9 @@ use crate::edge_sampler::{discretize_edge, discretize_prepared, EdgeBounds, Edge
 use crate::face_mesh::{FaceMesh, CROSSING};
 use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
-use crate::shell_mesh::{crease_normals, every_edge_twice, mesh_face_isolated, weld, ShellMesh};
+use crate::shell_mesh::{crease_normals, is_every_edge_used_twice, mesh_face_isolated, weld, ShellMesh};
 use crate::{MeshError, MeshOptions};
-use nurbs::{EdgeId, FaceId, Model, PartId, ShapeKind};
+use nurbs::{EdgeId, FaceId, Model, PartId, ShapeKind, Vec3};
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -101,9 +101,9 @@ pub struct MeshProgress {
 }
 
 /// True when every edge of the face meshes, in weld-key space, is used by exactly two triangles.
-fn closed_in_keys(faces: &[(FaceId, bool, &FaceMesh)]) -> bool {
+fn is_closed_in_keys(faces: &[(FaceId, bool, &FaceMesh)]) -> bool {
     let triangles = faces.iter().flat_map(|(_, _, m)| m.triangles.iter().map(|t| t.map(|i| m.keys[i as usize])));
-    every_edge_twice(triangles, faces.iter().map(|(_, _, m)| m.triangles.len()).sum())
+    is_every_edge_used_twice(triangles, faces.iter().map(|(_, _, m)| m.triangles.len()).sum())
 }
 
 /// Signed volume enclosed by face meshes with their flips (positive: normals point out), summed
@@ -183,7 +183,8 @@ fn store_polylines(
 /// already turned each triangle to agree with the file's normals where it gives them.)
 fn orient_tessellated(tm: &nurbs::TriangleMesh) -> Vec<[u32; 3]> {
     let p = |i: u32| tm.positions[i as usize];
-    let o = tm.positions.first().copied().unwrap_or_default();
+    // About a point a triangle uses: an unused one may be a damaged file's, left out.
+    let o = tm.triangles.first().map_or(Vec3::ZERO, |t| p(t[0]));
     let volume: f64 = tm.triangles.iter().map(|t| (p(t[0]) - o).dot((p(t[1]) - o).cross(p(t[2]) - o))).sum();
     if tm.is_solid && volume < 0.0 {
         tm.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect()
@@ -468,7 +469,7 @@ fn mesh_in_pool(
                                             b
                                         })
                                         .diagonal();
-                                    let closed = closed_in_keys(&ok[start..]);
+                                    let closed = is_closed_in_keys(&ok[start..]);
                                     if closed && v.abs() > 1e-9 * scale.powi(3) && (v > 0.0) != outward {
                                         for e in &mut ok[start..] {
                                             e.1 = !e.1;

@@ -51,7 +51,7 @@ impl ShellMesh {
     /// True when every edge of the welded mesh is used by exactly two triangles (a closed
     /// 2-manifold, for a closed shell).
     pub fn is_watertight(&self) -> bool {
-        every_edge_twice(self.welded_triangles().into_iter(), self.triangles.len())
+        is_every_edge_used_twice(self.welded_triangles().into_iter(), self.triangles.len())
     }
 
     /// The position of each welded vertex.
@@ -67,7 +67,7 @@ impl ShellMesh {
 /// True when every undirected edge of `triangles` (over any vertex ids: welded vertices, weld
 /// keys) is used by exactly two of them, and there is one: they close up into a 2-manifold.
 /// `count` is about how many triangles there are.
-pub(crate) fn every_edge_twice<K: Copy + Ord + std::hash::Hash>(
+pub(crate) fn is_every_edge_used_twice<K: Copy + Ord + std::hash::Hash>(
     triangles: impl Iterator<Item = [K; 3]>,
     count: usize,
 ) -> bool {
@@ -112,7 +112,7 @@ pub(crate) fn mesh_face_isolated(
         Ok(Ok(m)) => match insane_vertex(&m) {
             None => return Ok(m),
             Some(p) => format!(
-                "a vertex at {p:?}: beyond {:e} model units or not finite, from damaged geometry",
+                "a vertex at {p:?}, or its normal, is past {:e} model units or not finite: damaged geometry",
                 nurbs::BBox::MAX_COORDINATE
             ),
         },
@@ -126,12 +126,7 @@ pub(crate) fn mesh_face_isolated(
 /// normal is not finite. A damaged file's point at 10³⁰⁰ meshed into its faces, and the GLB
 /// writer (rightly) refused the whole scene: the faces fail instead, and the rest is written.
 fn insane_vertex(m: &FaceMesh) -> Option<Vec3> {
-    let sane = |x: f64| x.abs() <= nurbs::BBox::MAX_COORDINATE;
-    m.positions
-        .iter()
-        .zip(&m.normals)
-        .find(|(p, n)| !(sane(p.x) && sane(p.y) && sane(p.z) && n.is_finite()))
-        .map(|(p, _)| *p)
+    m.positions.iter().zip(&m.normals).find(|(p, n)| !(nurbs::BBox::is_sane(**p) && n.is_finite())).map(|(p, _)| *p)
 }
 
 /// Welds face meshes (each with whether the item uses it reversed) into one mesh, splitting

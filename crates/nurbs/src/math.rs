@@ -272,10 +272,16 @@ impl BBox {
         min: Vec3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY),
         max: Vec3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
     };
-    /// The largest coordinate a box takes in, in model units (10⁹ km in millimetres): past it
-    /// a point is a damaged file's. One B-spline control point at 10³⁰⁰ gave its part an
-    /// infinite diagonal, and every face of the part a chord relative to it.
-    pub const MAX_COORDINATE: f64 = 1e15;
+    /// The largest coordinate a box takes in, in model units: past it a point is a damaged
+    /// file's, in any unit (10¹⁵ m even in femtometres, the smallest a STEP file can declare).
+    /// One B-spline control point at 10³⁰⁰ gave its part an infinite diagonal, and every face
+    /// of the part a chord relative to it. Its squares stay far from overflowing.
+    pub const MAX_COORDINATE: f64 = 1e30;
+
+    /// Whether every coordinate of `p` is finite and within [`BBox::MAX_COORDINATE`].
+    pub fn is_sane(p: Point3) -> bool {
+        [p.x, p.y, p.z].iter().all(|x| x.abs() <= Self::MAX_COORDINATE)
+    }
     /// True when nothing was added.
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
@@ -283,8 +289,7 @@ impl BBox {
     /// Grows the box to hold `p`. Points not finite or farther than [`BBox::MAX_COORDINATE`]
     /// from the origin along an axis are ignored.
     pub fn add(&mut self, p: Point3) {
-        let sane = |x: f64| x.abs() <= Self::MAX_COORDINATE;
-        if sane(p.x) && sane(p.y) && sane(p.z) {
+        if Self::is_sane(p) {
             self.min = self.min.min(p);
             self.max = self.max.max(p);
         }
@@ -351,6 +356,7 @@ mod tests {
         b.add(Vec3::new(0.0, 0.0, 0.0));
         b.add(Vec3::new(1.0, 2.0, 2.0));
         b.add(Vec3::new(1.0, 1e300, 0.0));
+        assert!(!BBox::is_sane(Vec3::new(1.0, 1e300, 0.0)) && BBox::is_sane(Vec3::new(1e29, 0.0, 0.0)));
         b.add(Vec3::new(f64::NAN, 0.0, 0.0));
         b.add(Vec3::new(0.0, 0.0, -2.0 * BBox::MAX_COORDINATE));
         assert_eq!(b.diagonal(), 3.0);

@@ -398,6 +398,7 @@ fn tessellated_triangles_at_a_damaged_point_are_left_out() -> Result<(), ParseEr
     let r = read(&file(&data))?;
     let mesh = &r.model.topology.meshes[0];
     assert_eq!(mesh.triangles, [[0, 2, 1]], "the strip's two triangles use the point at 1e300");
+    assert!(!mesh.is_solid, "a solid with triangles left out has a hole");
     assert_eq!(r.report.warnings.len(), 1, "{:?}", r.report.warnings);
     let w = r.report.warnings[0].to_string();
     assert!(w.contains("#3") && w.contains("#1") && w.contains("2 triangles left out"), "{w}");

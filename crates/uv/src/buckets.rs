@@ -11,9 +11,10 @@ pub(crate) struct Buckets<T> {
 }
 
 impl<T: Copy + Default> Buckets<T> {
-    /// Lays out `pairs` (key, item) for keys below `n`. `keys` yields the keys of `pairs`, in
-    /// the same order: a first pass that only counts, so that an item costly to make (a
-    /// crossing's abscissa) is made once.
+    /// Lays out `pairs` (key, item) for keys below `n`, each key's in the order given. `keys`
+    /// yields the keys of `pairs` (any order: it is only counted), and is read to its end
+    /// before `pairs` is read: a first pass, so that an item costly to make (a crossing's
+    /// abscissa) is made once, and one that may sum on the side (the Laplacian's diagonal).
     #[inline]
     pub(crate) fn new(n: usize, keys: impl Iterator<Item = usize>, pairs: impl Iterator<Item = (usize, T)>) -> Self {
         let mut start = vec![0usize; n + 1];

@@ -125,9 +125,14 @@ type Judge<'a> = dyn Fn(&crate::disk::Prepared, Vec<V2>) -> (Vec<[V2; 3]>, Quali
 ///
 /// The retry is for the QC of needle triangles. The area distortion is the conformal map's
 /// and barely moves with the triangulation (a tube's hole-filled disk on `kcl_ball-bearing`:
-/// 1.8434 on both). A candidate over the split bound loses to any within it, and when none is
-/// within, the chart is split whichever wins: `split_bound` is the bound for a chart that is
-/// split then, and infinite for one that is not.
+/// 1.8434 on both), so a valid candidate over the split bound is taken to stay over it: it
+/// loses to any within, and when none is within, the chart is split whichever wins.
+/// `split_bound` is the bound for a chart that is split then, and infinite for one that is
+/// not. A heuristic, not a proof: the retry could have come within the bound, or had a lower
+/// QC that changed the order of the cones' disks or spared the conformal maps; over the 70
+/// files no atlas changed. An invalid flattening is retried as before: a flipped sliver counts
+/// as a distortion of 10⁶ over its area, which puts a flattening over the bound that the input
+/// triangulation's can bring valid and within it.
 fn flatten_both(
     flatteners: &mut Flatteners,
     prep: &crate::disk::Prepared,
@@ -143,7 +148,7 @@ fn flatten_both(
         }
         if let Some(Ok(uvv)) = flatteners.get(&prep.disk, delaunay).map(|f| f.flatten(&prep.disk, boundary)) {
             let (uv, q) = judge(prep, uvv);
-            let done = no_retry(&q) || q.area_distortion > split_bound;
+            let done = no_retry(&q) || (q.valid && q.area_distortion > split_bound);
             out.push((cand, uv, q));
             if done {
                 break;
@@ -530,7 +535,7 @@ mod tests {
         (positions, tris)
     }
 
-    /// A long tube with one end filled flattens far over the area bound (its fan's cone takes
+    /// A short tube with one end filled flattens far over the area bound (its fan's cone takes
     /// the whole end), at a QC that would be retried on the input triangulation: with a split
     /// bound under its area distortion the retry is not made, without one it is, and it does
     /// not bring the area distortion under the bound.

@@ -3,9 +3,16 @@
 /// Why [`unwrap`](crate::unwrap) refused its input or could not build an atlas.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum UvError {
-    /// A vertex position is NaN, infinite or past ±10¹⁵⁰ (where lengths and areas overflow).
-    #[error("vertex {vertex} has a coordinate that is not finite or past ±1e150")]
+    /// A vertex position is NaN or infinite.
+    #[error("vertex {vertex} has a non-finite coordinate")]
     NonFinitePosition {
+        /// Index of the vertex in `UvInput::positions`.
+        vertex: usize,
+    },
+    /// A vertex position is past ±10⁷⁵: a triangle's area from its side lengths (Heron's
+    /// formula, a product of four lengths) would overflow.
+    #[error("vertex {vertex} has a coordinate past ±1e75")]
+    PositionTooLarge {
         /// Index of the vertex in `UvInput::positions`.
         vertex: usize,
     },

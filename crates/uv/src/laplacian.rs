@@ -247,7 +247,8 @@ pub(crate) fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32]
             .flat_map(|(t, w)| (0..3).map(move |k| (index[t[k] as usize], index[t[(k + 1) % 3] as usize], w[k])))
             .filter(|&(i, j, _)| i != j)
     };
-    // The diagonal is summed on the counting pass.
+    // The diagonal is summed on the counting pass (`Buckets::new` reads `keys` to its end
+    // before `pairs`).
     let keys = interior_edges()
         .inspect(|&(i, j, w)| {
             for v in [i, j] {

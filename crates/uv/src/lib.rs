@@ -297,6 +297,12 @@ fn unwrap_in_pool(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError
         .into_iter()
         .flatten()
         .collect();
+    // A (u,v) that is not finite (a bug, or an input beyond what `validate` foresaw) is an
+    // error before the packing sizes charts by it: the caller writes the mesh without UVs.
+    if let Some(c) = flat.iter().find(|c| c.uv.iter().flatten().flatten().any(|x| !x.is_finite())) {
+        let t = c.triangles.first().copied().unwrap_or(0);
+        return Err(UvError::Internal(format!("the chart of triangle {t} got a (u,v) that is not finite")));
+    }
     let p3 = |t: u32| seg.welded[t as usize].map(|v| input.positions[v as usize]);
     let gap = options.padding / options.resolution as f64;
     // Packs charts; also gives the fraction of the square they cover.
@@ -406,9 +412,6 @@ fn unwrap_in_pool(input: &UvInput, options: &UvOptions) -> Result<Atlas, UvError
     }
     if chart_of_triangle.contains(&u32::MAX) {
         return Err(UvError::Internal("a triangle got no chart".into()));
-    }
-    if let Some(t) = corner_uvs.iter().position(|q| q.iter().flatten().any(|x| !x.is_finite())) {
-        return Err(UvError::Internal(format!("triangle {t} got a (u,v) that is not finite")));
     }
     Ok(Atlas { corner_uvs, chart_of_triangle, charts, splits })
 }

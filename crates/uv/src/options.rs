@@ -40,13 +40,14 @@ impl<'a> UvInput<'a> {
 
     /// Checks indices, lengths and finiteness.
     pub(crate) fn validate(&self) -> Result<(), UvError> {
-        /// Past this, squares of coordinate differences (lengths, areas) overflow.
-        const MAX_COORDINATE: f64 = 1e150;
+        /// Past this, a triangle's area from its side lengths (a product of four) overflows.
+        const MAX_COORDINATE: f64 = 1e75;
         let num_vertices = self.positions.len();
-        if let Some(v) =
-            self.positions.iter().position(|p| p.iter().any(|c| !c.is_finite() || c.abs() > MAX_COORDINATE))
-        {
+        if let Some(v) = self.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
             return Err(UvError::NonFinitePosition { vertex: v });
+        }
+        if let Some(v) = self.positions.iter().position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE)) {
+            return Err(UvError::PositionTooLarge { vertex: v });
         }
         for (t, tri) in self.triangles.iter().enumerate() {
             for &v in tri {

@@ -299,10 +299,10 @@ fn invalid_input_is_an_error() {
     let p = [[0.0, 0.0, f64::NAN]];
     let t = [[0, 0, 0]];
     assert!(matches!(uv::unwrap(&uv::UvInput::new(&p, &t), &opts()), Err(UvError::NonFinitePosition { .. })));
-    // Finite, but its triangle's lengths and area would overflow.
-    let p = [[0.0; 3], [1e200, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    // Finite, but its triangle's area from its side lengths would overflow.
+    let p = [[0.0; 3], [1e100, 0.0, 0.0], [0.0, 1e100, 0.0]];
     let t = [[0, 1, 2]];
-    assert!(matches!(uv::unwrap(&uv::UvInput::new(&p, &t), &opts()), Err(UvError::NonFinitePosition { vertex: 1 })));
+    assert!(matches!(uv::unwrap(&uv::UvInput::new(&p, &t), &opts()), Err(UvError::PositionTooLarge { vertex: 1 })));
     let p = [[0.0; 3]];
     let t = [[0, 1, 0]];
     assert!(matches!(uv::unwrap(&uv::UvInput::new(&p, &t), &opts()), Err(UvError::VertexOutOfRange { .. })));

@@ -122,6 +122,14 @@ impl<'r, 'a> Ctx<'r, 'a> {
         let e = deref(p, what)?;
         let a = e.args();
         let origin = self.point_param(a.get(1), "placement location")?;
+        if !nurbs::BBox::is_sane(origin) {
+            // A damaged file's: placing a part there took the whole scene out of f32.
+            return Err(format!(
+                "{what} {} lies at {origin:?}, past {:e} model units",
+                e.id(),
+                nurbs::BBox::MAX_COORDINATE
+            ));
+        }
         let frame = if e.is("AXIS2_PLACEMENT_3D") {
             let axis = self.optional_direction(a.get(2), "placement axis")?;
             let rf = self.optional_direction(a.get(3), "placement ref_direction")?;
@@ -155,6 +163,13 @@ impl<'r, 'a> Ctx<'r, 'a> {
             let _axis2 = self.optional_direction(a.get(off + 1), "axis2")?;
             let origin = self.point_param(a.get(off + 2), "local_origin")?;
             let scale = a.get(off + 3).and_then(|p| p.real()).unwrap_or(1.0);
+            if !nurbs::BBox::is_sane(origin) || !scale.is_finite() || scale.abs() > nurbs::BBox::MAX_COORDINATE {
+                return Err(format!(
+                    "{what} {} moves by {origin:?} and scales by {scale}: past {:e} model units",
+                    e.id(),
+                    nurbs::BBox::MAX_COORDINATE
+                ));
+            }
             let axis3 = self.optional_direction(a.get(off + 4), "axis3")?;
             let f = Frame::from_axis_ref(origin, axis3, axis1).ok_or("degenerate transformation axes")?;
             let mut t = f.to_transform();

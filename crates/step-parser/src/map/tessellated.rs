@@ -155,11 +155,10 @@ impl<'r, 'a> Ctx<'r, 'a> {
         let face = if is_face { mesh.num_faces } else { TriangleMesh::NO_FACE };
         // A point past the largest coordinate a box takes in is a damaged file's: one at 10³⁰⁰
         // made the GLB writer refuse the whole scene. Its triangles go, with a warning.
-        let sane = |p: Vec3| [p.x, p.y, p.z].iter().all(|x| x.abs() <= BBox::MAX_COORDINATE);
         let mut dropped = 0usize;
         for t0 in tris {
             let t = [resolve(t0[0])?, resolve(t0[1])?, resolve(t0[2])?];
-            if !t.iter().all(|&i| sane(mesh.positions[(base + i) as usize])) {
+            if !t.iter().all(|&i| BBox::is_sane(mesh.positions[(base + i) as usize])) {
                 dropped += 1;
                 continue;
             }
@@ -177,6 +176,8 @@ impl<'r, 'a> Ctx<'r, 'a> {
         }
         mesh.num_faces += u32::from(is_face);
         if dropped > 0 {
+            // A solid with triangles left out has a hole.
+            mesh.is_solid = false;
             self.warn(
                 e,
                 format!(
