@@ -51,7 +51,10 @@ impl ShellMesh {
     /// True when every edge of the welded mesh is used by exactly two triangles (a closed
     /// 2-manifold, for a closed shell).
     pub fn is_watertight(&self) -> bool {
-        is_every_edge_used_twice(self.welded_triangles().into_iter(), self.triangles.len())
+        is_every_edge_used_twice(
+            self.triangles.iter().map(|t| t.map(|i| self.welded[i as usize])),
+            self.triangles.len(),
+        )
     }
 
     /// The position of each welded vertex.

@@ -247,6 +247,7 @@ pub(crate) fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32]
             .flat_map(|(t, w)| (0..3).map(move |k| (index[t[k] as usize], index[t[(k + 1) % 3] as usize], w[k])))
             .filter(|&(i, j, _)| i != j)
     };
+    let both_free = |&(i, j, _): &(u32, u32, f64)| i != u32::MAX && j != u32::MAX;
     // The diagonal is summed on the counting pass (`Buckets::new` reads `keys` to its end
     // before `pairs`).
     let keys = interior_edges()
@@ -257,11 +258,9 @@ pub(crate) fn lower_laplacian(intr: &Intrinsic, tris: &[[u32; 3]], index: &[u32]
                 }
             }
         })
-        .filter(|&(i, j, _)| i != u32::MAX && j != u32::MAX)
+        .filter(both_free)
         .map(|(i, j, _)| i.min(j) as usize);
-    let pairs = interior_edges()
-        .filter(|&(i, j, _)| i != u32::MAX && j != u32::MAX)
-        .map(|(i, j, w)| (i.min(j) as usize, (i.max(j), -w)));
+    let pairs = interior_edges().filter(both_free).map(|(i, j, w)| (i.min(j) as usize, (i.max(j), -w)));
     let mut below: Buckets<(u32, f64)> = Buckets::new(n, keys, pairs);
     let nnz = below.items.len();
     let mut col_ptr: Vec<u32> = Vec::with_capacity(n + 1);

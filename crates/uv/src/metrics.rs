@@ -122,7 +122,7 @@ pub fn min_gap_texels(corner_uvs: &[[V2; 3]], chart_of_triangle: &[u32], resolut
         (alo[0] - bhi[0]).max(blo[0] - ahi[0]).max(alo[1] - bhi[1]).max(blo[1] - ahi[1])
     };
     // The minimum does not depend on the visiting order.
-    for list in g.cells() {
+    for list in g.iter() {
         for (i, &a) in list.iter().enumerate() {
             for &b in &list[i + 1..] {
                 let (sa, sb) = (&segs[a as usize], &segs[b as usize]);

@@ -24,23 +24,12 @@ pub(crate) fn bbox(segs: &[[V2; 2]]) -> ([f64; 2], [f64; 2]) {
     (lo, hi)
 }
 
-/// Segment indices bucketed into square cells: the cells' lists one after the other.
-pub(crate) struct Grid {
-    cells: Buckets<u32>,
-}
-
-impl Grid {
-    /// Each cell's segments, in index order (cells in the order of their first segment).
-    pub(crate) fn cells(&self) -> impl Iterator<Item = &[u32]> {
-        self.cells.iter()
-    }
-}
-
-/// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`). The
-/// cells are numbered as first met and their lists laid out by a counting sort: a vector per
+/// Buckets segment indices into square cells of side `cell` (segments inflated by `pad`): each
+/// cell's segments in index order, the cells in the order of their first segment. The cells
+/// are numbered as first met and their lists laid out by a counting sort: a vector per
 /// cell cost an allocation per cell (on `assembly_parts` the report's gap measure went 149 →
 /// 128 M instructions and the flattenings' crossing test 113 → 67 M).
-pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
+pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Buckets<u32> {
     let mut ids: FxHashMap<(i64, i64), u32> = FxHashMap::default();
     let mut pairs: Vec<(usize, u32)> = Vec::with_capacity(2 * segs.len());
     for (i, s) in segs.iter().enumerate() {
@@ -57,8 +46,7 @@ pub(crate) fn grid(segs: &[[V2; 2]], cell: f64, pad: f64) -> Grid {
             }
         }
     }
-    let cells = Buckets::new(ids.len(), pairs.iter().map(|p| p.0), pairs.iter().copied());
-    Grid { cells }
+    Buckets::new(ids.len(), pairs.iter().map(|p| p.0), pairs.iter().copied())
 }
 
 /// Cell size for a set of segments: about the mean length, but never so small that one
@@ -99,7 +87,7 @@ pub(crate) fn any_proper_intersection(segs: &[[V2; 2]]) -> bool {
     }
     let cell = cell_size(segs);
     let g = grid(segs, cell, 0.0);
-    for list in g.cells() {
+    for list in g.iter() {
         for (i, &a) in list.iter().enumerate() {
             for &b in &list[i + 1..] {
                 if cross(segs[a as usize], segs[b as usize]) {
@@ -152,7 +140,7 @@ mod tests {
                 }
             }
         }
-        let mut got: Vec<Vec<u32>> = grid(&segs, cell, pad).cells().map(<[u32]>::to_vec).collect();
+        let mut got: Vec<Vec<u32>> = grid(&segs, cell, pad).iter().map(<[u32]>::to_vec).collect();
         let mut want: Vec<Vec<u32>> = expected.into_values().collect();
         got.sort();
         want.sort();
