@@ -5,7 +5,7 @@
 //! within the chord of the exact surface (centroids inverted onto the face's surface), and the
 //! GLB must be well formed, in metres, with one node per instance. Where the Khronos validator is
 //! installed (`gltf-validate` on PATH, from ../shared/tools), every GLB must have 0 errors and
-//! 0 warnings. Faces not meshed are counted by reason, so progress shows.
+//! 0 warnings. Every face of a closed shell must mesh; those that do not are listed by reason.
 
 use cadto3d_tests::{
     closure, closure_by_position, corpus_dir, fixtures_dir, gltf_validator, step_files, validate_gltf,
@@ -137,6 +137,9 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
     }
     assert!(worst <= 1.0, "a triangle centroid of {worst_at} is {worst} × chord off its surface");
     assert!(complete > 0);
+    // Every face of every closed shell meshes (since stop 30, when the last, `occt_bug32596`'s
+    // #281, took its tangent tip straightened).
+    assert_eq!((faces_ok, complete), (faces, total), "faces not meshed: {reasons:?}");
     Ok(())
 }
 

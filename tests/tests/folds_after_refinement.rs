@@ -163,17 +163,20 @@ fn tapering_fillets_of_cylinder_block_turn_within_the_angle_along_their_edges() 
 /// itself in (u,v) where two of its edges run a few µm apart: `occt_bug32596`'s face #161, a
 /// rational B-spline with such a sliver, failed so at every chord. A face whose boundary crosses
 /// has its edges sampled to their curves alone first, then finer (`CROSSING_RETRIES`). Face
-/// #281 of the file fails with or without it (its boundary crosses at every sampling).
+/// #281 of the file crossed at every sampling: its edges #27 and #28 leave a vertex tangent,
+/// 0.1 µm apart over 2 mm, and the chords of both cross. As a last resort it takes that tip
+/// straightened in (u,v) (`tangent_tips`), and the solid is closed.
 #[test]
-fn bug32596_face_161_meshes() -> Result<(), Box<dyn std::error::Error>> {
+fn bug32596_meshes_every_face_and_closes() -> Result<(), Box<dyn std::error::Error>> {
     for chord in [0.5, 0.05] {
         let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("occt_bug32596_abc_0_13.step", chord)? else {
             return Ok(());
         };
         let failed: Vec<u64> =
             mesh.parts.iter().flat_map(|p| p.failures()).map(|(f, _)| m.topology.faces[f.index()].entity.0).collect();
-        assert!(!failed.contains(&161), "at {chord} mm, faces not meshed: {failed:?}");
-        assert!(failed.len() <= 1, "at {chord} mm, faces not meshed: {failed:?}");
+        assert!(failed.is_empty(), "at {chord} mm, faces not meshed: {failed:?}");
+        let items: Vec<&mesher::ItemMesh> = mesh.parts.iter().flat_map(|p| &p.items).collect();
+        assert!(!items.is_empty() && items.iter().all(|i| i.mesh.is_watertight()), "at {chord} mm, a shell is open");
     }
     Ok(())
 }

@@ -14,6 +14,7 @@ use crate::face_domain::{face_domain, BPoint, Key, SurfacePrep};
 use crate::memo::{side_key, Memo};
 use crate::natural_boundary::signed_area;
 use crate::needles::collapse_short_edges;
+use crate::tangent_tips::{crossing_of, straighten_tip, Tips};
 use crate::unfold::unfold;
 use nurbs::{FaceId, Model, Vec3};
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -362,6 +363,9 @@ fn centroid(q: &[Point2<f64>; 3]) -> Point2<f64> {
 /// Why a face fails when the chords of its boundary cross in (u,v): nearby curved edges
 /// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`).
 pub(crate) const CROSSING: &str = "boundary segments cross in the parameter plane";
+/// Most tips one face may have straightened (each straightening is one pass of the loops into
+/// the triangulation).
+const MAX_STRAIGHTENINGS: usize = 16;
 
 /// Triangulates one face. Planar faces get no interior points; other faces are refined (edge
 /// midpoints, else centroids) until each triangle's sides and centre lie within the chord of
@@ -377,6 +381,7 @@ pub(crate) fn mesh_face(
     polylines: &[Option<EdgePolyline>],
     bounds: &EdgeBounds,
     scale: f64,
+    tips: Tips,
 ) -> Result<FaceMesh, String> {
     let f = &model.topology.faces[face.index()];
     let geo = &model.geometry;
@@ -398,36 +403,60 @@ pub(crate) fn mesh_face(
     let flush = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
     let scaled = |(u, v): (f64, f64)| Point2::new(flush(u * su + SHEAR * (v * sv)), flush(v * sv));
     let unscale = |p: Point2<f64>| ((p.x - SHEAR * p.y) / su, p.y / sv);
-    let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
-    let mut verts = Verts::default();
-    for l in polygons {
-        let mut handles = Vec::with_capacity(l.len());
-        for bp in l {
-            let h = cdt.insert(scaled(bp.uv)).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
-            if verts.get(h.index()).is_some_and(|old| old.key != bp.key) {
-                return Err("two boundary points coincide in the parameter plane".into());
+    // The loops into the triangulation, as sampled or, where a face may take them so (`tips`),
+    // with tangent tips whose chords cross straightened (`tangent_tips`), one at a time.
+    let mut straightened: Option<Vec<Vec<BPoint>>> = None;
+    let mut straightenings = 0;
+    let (mut cdt, mut verts) = 'insert: loop {
+        let loops = straightened.as_deref().unwrap_or(polygons);
+        let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
+        let mut verts = Verts::default();
+        let mut crossing = None;
+        'loops: for (li, l) in loops.iter().enumerate() {
+            let mut handles = Vec::with_capacity(l.len());
+            for bp in l {
+                let h = cdt.insert(scaled(bp.uv)).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
+                if verts.get(h.index()).is_some_and(|old| old.key != bp.key) {
+                    return Err("two boundary points coincide in the parameter plane".into());
+                }
+                let (spos, normal, singular) = if domain.plane.is_some() {
+                    (bp.p, None, false)
+                } else {
+                    let sp = eval(bp.uv.0, bp.uv.1)?;
+                    let (a, b) = (sp.du.length(), sp.dv.length());
+                    (sp.point, Some(sp.normal), a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
+                };
+                verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, uv: bp.uv, normal, singular });
+                handles.push(h);
             }
-            let (spos, normal, singular) = if domain.plane.is_some() {
-                (bp.p, None, false)
-            } else {
-                let sp = eval(bp.uv.0, bp.uv.1)?;
-                let (a, b) = (sp.du.length(), sp.dv.length());
-                (sp.point, Some(sp.normal), a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
-            };
-            verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, uv: bp.uv, normal, singular });
-            handles.push(h);
+            for i in 0..handles.len() {
+                let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
+                if a == b {
+                    continue;
+                }
+                if !cdt.can_add_constraint(a, b) {
+                    crossing = Some((li, i));
+                    break 'loops;
+                }
+                cdt.add_constraint(a, b);
+            }
         }
-        for i in 0..handles.len() {
-            let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
-            if a == b {
-                continue;
-            }
-            if !cdt.can_add_constraint(a, b) {
-                return Err(CROSSING.into());
-            }
-            cdt.add_constraint(a, b);
+        let Some((li, seg)) = crossing else {
+            break 'insert (cdt, verts);
+        };
+        if tips == Tips::AsSampled || straightenings >= MAX_STRAIGHTENINGS {
+            return Err(CROSSING.into());
         }
-    }
+        let mut loops = loops.to_vec();
+        let mut pts: Vec<[f64; 2]> = loops[li].iter().map(|bp| scaled(bp.uv)).map(|p| [p.x, p.y]).collect();
+        let straight = crossing_of(&pts, seg).is_some_and(|t| straighten_tip(&mut loops[li], &mut pts, seg, t));
+        if !straight {
+            return Err(CROSSING.into());
+        }
+        straightenings += 1;
+        straightened = Some(loops);
+    };
+    let polygons: &[Vec<BPoint>] = straightened.as_deref().unwrap_or(polygons);
     // The surface normal at a vertex's (u,v), evaluated once.
     let normal_at = |verts: &mut Verts, i: usize| -> Result<Vec3, String> {
         let v = verts.at(i);

@@ -43,6 +43,7 @@ mod options;
 mod prepare;
 mod shell_mesh;
 mod side_points;
+mod tangent_tips;
 mod unfold;
 
 pub use edge_sampler::{discretize_edge, edge_range, EdgeBounds, EdgePolyline};

@@ -7,6 +7,7 @@ use crate::face_mesh::{FaceMesh, CROSSING};
 use crate::fold_retry::{retry_folded, EdgeState};
 use crate::prepare::Prepared;
 use crate::shell_mesh::{crease_normals, is_every_edge_used_twice, mesh_face_isolated, weld, ShellMesh};
+use crate::tangent_tips::Tips;
 use crate::{MeshError, MeshOptions};
 use nurbs::{EdgeId, FaceId, Model, PartId, ShapeKind, Vec3};
 use rayon::prelude::*;
@@ -308,10 +309,13 @@ fn mesh_in_pool(
     let total = faces.len();
     let done = AtomicUsize::new(0);
     let step = (total / 200).max(1);
-    let mesh_one = |(f, (b, scale)): &(FaceId, (EdgeBounds, f64)), polylines: &[Option<EdgePolyline>]| {
+    let mesh_with = |(f, (b, scale)): &(FaceId, (EdgeBounds, f64)), polylines: &[Option<EdgePolyline>], tips| {
         let t = Instant::now();
-        let r = mesh_face_isolated(model, *f, prepared.face(*f, *scale), polylines, b, *scale);
+        let r = mesh_face_isolated(model, *f, prepared.face(*f, *scale), polylines, b, *scale, tips);
         (r, t.elapsed().as_secs_f64())
+    };
+    let mesh_one = |face: &(FaceId, (EdgeBounds, f64)), polylines: &[Option<EdgePolyline>]| {
+        mesh_with(face, polylines, Tips::AsSampled)
     };
     let mut meshed: Vec<(Result<FaceMesh, MeshError>, f64)> = faces
         .par_iter()
@@ -379,6 +383,21 @@ fn mesh_in_pool(
             meshed[i] = (r, meshed[i].1 + t);
         }
     }
+    // Faces whose chords still cross: a last resort, their tangent tips straightened
+    // (`tangent_tips`). They keep that in the fold retries.
+    let tips: Vec<Tips> = meshed
+        .iter()
+        .map(|(r, _)| match r {
+            Err(MeshError::Face { reason, .. }) if reason == CROSSING => Tips::Straightened,
+            _ => Tips::AsSampled,
+        })
+        .collect();
+    let straighten: Vec<usize> = (0..faces.len()).filter(|&i| tips[i] == Tips::Straightened).collect();
+    let again: Vec<(Result<FaceMesh, MeshError>, f64)> =
+        straighten.par_iter().map(|&i| mesh_with(&faces[i], &polylines, Tips::Straightened)).collect();
+    for (i, (r, t)) in straighten.into_iter().zip(again) {
+        meshed[i] = (r, meshed[i].1 + t);
+    }
     // Faces still folded: meshed again on finer edges where that folds less (see `fold_retry`).
     let mut given_up = std::collections::BTreeSet::new();
     for _ in 0..FOLD_RETRIES {
@@ -394,7 +413,7 @@ fn mesh_in_pool(
                 plain_edges: &plain_edges,
                 seconds: &mut edge_seconds,
             },
-            &|i, pl| mesh_one(&faces[i], pl),
+            &|i, pl| mesh_with(&faces[i], pl, tips[i]),
         );
         if taken == 0 {
             break;

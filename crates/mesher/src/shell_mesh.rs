@@ -6,6 +6,7 @@
 use crate::edge_sampler::{EdgeBounds, EdgePolyline};
 use crate::face_domain::{surface_prep, Key, SurfacePrep};
 use crate::face_mesh::{mesh_face, FaceMesh};
+use crate::tangent_tips::Tips;
 use crate::MeshError;
 use nurbs::{FaceId, Model, ShellId, Vec3};
 use rustc_hash::FxHashMap;
@@ -95,6 +96,7 @@ pub(crate) fn mesh_face_isolated(
     polylines: &[Option<EdgePolyline>],
     bounds: &EdgeBounds,
     scale: f64,
+    tips: Tips,
 ) -> Result<FaceMesh, MeshError> {
     let f = &model.topology.faces[face.index()];
     let surface =
@@ -109,7 +111,7 @@ pub(crate) fn mesh_face_isolated(
                 &own
             }
         };
-        mesh_face(model, face, prep.as_ref().map_err(Clone::clone)?, polylines, bounds, scale)
+        mesh_face(model, face, prep.as_ref().map_err(Clone::clone)?, polylines, bounds, scale, tips)
     }));
     let reason = match r {
         Ok(Ok(m)) => match insane_vertex(&m) {
@@ -200,7 +202,8 @@ pub fn mesh_shell(model: &Model, shell: ShellId, polylines: &[Option<EdgePolylin
     let mut ok: Vec<(FaceId, bool, FaceMesh)> = Vec::new();
     let mut failures = Vec::new();
     for sf in model.topology.shell_faces(shell) {
-        match mesh_face_isolated(model, sf.face, None, polylines, bounds, scale) {
+        // Without the model's crossing retries, a tangent tip is straightened at once.
+        match mesh_face_isolated(model, sf.face, None, polylines, bounds, scale, Tips::Straightened) {
             Ok(m) => ok.push((sf.face, !sf.orientation, m)),
             Err(e) => failures.push((sf.face, e)),
         }
