@@ -169,9 +169,11 @@ fn number_mutations(bytes: &[u8], rng: &mut Rng, count: usize) -> Vec<(String, V
     out
 }
 
-/// Converting (reading, meshing, unwrapping) corpus files with damaged numbers gives a model
-/// or a clean error, never a panic or a hang. The smaller half of the corpus, two mutations
-/// each, seeded. A B-spline control point moved to 10³⁰⁰ once took a conversion past 120 s.
+/// Converting (reading, meshing, unwrapping) corpus files with damaged numbers gives a GLB,
+/// never a fatal error, a panic or a hang: a damaged number costs its own items (a face, a
+/// placement, a triangle; `damaged_records_cost_only_their_items`), not the file. The smaller
+/// half of the corpus, two mutations each, seeded. A B-spline control point moved to 10³⁰⁰ once
+/// took a conversion past 120 s.
 #[test]
 fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<dyn std::error::Error>> {
     let Some(dir) = corpus_dir() else {
@@ -185,7 +187,7 @@ fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<
     files.sort();
     files.truncate(files.len() / 2);
     let mut rng = Rng(0x5EED_CAD7_03D0_0002);
-    let (mut converted, mut errors, mut total) = (0, 0, 0);
+    let (mut converted, mut total) = (0, 0);
     for (_, path) in files {
         let bytes = std::fs::read(&path)?;
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -194,13 +196,13 @@ fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<
             match within_limit(move || cadto3d::convert(&data, &cadto3d::Options::default()).map(|c| glb_of(&c))) {
                 Some(Ok(Ok(Ok(_)))) => converted += 1,
                 Some(Ok(Ok(Err(e)))) => panic!("{name} ({what}): converted, but the GLB writer refused it: {e}"),
-                Some(Ok(Err(_))) => errors += 1,
+                Some(Ok(Err(e))) => panic!("{name} ({what}): the whole file failed: {e}"),
                 Some(Err(_)) => panic!("{name} ({what}): the conversion panicked"),
                 None => panic!("{name} ({what}): no result within {HANG_LIMIT:?}"),
             }
         }
     }
-    eprintln!("{total} files with damaged numbers: {converted} converted, {errors} clean errors");
+    eprintln!("{total} files with damaged numbers: {converted} converted");
     Ok(())
 }
 
