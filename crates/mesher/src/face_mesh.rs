@@ -361,7 +361,8 @@ fn centroid(q: &[Point2<f64>; 3]) -> Point2<f64> {
 }
 
 /// Why a face fails when the chords of its boundary cross in (u,v): nearby curved edges
-/// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`).
+/// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`), and where
+/// they do not, at a tangent tip, the tip straightened (`tangent_tips`, when `tips` allows).
 pub(crate) const CROSSING: &str = "boundary segments cross in the parameter plane";
 /// Most tips one face may have straightened (each straightening is one pass of the loops into
 /// the triangulation).
@@ -373,7 +374,8 @@ const MAX_STRAIGHTENINGS: usize = 16;
 /// its corners within the angle, its edges within the longest edge, and until it no longer
 /// folds against the surface normals (while splitting mends folds). Needles are then collapsed,
 /// and the folds left are mended by swaps and collapses (`unfold`); `FaceMesh::folds` counts
-/// what remains, for `fold_retry`.
+/// what remains, for `fold_retry`. `tips` says whether loops whose chords cross may have their
+/// tangent tips straightened (a last resort, `tangent_tips`) or fail with [`CROSSING`].
 pub(crate) fn mesh_face(
     model: &Model,
     face: FaceId,

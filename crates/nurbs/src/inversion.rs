@@ -353,8 +353,16 @@ impl Geometry {
                 step
             }
         };
+        // The point a step was accepted at, with its derivatives, is the next iteration's start:
+        // evaluated again, it cost a second evaluation per iteration (callgrind on converting
+        // `kcl_ball-bearing`, whose B-spline faces take the mesher's feet by Newton: this
+        // function 4.52 → 3.10 G instructions, the conversion 25.88 → 24.46 G).
+        let mut at: Option<crate::SurfacePoint> = None;
         for it in 1..=opts.max_iterations {
-            let sp = self.surface_point(s, u, v)?;
+            let sp = match at.take() {
+                Some(sp) => sp,
+                None => self.surface_point(s, u, v)?,
+            };
             let r = sp.point - p;
             let f = (sp.du.dot(r), sp.dv.dot(r));
             let a11 = sp.du.dot(sp.du) + sp.duu.dot(r);
@@ -406,6 +414,7 @@ impl Geometry {
                     if moved <= opts.tolerance && halvings == 0 {
                         return Ok((u, v, it, true));
                     }
+                    at = Some(q);
                     break;
                 }
                 du *= 0.5;
