@@ -27,6 +27,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
     let (mut total, mut complete, mut faces, mut faces_ok, mut triangles) = (0usize, 0usize, 0usize, 0usize, 0usize);
     let (mut glbs, mut validated) = (0usize, 0usize);
     let mut reasons: BTreeMap<String, usize> = BTreeMap::new();
+    let mut not_meshed: Vec<String> = Vec::new();
     let (mut worst, mut worst_at): (f64, String) = (0.0, String::new());
     let mut open_in_file = 0usize;
     for dir in dirs {
@@ -73,6 +74,7 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
                     let sm = &item.mesh;
                     faces_ok += n_faces - sm.failures.len();
                     for (_, e) in &sm.failures {
+                        not_meshed.push(format!("{name}: {e}"));
                         let r = e.to_string();
                         let r = r.split_once("): ").map_or(r.clone(), |(_, x)| x.to_string());
                         *reasons.entry(r).or_default() += 1;
@@ -137,9 +139,8 @@ fn meshed_closed_shells_are_watertight_and_within_the_chord() -> Result<(), Box<
     }
     assert!(worst <= 1.0, "a triangle centroid of {worst_at} is {worst} × chord off its surface");
     assert!(complete > 0);
-    // Every face of every closed shell meshes (since stop 30, when the last, `occt_bug32596`'s
-    // #281, took its tangent tip straightened).
-    assert_eq!((faces_ok, complete), (faces, total), "faces not meshed: {reasons:?}");
+    // Every face of every closed shell meshes.
+    assert_eq!((faces_ok, complete), (faces, total), "faces not meshed: {not_meshed:?}");
     Ok(())
 }
 

@@ -175,7 +175,7 @@ fn number_mutations(bytes: &[u8], rng: &mut Rng, count: usize) -> Vec<(String, V
 /// half of the corpus, two mutations each, seeded. A B-spline control point moved to 10³⁰⁰ once
 /// took a conversion past 120 s.
 #[test]
-fn files_with_damaged_numbers_convert_without_panic_or_hang() -> Result<(), Box<dyn std::error::Error>> {
+fn files_with_damaged_numbers_still_convert() -> Result<(), Box<dyn std::error::Error>> {
     let Some(dir) = corpus_dir() else {
         eprintln!("skipped: CADTO3D_CORPUS is not set");
         return Ok(());

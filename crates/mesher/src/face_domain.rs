@@ -694,7 +694,7 @@ fn shifted(p: BPoint, axis: usize, by: f64) -> BPoint {
 
 /// Whether two segments cross at a point inside both (touching does not count), decided with
 /// exact orientation predicates.
-fn segments_cross(p1: (f64, f64), p2: (f64, f64), q1: (f64, f64), q2: (f64, f64)) -> bool {
+pub(crate) fn segments_cross(p1: (f64, f64), p2: (f64, f64), q1: (f64, f64), q2: (f64, f64)) -> bool {
     let c = |p: (f64, f64)| robust::Coord { x: p.0, y: p.1 };
     let side = |a, b, p| robust::orient2d(c(a), c(b), c(p));
     side(q1, q2, p1) * side(q1, q2, p2) < 0.0 && side(p1, p2, q1) * side(p1, p2, q2) < 0.0

@@ -361,12 +361,60 @@ fn centroid(q: &[Point2<f64>; 3]) -> Point2<f64> {
 }
 
 /// Why a face fails when the chords of its boundary cross in (u,v): nearby curved edges
-/// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`), and where
-/// they do not, at a tangent tip, the tip straightened (`tangent_tips`, when `tips` allows).
+/// discretised too coarsely. Finer edges cure it (see the retries in `mesh_prepared`); where
+/// they do not, at a tangent tip, the tip is straightened (`tangent_tips`, when `tips` allows).
 pub(crate) const CROSSING: &str = "boundary segments cross in the parameter plane";
-/// Most tips one face may have straightened (each straightening is one pass of the loops into
-/// the triangulation).
+/// Most straightenings of tangent tips for one face (each is one more pass of the loops into the
+/// triangulation; a tip whose sides still cross further out is straightened again).
 const MAX_STRAIGHTENINGS: usize = 16;
+
+/// A face's loops taken into a triangulation, or the segment that would cross one already in.
+enum Inserted {
+    Loops(Cdt, Verts),
+    /// The loop's index and the segment's first point.
+    Crossing(usize, usize),
+}
+
+/// The loops' points and segments into a new triangulation of the plane `scaled` maps (u,v) to,
+/// each point with its surface sample (`eval`, none on a plane).
+fn insert_loops(
+    loops: &[Vec<BPoint>],
+    scaled: &dyn Fn((f64, f64)) -> Point2<f64>,
+    eval: &dyn Fn(f64, f64) -> Result<nurbs::SurfacePoint, String>,
+    planar: bool,
+) -> Result<Inserted, String> {
+    let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
+    let mut verts = Verts::default();
+    for (li, l) in loops.iter().enumerate() {
+        let mut handles = Vec::with_capacity(l.len());
+        for bp in l {
+            let h = cdt.insert(scaled(bp.uv)).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
+            if verts.get(h.index()).is_some_and(|old| old.key != bp.key) {
+                return Err("two boundary points coincide in the parameter plane".into());
+            }
+            let (spos, normal, singular) = if planar {
+                (bp.p, None, false)
+            } else {
+                let sp = eval(bp.uv.0, bp.uv.1)?;
+                let (a, b) = (sp.du.length(), sp.dv.length());
+                (sp.point, Some(sp.normal), a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
+            };
+            verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, uv: bp.uv, normal, singular });
+            handles.push(h);
+        }
+        for i in 0..handles.len() {
+            let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
+            if a == b {
+                continue;
+            }
+            if !cdt.can_add_constraint(a, b) {
+                return Ok(Inserted::Crossing(li, i));
+            }
+            cdt.add_constraint(a, b);
+        }
+    }
+    Ok(Inserted::Loops(cdt, verts))
+}
 
 /// Triangulates one face. Planar faces get no interior points; other faces are refined (edge
 /// midpoints, else centroids) until each triangle's sides and centre lie within the chord of
@@ -409,50 +457,18 @@ pub(crate) fn mesh_face(
     // with tangent tips whose chords cross straightened (`tangent_tips`), one at a time.
     let mut straightened: Option<Vec<Vec<BPoint>>> = None;
     let mut straightenings = 0;
-    let (mut cdt, mut verts) = 'insert: loop {
+    let (mut cdt, mut verts) = loop {
         let loops = straightened.as_deref().unwrap_or(polygons);
-        let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
-        let mut verts = Verts::default();
-        let mut crossing = None;
-        'loops: for (li, l) in loops.iter().enumerate() {
-            let mut handles = Vec::with_capacity(l.len());
-            for bp in l {
-                let h = cdt.insert(scaled(bp.uv)).map_err(|e| format!("point rejected by the triangulation: {e:?}"))?;
-                if verts.get(h.index()).is_some_and(|old| old.key != bp.key) {
-                    return Err("two boundary points coincide in the parameter plane".into());
-                }
-                let (spos, normal, singular) = if domain.plane.is_some() {
-                    (bp.p, None, false)
-                } else {
-                    let sp = eval(bp.uv.0, bp.uv.1)?;
-                    let (a, b) = (sp.du.length(), sp.dv.length());
-                    (sp.point, Some(sp.normal), a <= SINGULAR_DERIVATIVE * b || b <= SINGULAR_DERIVATIVE * a)
-                };
-                verts.set(h.index(), Vert { key: bp.key, pos: bp.p, spos, uv: bp.uv, normal, singular });
-                handles.push(h);
-            }
-            for i in 0..handles.len() {
-                let (a, b) = (handles[i], handles[(i + 1) % handles.len()]);
-                if a == b {
-                    continue;
-                }
-                if !cdt.can_add_constraint(a, b) {
-                    crossing = Some((li, i));
-                    break 'loops;
-                }
-                cdt.add_constraint(a, b);
-            }
-        }
-        let Some((li, seg)) = crossing else {
-            break 'insert (cdt, verts);
+        let (li, seg) = match insert_loops(loops, &scaled, &eval, domain.plane.is_some())? {
+            Inserted::Loops(cdt, verts) => break (cdt, verts),
+            Inserted::Crossing(li, seg) => (li, seg),
         };
         if tips == Tips::AsSampled || straightenings >= MAX_STRAIGHTENINGS {
             return Err(CROSSING.into());
         }
         let mut loops = loops.to_vec();
-        let mut pts: Vec<[f64; 2]> = loops[li].iter().map(|bp| scaled(bp.uv)).map(|p| [p.x, p.y]).collect();
-        let straight = crossing_of(&pts, seg).is_some_and(|t| straighten_tip(&mut loops[li], &mut pts, seg, t));
-        if !straight {
+        let pts: Vec<(f64, f64)> = loops[li].iter().map(|bp| scaled(bp.uv)).map(|p| (p.x, p.y)).collect();
+        if !crossing_of(&pts, seg).is_some_and(|t| straighten_tip(&mut loops[li], &pts, seg, t)) {
             return Err(CROSSING.into());
         }
         straightenings += 1;
@@ -879,8 +895,17 @@ pub(crate) fn mesh_face(
     // collapses and the count in `build` ask again.
     let lean_memo: Memo<[usize; 3], f64> = Memo::new();
     let lean = |t: [usize; 3]| {
-        if domain.plane.is_some() || !distinct(t) {
+        if !distinct(t) {
             return 1.0;
+        }
+        // A plane's (u,v) is its 3D, so nothing folds there, unless a tangent tip was
+        // straightened in (u,v) alone: then its triangles are judged in 3D too.
+        if let Some(frame) = &domain.plane {
+            if straightenings == 0 {
+                return 1.0;
+            }
+            let p = t.map(|i| verts.at(i).pos);
+            return (p[1] - p[0]).cross(p[2] - p[0]).try_normalize().map_or(1.0, |n| n.dot(frame.z));
         }
         // The same triangle whichever corner it starts at.
         let r = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);

@@ -123,6 +123,11 @@ fn signed_volume(faces: &[(FaceId, bool, &FaceMesh)]) -> f64 {
     v / 6.0
 }
 
+/// Whether a face failed because the chords of its boundary cross in (u,v).
+fn is_crossing(r: &Result<FaceMesh, MeshError>) -> bool {
+    matches!(r, Err(MeshError::Face { reason, .. }) if reason == CROSSING)
+}
+
 /// How many times the edges of faces whose boundary chords cross are discretised again: once
 /// without the surfaces' normals, then finer (each time a quarter of the chord and half the
 /// angle).
@@ -332,9 +337,7 @@ fn mesh_in_pool(
     // face using one of them is meshed again, so that shared edges stay shared.
     let edges_of_faces: Vec<Vec<EdgeId>> = faces.iter().map(|(f, _)| topo.face_edges(*f).collect()).collect();
     for _ in 0..CROSSING_RETRIES {
-        let crossing: Vec<usize> = (0..faces.len())
-            .filter(|&i| matches!(&meshed[i].0, Err(MeshError::Face { reason, .. }) if reason == CROSSING))
-            .collect();
+        let crossing: Vec<usize> = (0..faces.len()).filter(|&i| is_crossing(&meshed[i].0)).collect();
         if crossing.is_empty() {
             break;
         }
@@ -385,13 +388,8 @@ fn mesh_in_pool(
     }
     // Faces whose chords still cross: a last resort, their tangent tips straightened
     // (`tangent_tips`). They keep that in the fold retries.
-    let tips: Vec<Tips> = meshed
-        .iter()
-        .map(|(r, _)| match r {
-            Err(MeshError::Face { reason, .. }) if reason == CROSSING => Tips::Straightened,
-            _ => Tips::AsSampled,
-        })
-        .collect();
+    let tips: Vec<Tips> =
+        meshed.iter().map(|(r, _)| if is_crossing(r) { Tips::Straightened } else { Tips::AsSampled }).collect();
     let straighten: Vec<usize> = (0..faces.len()).filter(|&i| tips[i] == Tips::Straightened).collect();
     let again: Vec<(Result<FaceMesh, MeshError>, f64)> =
         straighten.par_iter().map(|&i| mesh_with(&faces[i], &polylines, Tips::Straightened)).collect();

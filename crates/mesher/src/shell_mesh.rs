@@ -196,13 +196,14 @@ pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMes
 }
 
 /// Meshes the faces of a shell to the bounds, one after the other; faces that cannot be meshed
-/// are reported. (The model-level [`crate::mesh_model`] meshes faces in parallel.)
+/// are reported. (The model-level [`crate::mesh_model`] meshes faces in parallel.) Without the
+/// model's retries on finer edges, a face whose boundary chords cross at a tangent tip has the
+/// tip straightened at once (see `tangent_tips`).
 pub fn mesh_shell(model: &Model, shell: ShellId, polylines: &[Option<EdgePolyline>], bounds: &EdgeBounds) -> ShellMesh {
     let scale = model.model_bbox().diagonal();
     let mut ok: Vec<(FaceId, bool, FaceMesh)> = Vec::new();
     let mut failures = Vec::new();
     for sf in model.topology.shell_faces(shell) {
-        // Without the model's crossing retries, a tangent tip is straightened at once.
         match mesh_face_isolated(model, sf.face, None, polylines, bounds, scale, Tips::Straightened) {
             Ok(m) => ok.push((sf.face, !sf.orientation, m)),
             Err(e) => failures.push((sf.face, e)),
