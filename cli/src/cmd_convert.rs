@@ -327,6 +327,12 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
         for f in &p.failures {
             eprintln!("warning: part {:?}: face {} ({}) not meshed: {}", p.name, f.entity, f.surface, f.reason);
         }
+        for f in &p.straightened_faces {
+            eprintln!(
+                "note: part {:?}: face {f} meshed with a tangent tip of its boundary straightened in (u,v): two of its edges run closer than their chords' sag",
+                p.name
+            );
+        }
         if let Some(e) = p.uv.as_ref().and_then(|u| u.error.as_ref()) {
             eprintln!("warning: part {:?}: written without UVs: {e}", p.name);
         }

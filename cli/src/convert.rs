@@ -138,6 +138,10 @@ pub struct PartReport {
     pub watertight_items: usize,
     /// Faces that failed.
     pub failures: Vec<FailureReport>,
+    /// Faces meshed with a tangent tip of their boundary straightened in (u,v) (their `#id`s):
+    /// a last resort where two of a face's edges leave a vertex closer together than their
+    /// chords' sag (see `mesher::ShellMesh::straightened`).
+    pub straightened_faces: Vec<String>,
 }
 
 /// Seconds per phase.
@@ -278,6 +282,11 @@ fn part_reports(model: &nurbs::Model, tess: &Tessellation) -> Vec<PartReport> {
             closed_items: closed.len(),
             watertight_items: closed.iter().filter(|i| i.mesh.failures.is_empty() && i.mesh.is_watertight()).count(),
             failures,
+            straightened_faces: pm
+                .straightened()
+                .filter_map(|f| model.topology.faces.get(f.index()))
+                .map(|f| f.entity.to_string())
+                .collect(),
         });
     }
     parts

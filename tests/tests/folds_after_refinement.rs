@@ -165,19 +165,29 @@ fn tapering_fillets_of_cylinder_block_turn_within_the_angle_along_their_edges() 
 /// has its edges sampled to their curves alone first, then finer (`CROSSING_RETRIES`). Face
 /// #281 of the file crossed at every sampling: its edges #27 and #28 leave a vertex tangent,
 /// 0.1 µm apart over 2 mm, and the chords of both cross. As a last resort it takes that tip
-/// straightened in (u,v) (`tangent_tips`), and the solid is closed.
+/// straightened in (u,v) (`tangent_tips`), and the solid is closed. At these chords #161 is
+/// cured by the retries and #281 alone is straightened; the report names the faces so meshed.
 #[test]
 fn bug32596_meshes_every_face_and_closes() -> Result<(), Box<dyn std::error::Error>> {
     for chord in [0.5, 0.05] {
         let Some((m, mesh)) = cadto3d_tests::mesh_corpus_file("occt_bug32596_abc_0_13.step", chord)? else {
             return Ok(());
         };
-        let failed: Vec<u64> =
-            mesh.parts.iter().flat_map(|p| p.failures()).map(|(f, _)| m.topology.faces[f.index()].entity.0).collect();
+        let entity = |f: nurbs::FaceId| m.topology.faces[f.index()].entity.0;
+        let failed: Vec<u64> = mesh.parts.iter().flat_map(|p| p.failures()).map(|(f, _)| entity(*f)).collect();
         assert!(failed.is_empty(), "at {chord} mm, faces not meshed: {failed:?}");
+        let straightened: Vec<u64> = mesh.parts.iter().flat_map(|p| p.straightened()).map(entity).collect();
+        assert_eq!(straightened, [281], "at {chord} mm, faces straightened");
         let items: Vec<&mesher::ItemMesh> = mesh.parts.iter().flat_map(|p| &p.items).collect();
         assert!(!items.is_empty() && items.iter().all(|i| i.mesh.is_watertight()), "at {chord} mm, a shell is open");
     }
+    // The report names them: at the default (relative) chord #161 too takes its tip straightened.
+    let Some(dir) = cadto3d_tests::corpus_dir() else { return Ok(()) };
+    let bytes = std::fs::read(dir.join("occt_bug32596_abc_0_13.step"))?;
+    let report = cadto3d::convert(&bytes, &cadto3d::Options::default())?.report;
+    let named: Vec<&str> = report.parts.iter().flat_map(|p| &p.straightened_faces).map(String::as_str).collect();
+    assert_eq!(named, ["#281", "#161"]);
+    assert_eq!(report.faces_meshed, report.faces);
     Ok(())
 }
 

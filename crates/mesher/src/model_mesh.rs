@@ -51,6 +51,11 @@ impl PartMesh {
     pub fn failures(&self) -> impl Iterator<Item = &(FaceId, MeshError)> {
         self.items.iter().flat_map(|i| i.mesh.failures.iter())
     }
+    /// Faces meshed with a tangent tip straightened (see [`ShellMesh::straightened`]), over all
+    /// items.
+    pub fn straightened(&self) -> impl Iterator<Item = FaceId> + '_ {
+        self.items.iter().flat_map(|i| i.mesh.straightened.iter().copied())
+    }
     /// Largest deviation measured between a triangle and its exact surface (model units).
     pub fn max_error(&self) -> f64 {
         self.items.iter().map(|i| i.mesh.max_error).fold(0.0, f64::max)

@@ -34,6 +34,11 @@ pub struct ShellMesh {
     pub welded: Vec<u32>,
     /// Faces that could not be meshed, with the reason.
     pub failures: Vec<(FaceId, MeshError)>,
+    /// Faces meshed with a tangent tip of their boundary straightened in (u,v), a last resort
+    /// where two of their edges leave a vertex closer together than their chords' sag, so that
+    /// the chords cross at every sampling (see ARCHITECTURE.md). Their 3D boundary is the
+    /// edges' own.
+    pub straightened: Vec<FaceId>,
     /// Largest deviation measured between a triangle and its exact surface (model units).
     pub max_error: f64,
 }
@@ -144,6 +149,9 @@ pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMes
     let mut clusters: Vec<Vec<(Vec3, Vec3, u32)>> = Vec::new();
     let cos_crease = crease.cos();
     for &(face, flip, fm) in faces {
+        if fm.straightened {
+            out.straightened.push(face);
+        }
         let mut local: Vec<u32> = Vec::with_capacity(fm.keys.len());
         for (i, key) in fm.keys.iter().enumerate() {
             let next = welded_pos.len() as u32;
