@@ -118,6 +118,9 @@ pub struct ConvertArgs {
     strict: bool,
 }
 
+/// Why a face was meshed with a tangent tip straightened, for the note `convert` prints.
+const TIP_NOTE: &str = "two of its edges leave a vertex closer together than their chords' sag";
+
 /// Parses `--lod 0.05,0.5,2mm`: a unit on the last value applies to bare values before it.
 fn parse_lods(s: &str) -> anyhow::Result<Vec<Length>> {
     let items: Vec<&str> = s.split(',').map(str::trim).filter(|x| !x.is_empty()).collect();
@@ -328,10 +331,7 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
             eprintln!("warning: part {:?}: face {} ({}) not meshed: {}", p.name, f.entity, f.surface, f.reason);
         }
         for f in &p.straightened_faces {
-            eprintln!(
-                "note: part {:?}: face {f} meshed with a tangent tip of its boundary straightened in (u,v): two of its edges run closer than their chords' sag",
-                p.name
-            );
+            eprintln!("note: part {:?}: face {f} meshed with a tangent tip straightened in (u,v) ({TIP_NOTE})", p.name);
         }
         if let Some(e) = p.uv.as_ref().and_then(|u| u.error.as_ref()) {
             eprintln!("warning: part {:?}: written without UVs: {e}", p.name);
@@ -346,6 +346,12 @@ pub fn run(a: ConvertArgs) -> anyhow::Result<bool> {
                 eprintln!(
                     "warning: LOD{} part {:?}: face {} ({}) not meshed: {}",
                     l.level, p.name, f.entity, f.surface, f.reason
+                );
+            }
+            for f in &p.straightened_faces {
+                eprintln!(
+                    "note: LOD{} part {:?}: face {f} meshed with a tangent tip straightened in (u,v) ({TIP_NOTE})",
+                    l.level, p.name
                 );
             }
         }

@@ -138,9 +138,9 @@ pub struct PartReport {
     pub watertight_items: usize,
     /// Faces that failed.
     pub failures: Vec<FailureReport>,
-    /// Faces meshed with a tangent tip of their boundary straightened in (u,v) (their `#id`s):
-    /// a last resort where two of a face's edges leave a vertex closer together than their
-    /// chords' sag (see `mesher::ShellMesh::straightened`).
+    /// Faces meshed with a tangent tip of their boundary straightened in (u,v) (their `#id`s,
+    /// once per use, as `failures`): a last resort where two of a face's edges leave a vertex
+    /// closer together than their chords' sag (see `mesher::ShellMesh::straightened`).
     pub straightened_faces: Vec<String>,
 }
 

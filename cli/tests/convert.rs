@@ -41,6 +41,7 @@ fn converts_the_example_to_a_watertight_glb_in_metres_y_up() -> Result<(), Box<d
     let part = &r["parts"][0];
     assert_eq!(part["closed_items"], 1);
     assert_eq!(part["watertight_items"], 1);
+    assert_eq!(part["straightened_faces"], serde_json::json!([]));
     assert!(part["max_chord_error"].as_f64().unwrap_or(f64::MAX) <= part["chord"].as_f64().unwrap_or(0.0));
     let g = glb_json(&std::fs::read(&out)?)?;
     assert_eq!(g["asset"]["version"], "2.0");

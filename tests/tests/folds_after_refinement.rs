@@ -166,7 +166,7 @@ fn tapering_fillets_of_cylinder_block_turn_within_the_angle_along_their_edges() 
 /// #281 of the file crossed at every sampling: its edges #27 and #28 leave a vertex tangent,
 /// 0.1 µm apart over 2 mm, and the chords of both cross. As a last resort it takes that tip
 /// straightened in (u,v) (`tangent_tips`), and the solid is closed. At these chords #161 is
-/// cured by the retries and #281 alone is straightened; the report names the faces so meshed.
+/// cured by the retries and #281 alone is straightened.
 #[test]
 fn bug32596_meshes_every_face_and_closes() -> Result<(), Box<dyn std::error::Error>> {
     for chord in [0.5, 0.05] {
@@ -181,10 +181,19 @@ fn bug32596_meshes_every_face_and_closes() -> Result<(), Box<dyn std::error::Err
         let items: Vec<&mesher::ItemMesh> = mesh.parts.iter().flat_map(|p| &p.items).collect();
         assert!(!items.is_empty() && items.iter().all(|i| i.mesh.is_watertight()), "at {chord} mm, a shell is open");
     }
-    // The report names them: at the default (relative) chord #161 too takes its tip straightened.
-    let Some(dir) = cadto3d_tests::corpus_dir() else { return Ok(()) };
-    let bytes = std::fs::read(dir.join("occt_bug32596_abc_0_13.step"))?;
-    let report = cadto3d::convert(&bytes, &cadto3d::Options::default())?.report;
+    Ok(())
+}
+
+/// The report names the faces meshed with a straightened tip. At the default (relative) chord
+/// `occt_bug32596`'s #161 takes one too, where the retries do not cure it: this records that
+/// weakness, and a better retry would change the expected list to #281 alone.
+#[test]
+fn bug32596_report_names_its_straightened_faces() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(path) = cadto3d_tests::corpus_file("occt_bug32596_abc_0_13.step") else {
+        return Ok(());
+    };
+    let options = cadto3d::Options { uv: None, ..cadto3d::Options::default() };
+    let report = cadto3d::convert(&std::fs::read(path)?, &options)?.report;
     let named: Vec<&str> = report.parts.iter().flat_map(|p| &p.straightened_faces).map(String::as_str).collect();
     assert_eq!(named, ["#281", "#161"]);
     assert_eq!(report.faces_meshed, report.faces);

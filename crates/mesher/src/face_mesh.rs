@@ -46,7 +46,7 @@ pub(crate) struct FaceMesh {
     pub folds: usize,
     /// Whether its loops went into the triangulation with a tangent tip straightened in (u,v)
     /// (`tangent_tips`): its edges run closer there than their chords' sag.
-    pub straightened: bool,
+    pub is_straightened: bool,
 }
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
@@ -971,7 +971,7 @@ pub(crate) fn mesh_face(
     unfold(&mut tris, &is_constraint, &|v| movable(v).is_some(), &leaning, &acceptable);
     // The face's mesh from triangles over triangulation vertices, checked.
     let build = |tris: &[[usize; 3]]| -> Result<FaceMesh, String> {
-        let mut out = FaceMesh { straightened: straightenings > 0, ..FaceMesh::default() };
+        let mut out = FaceMesh { is_straightened: straightenings > 0, ..FaceMesh::default() };
         let mut local: FxHashMap<Key, u32> = FxHashMap::default();
         for &ids in tris {
             let q = ids.map(corner_uv);

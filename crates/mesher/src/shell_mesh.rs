@@ -140,7 +140,8 @@ fn insane_vertex(m: &FaceMesh) -> Option<Vec3> {
 }
 
 /// Welds face meshes (each with whether the item uses it reversed) into one mesh, splitting
-/// normals at creases sharper than `crease` (radians).
+/// normals at creases sharper than `crease` (radians), and lists the faces whose tips were
+/// straightened (the caller sets the failures).
 pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMesh {
     let mut out = ShellMesh::default();
     let mut welded_of: FxHashMap<Key, u32> = FxHashMap::default();
@@ -149,7 +150,7 @@ pub(crate) fn weld(faces: &[(FaceId, bool, &FaceMesh)], crease: f64) -> ShellMes
     let mut clusters: Vec<Vec<(Vec3, Vec3, u32)>> = Vec::new();
     let cos_crease = crease.cos();
     for &(face, flip, fm) in faces {
-        if fm.straightened {
+        if fm.is_straightened {
             out.straightened.push(face);
         }
         let mut local: Vec<u32> = Vec::with_capacity(fm.keys.len());

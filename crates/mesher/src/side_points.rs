@@ -23,7 +23,8 @@ impl ShellMesh {
     /// use it). A point's position and normal are interpolated along its side (the normal
     /// normalised), its native (u,v) from its parent's corners, and points at the same place on
     /// one welded side (vertices split for normals) share a welded vertex. A piece that is its
-    /// parent keeps the parent's (u,v). Faces, failures and the measured error are kept.
+    /// parent keeps the parent's (u,v). Faces, failures, straightened faces and the measured error
+    /// are kept.
     /// Returns `None` when the pieces do not fit: a parent or a vertex out of range, or a point
     /// whose ends are not corners of a parent that uses it.
     pub fn with_side_points(&self, points: &[SidePoint], triangles: &[[u32; 3]], parent: &[u32]) -> Option<ShellMesh> {
