@@ -125,7 +125,7 @@ fn metric(
     polygons: &[Vec<BPoint>],
     bounds: &EdgeBounds,
     eval: &dyn Fn(f64, f64) -> Result<nurbs::SurfacePoint, String>,
-) -> Result<(f64, f64), String> {
+) -> Result<Metric, String> {
     // Per sample: |S_u|, |S_v|, the normal curvatures along u and v and the twist (the mixed
     // term of the second fundamental form), and whether it is a boundary sample.
     let mut samples: Vec<([f64; 5], bool)> = Vec::new();
@@ -166,7 +166,7 @@ fn metric(
     let (lu, lv) =
         (on_boundary.iter().map(|s| s[0]).sum::<f64>() / n, on_boundary.iter().map(|s| s[1]).sum::<f64>() / n);
     if !(lu > 0.0 && lv > 0.0) {
-        return Ok((1.0, 1.0));
+        return Ok(Metric { su: 1.0, sv: 1.0, points: 0.0 });
     }
     // Mean normal curvatures: a maximum would let one sample at a cone's apex or a sphere's
     // pole (where κ_u grows without bound) set the shape of every triangle of the face.
@@ -194,7 +194,7 @@ fn metric(
     let spacing = |k: f64| if k > 0.0 { (8.0 * bounds.chord / k).sqrt().min(bounds.angle / k) } else { f64::INFINITY };
     let (mut hu, mut hv) = (spacing(ku), spacing(kv));
     if !hu.is_finite() && !hv.is_finite() {
-        return Ok((lu, lv));
+        return Ok(Metric { su: lu, sv: lv, points: 0.0 });
     }
     // A long side must not sag more than CREST_SAG of the spacing across it.
     let (hu0, hv0) = (hu, hv);
@@ -207,11 +207,34 @@ fn metric(
     hu = hu.min(hv * MAX_ASPECT);
     hv = hv.min(hu * MAX_ASPECT);
     let h = hu.min(hv);
-    Ok((lu * h / hu, lv * h / hv))
+    // The (u,v) box by the mean metric, over a cell of the two spacings (a spacing that is
+    // infinite, a straight direction, counts as the box's length that way).
+    let (width, height) = ((hi.0 - lo.0) * lu, (hi.1 - lo.1) * lv);
+    let points = (width * height) / (hu.min(width.max(h)) * hv.min(height.max(h)));
+    Ok(Metric { su: lu * h / hu, sv: lv * h / hv, points: if points.is_finite() { points } else { 0.0 } })
 }
 
-/// Most refinement points one face may receive (a guard against runaway refinement).
+/// The scale of the triangulation's plane (see [`metric`]) and about how many points the bounds
+/// ask of the face: its (u,v) box's area by the mean metric, over a cell of the spacings the
+/// metric found. A rough figure (a trimmed face uses part of its box; curvature varies): it
+/// only sets how far refinement may go ([`MAX_FACE_POINTS`]).
+struct Metric {
+    su: f64,
+    sv: f64,
+    points: f64,
+}
+
+/// Most refinement points one face may receive, a guard against runaway refinement: this many,
+/// or [`POINTS_HEADROOM`] times what the metric estimates the bounds ask of the face, up to
+/// [`MOST_FACE_POINTS`]. A fixed 60 000 failed whole spheres and tori at `--quality max`
+/// (2e-5 of the diagonal, 6°): 37 faces of the corpus and fixtures, 9 now. The sphere
+/// fixture's one face takes 174 000 points there, 3.5 times the estimate.
 const MAX_FACE_POINTS: usize = 60_000;
+/// How many times its estimate a face may take before refinement counts as running away.
+const POINTS_HEADROOM: f64 = 16.0;
+/// The most refinement points of any face, whatever its estimate (a spade triangulation of
+/// this many points takes about a second and a few hundred MB).
+const MOST_FACE_POINTS: usize = 4_000_000;
 /// Edges between refinement points shorter than this fraction of the chord are collapsed
 /// (see [`crate::needles`]): no bound needs them.
 const NEEDLE_EDGE: f64 = 0.01;
@@ -450,7 +473,12 @@ pub(crate) fn mesh_face(
         let (u, v) = wrap.apply((u, v));
         geo.surface_position(s, u, v).map_err(|e| e.to_string())
     };
-    let (su, sv) = if domain.plane.is_some() { (1.0, 1.0) } else { metric(polygons, bounds, &eval)? };
+    let Metric { su, sv, points: estimate } = if domain.plane.is_some() {
+        Metric { su: 1.0, sv: 1.0, points: 0.0 }
+    } else {
+        metric(polygons, bounds, &eval)?
+    };
+    let max_points = MAX_FACE_POINTS.max(((POINTS_HEADROOM * estimate) as usize).min(MOST_FACE_POINTS));
     // spade refuses non-zero coordinates below its smallest allowed magnitude (about 1e-38):
     // such values (a seam at 3e-18 after scaling) are zero for meshing purposes.
     let flush = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
@@ -792,8 +820,8 @@ pub(crate) fn mesh_face(
                     break;
                 }
                 for (c, hint) in list {
-                    if added >= MAX_FACE_POINTS {
-                        return Err(format!("refinement needs more than {MAX_FACE_POINTS} points"));
+                    if added >= max_points {
+                        return Err(format!("refinement needs more than {max_points} points"));
                     }
                     // A point on a constraint edge would split the boundary (a T-junction with
                     // the neighbouring face): such a point is not inserted. Nor is one within a
