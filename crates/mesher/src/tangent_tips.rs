@@ -25,8 +25,9 @@ pub(crate) enum Tips {
 }
 
 /// Most steps along the loop from the end of one crossing segment to the start of the other
-/// for the two to count as the two sides of one tip.
-const MAX_TIP_STEPS: usize = 64;
+/// for the two to count as the two sides of one tip. Finer edges put more points between the
+/// tip and the crossing: at 64, `occt_bug32596`'s #161 and #149 failed at `--quality max`.
+const MAX_TIP_STEPS: usize = 1024;
 /// A tip turns the loop back on itself: the cosine between the directions into and out of it
 /// is under this (a turn of more than about 154°).
 const TIP_COS: f64 = -0.9;
@@ -137,9 +138,10 @@ mod tests {
             let y = if k <= wrong { 0.012 * x + 0.001 } else { 0.01 * x };
             l.push(point(Key::EdgePoint(EdgeId::from_index(0), k as u32), x, y));
         }
-        let far = m as f64 + 2.0;
-        l.push(point(Key::Vertex(VertexId::from_index(1)), far, -1.0));
-        l.push(point(Key::Vertex(VertexId::from_index(2)), far, 1.0));
+        // Wide and tall, so that the box's corners turn by about 135°, not back.
+        let far = 2.0 * m as f64;
+        l.push(point(Key::Vertex(VertexId::from_index(1)), far, -(m as f64)));
+        l.push(point(Key::Vertex(VertexId::from_index(2)), far, m as f64));
         for k in (1..=m).rev() {
             l.push(point(Key::EdgePoint(EdgeId::from_index(1), k as u32), k as f64, 0.012 * k as f64));
         }
@@ -237,15 +239,15 @@ mod tests {
         let t = crossing_of(&plane(&l), seg).ok_or("crossing")?;
         let before = l.clone();
         assert!(!straighten_tip(&mut l, &plane(&before), seg, t));
-        let (mut far, seg) = tongue(40, 35);
+        let (mut far, seg) = tongue(MAX_TIP_STEPS / 2 + 10, MAX_TIP_STEPS / 2 + 5);
         let t = crossing_of(&plane(&far), seg).ok_or("crossing far out")?;
         let before = far.clone();
         assert!(!straighten_tip(&mut far, &plane(&before), seg, t));
         assert!(far.iter().zip(&before).all(|(p, b)| p.uv == b.uv));
-        let (mut near, seg) = tongue(40, 30);
+        let (mut near, seg) = tongue(MAX_TIP_STEPS / 2 + 10, MAX_TIP_STEPS / 2 - 2);
         let t = crossing_of(&plane(&near), seg).ok_or("crossing nearer")?;
         let pts = plane(&near);
-        assert!(straighten_tip(&mut near, &pts, seg, t), "30 + 30 steps are within the limit");
+        assert!(straighten_tip(&mut near, &pts, seg, t), "a crossing just within the limit");
         Ok(())
     }
 }
