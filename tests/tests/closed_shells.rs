@@ -180,7 +180,7 @@ fn a_shell_declared_closed_but_open_is_warned_about() -> Result<(), Box<dyn std:
 
 /// A whole sphere meshed finer than the fixed 60 000 refinement points allowed: the cap follows
 /// what the face's metric says the bounds ask (at `--quality max` the sphere fixture takes about
-/// 175 000 points, and 37 faces of the corpus and fixtures failed there). R 10 mm at a chord of
+/// 174 000 points, and 37 faces of the corpus and fixtures failed there). R 10 mm at a chord of
 /// 1 µm takes about 82 000.
 #[test]
 fn a_whole_sphere_finer_than_60000_points_meshes() -> Result<(), Box<dyn std::error::Error>> {
@@ -204,6 +204,8 @@ fn a_whole_sphere_finer_than_60000_points_meshes() -> Result<(), Box<dyn std::er
     assert!(item.mesh.failures.is_empty(), "{:?}", item.mesh.failures);
     assert!(item.mesh.is_watertight());
     let points = item.mesh.welded_count();
-    assert!(points > 60_000, "{points} points: the case no longer needs more than the old cap");
+    // Welded points, boundary ones included: a few hundred on the seam and at the poles.
+    assert!(points > 61_000, "{points} points: the case no longer needs more than the old cap");
+    assert!(mesh.parts[0].max_error() <= 1e-3, "error {}", mesh.parts[0].max_error());
     Ok(())
 }

@@ -207,34 +207,43 @@ fn metric(
     hu = hu.min(hv * MAX_ASPECT);
     hv = hv.min(hu * MAX_ASPECT);
     let h = hu.min(hv);
-    // The (u,v) box by the mean metric, over a cell of the two spacings (a spacing that is
-    // infinite, a straight direction, counts as the box's length that way).
-    let (width, height) = ((hi.0 - lo.0) * lu, (hi.1 - lo.1) * lv);
-    let points = (width * height) / (hu.min(width.max(h)) * hv.min(height.max(h)));
-    Ok(Metric { su: lu * h / hu, sv: lv * h / hv, points: if points.is_finite() { points } else { 0.0 } })
+    // The (u,v) box by the mean metric, in cells of the two spacings (a spacing longer than the
+    // box, a straight direction held to MAX_ASPECT, counts as one cell).
+    let cells = |length: f64, spacing: f64| (length / spacing).max(1.0);
+    let points = cells((hi.0 - lo.0) * lu, hu) * cells((hi.1 - lo.1) * lv, hv);
+    Ok(Metric { su: lu * h / hu, sv: lv * h / hv, points })
 }
 
 /// The scale of the triangulation's plane (see [`metric`]) and about how many points the bounds
 /// ask of the face: its (u,v) box's area by the mean metric, over a cell of the spacings the
 /// metric found. A rough figure (a trimmed face uses part of its box; curvature varies): it
-/// only sets how far refinement may go ([`MAX_FACE_POINTS`]).
+/// only sets how far refinement may go ([`points_cap`]).
 struct Metric {
     su: f64,
     sv: f64,
     points: f64,
 }
 
-/// Most refinement points one face may receive, a guard against runaway refinement: this many,
-/// or [`POINTS_HEADROOM`] times what the metric estimates the bounds ask of the face, up to
-/// [`MOST_FACE_POINTS`]. A fixed 60 000 failed whole spheres and tori at `--quality max`
-/// (2e-5 of the diagonal, 6°): 37 faces of the corpus and fixtures, 9 now. The sphere
-/// fixture's one face takes 174 000 points there, 3.5 times the estimate.
-const MAX_FACE_POINTS: usize = 60_000;
+/// The fewest refinement points a face may receive before it counts as running away.
+const FACE_POINTS_FLOOR: usize = 60_000;
 /// How many times its estimate a face may take before refinement counts as running away.
 const POINTS_HEADROOM: f64 = 16.0;
-/// The most refinement points of any face, whatever its estimate (a spade triangulation of
-/// this many points takes about a second and a few hundred MB).
-const MOST_FACE_POINTS: usize = 4_000_000;
+/// The most refinement points of any face, whatever its estimate: about 0.5 GB and 15 s of
+/// refinement (`kcl_ball-bearing` at `--quality max` took about 500 B and 17 µs per point).
+const MOST_FACE_POINTS: usize = 1_000_000;
+
+/// Most refinement points one face may receive, a guard against runaway refinement: at least
+/// [`FACE_POINTS_FLOOR`], else [`POINTS_HEADROOM`] times what the metric estimates the bounds
+/// ask of the face, up to [`MOST_FACE_POINTS`]. A fixed 60 000 failed whole spheres and tori at
+/// `--quality max` (2e-5 of the diagonal, 6°): 30 faces of the corpus and fixtures. The sphere
+/// fixture's one face takes 174 000 points there, 3.5 times its estimate. An estimate that is
+/// not a number counts as none.
+fn points_cap(estimate: f64) -> usize {
+    if estimate.is_nan() {
+        return FACE_POINTS_FLOOR;
+    }
+    FACE_POINTS_FLOOR.max((POINTS_HEADROOM * estimate).min(MOST_FACE_POINTS as f64) as usize)
+}
 /// Edges between refinement points shorter than this fraction of the chord are collapsed
 /// (see [`crate::needles`]): no bound needs them.
 const NEEDLE_EDGE: f64 = 0.01;
@@ -478,7 +487,7 @@ pub(crate) fn mesh_face(
     } else {
         metric(polygons, bounds, &eval)?
     };
-    let max_points = MAX_FACE_POINTS.max(((POINTS_HEADROOM * estimate) as usize).min(MOST_FACE_POINTS));
+    let max_points = points_cap(estimate);
     // spade refuses non-zero coordinates below its smallest allowed magnitude (about 1e-38):
     // such values (a seam at 3e-18 after scaling) are zero for meshing purposes.
     let flush = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
@@ -1091,6 +1100,18 @@ fn self_check(polygons: &[Vec<BPoint>], local: &FxHashMap<Key, u32>, triangles: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_points_cap_follows_the_estimate_between_its_floor_and_ceiling() {
+        assert_eq!(points_cap(0.0), FACE_POINTS_FLOOR);
+        assert_eq!(points_cap(-5.0), FACE_POINTS_FLOOR);
+        assert_eq!(points_cap(f64::NAN), FACE_POINTS_FLOOR);
+        assert_eq!(points_cap(f64::NEG_INFINITY), FACE_POINTS_FLOOR);
+        assert_eq!(points_cap(1000.0), FACE_POINTS_FLOOR);
+        assert_eq!(points_cap(10_000.0), 160_000);
+        assert_eq!(points_cap(1e300), MOST_FACE_POINTS);
+        assert_eq!(points_cap(f64::INFINITY), MOST_FACE_POINTS);
+    }
 
     /// A square of four boundary points (keys 0..4) and its two triangles.
     fn square() -> (Vec<Vec<BPoint>>, FxHashMap<Key, u32>) {

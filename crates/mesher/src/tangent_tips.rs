@@ -108,6 +108,17 @@ pub(crate) fn straighten_tip(loop_points: &mut [BPoint], pts: &[(f64, f64)], s: 
         if total.is_nan() || total <= 0.0 {
             return false;
         }
+        // The points moved are one edge's, the one leaving the tip this way: a chain that runs
+        // on through another vertex is not one side of this tip.
+        let moved_keys = || path.iter().skip(1).take(path.len().saturating_sub(2)).map(|&k| loop_points[k].key);
+        let edge_of = |key: Key| match key {
+            Key::EdgePoint(e, _) => Some(e),
+            _ => None,
+        };
+        let first_edge = moved_keys().next().map(edge_of);
+        if moved_keys().any(|key| Some(edge_of(key)) != first_edge || edge_of(key).is_none()) {
+            return false;
+        }
         for (i, &k) in path.iter().enumerate().skip(1).take(path.len().saturating_sub(2)) {
             moved.push((k, end, lengths[i - 1] / total));
         }
@@ -239,15 +250,15 @@ mod tests {
         let t = crossing_of(&plane(&l), seg).ok_or("crossing")?;
         let before = l.clone();
         assert!(!straighten_tip(&mut l, &plane(&before), seg, t));
-        let (mut far, seg) = tongue(MAX_TIP_STEPS / 2 + 10, MAX_TIP_STEPS / 2 + 5);
+        let (mut far, seg) = tongue(MAX_TIP_STEPS / 2 + 10, MAX_TIP_STEPS / 2 + 1);
         let t = crossing_of(&plane(&far), seg).ok_or("crossing far out")?;
         let before = far.clone();
         assert!(!straighten_tip(&mut far, &plane(&before), seg, t));
         assert!(far.iter().zip(&before).all(|(p, b)| p.uv == b.uv));
-        let (mut near, seg) = tongue(MAX_TIP_STEPS / 2 + 10, MAX_TIP_STEPS / 2 - 2);
+        let (mut near, seg) = tongue(MAX_TIP_STEPS / 2 + 10, MAX_TIP_STEPS / 2);
         let t = crossing_of(&plane(&near), seg).ok_or("crossing nearer")?;
         let pts = plane(&near);
-        assert!(straighten_tip(&mut near, &pts, seg, t), "a crossing just within the limit");
+        assert!(straighten_tip(&mut near, &pts, seg, t), "a crossing at the limit");
         Ok(())
     }
 }
