@@ -311,6 +311,18 @@ FILE_NAME('part.stp','2026-12-17T00:00:00',(''),(''),'','','');\nFILE_SCHEMA(('A
     .into_bytes()
 }
 
+/// A STEP file of one part, a solid ball: one spherical face of radius `radius` (a STEP real,
+/// `"10."`) about the origin, bounded by a vertex loop at its south pole.
+pub fn ball_step(radius: &str) -> Vec<u8> {
+    let data = format!(
+        "#1=CARTESIAN_POINT('',(0.,0.,0.));\n#2=DIRECTION('',(0.,0.,1.));\n#3=AXIS2_PLACEMENT_3D('',#1,#2,$);\n\
+#4=SPHERICAL_SURFACE('',#3,{radius});\n#5=CARTESIAN_POINT('',(0.,0.,-{radius}));\n#6=VERTEX_POINT('',#5);\n\
+#7=VERTEX_LOOP('',#6);\n#8=FACE_BOUND('',#7,.T.);\n#9=ADVANCED_FACE('',(#8),#4,.T.);\n\
+#10=CLOSED_SHELL('',(#9));\n#11=MANIFOLD_SOLID_BREP('',#10);\n"
+    );
+    one_part_step(&data, "#11")
+}
+
 /// The summed area of triangles over `positions`.
 pub fn mesh_area(positions: &[nurbs::Vec3], triangles: &[[u32; 3]]) -> f64 {
     triangles

@@ -184,20 +184,8 @@ fn a_shell_declared_closed_but_open_is_warned_about() -> Result<(), Box<dyn std:
 /// 1 µm takes about 82 000.
 #[test]
 fn a_whole_sphere_finer_than_60000_points_meshes() -> Result<(), Box<dyn std::error::Error>> {
-    let step = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('','',(''),(''),'','','');\n\
-        FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n\
-        #1=APPLICATION_CONTEXT('');\n#2=PRODUCT_CONTEXT('',#1,'mechanical');\n#3=PRODUCT('ball','ball','',(#2));\n\
-        #4=PRODUCT_DEFINITION_FORMATION('','',#3);\n#5=PRODUCT_DEFINITION_CONTEXT('part definition',#1,'design');\n\
-        #6=PRODUCT_DEFINITION('design','',#4,#5);\n#7=PRODUCT_DEFINITION_SHAPE('','',#6);\n\
-        #8=SHAPE_DEFINITION_REPRESENTATION(#7,#9);\n#9=ADVANCED_BREP_SHAPE_REPRESENTATION('',(#10),#20);\n\
-        #10=MANIFOLD_SOLID_BREP('',#11);\n#11=CLOSED_SHELL('',(#12));\n#12=ADVANCED_FACE('',(#13),#16,.T.);\n\
-        #13=FACE_BOUND('',#14,.T.);\n#14=VERTEX_LOOP('',#15);\n#15=VERTEX_POINT('',#21);\n\
-        #16=SPHERICAL_SURFACE('',#17,10.);\n#17=AXIS2_PLACEMENT_3D('',#18,#19,$);\n\
-        #18=CARTESIAN_POINT('',(0.,0.,0.));\n#19=DIRECTION('',(0.,0.,1.));\n\
-        #20=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#22)) REPRESENTATION_CONTEXT('',''));\n\
-        #21=CARTESIAN_POINT('',(0.,0.,-10.));\n#22=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));\n\
-        ENDSEC;\nEND-ISO-10303-21;\n";
-    let read = step_parser::read(step.as_bytes())?;
+    let step = cadto3d_tests::ball_step("10.");
+    let read = step_parser::read(&step)?;
     let opts = MeshOptions { chord: mesher::Chord::Absolute(1e-3), ..MeshOptions::default() };
     let mesh = mesh_model(&read.model, &opts)?;
     let item = &mesh.parts[0].items[0];

@@ -210,20 +210,8 @@ fn files_with_damaged_numbers_still_convert() -> Result<(), Box<dyn std::error::
 /// a second or so, and the conversion goes on. Its seam was being cut into 2^24 pieces.
 #[test]
 fn a_sphere_of_radius_1e300_fails_its_face_and_the_conversion_goes_on() -> Result<(), Box<dyn std::error::Error>> {
-    let step = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION((''),'2;1');\nFILE_NAME('','',(''),(''),'','','');\n\
-        FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n\
-        #1=APPLICATION_CONTEXT('');\n#2=PRODUCT_CONTEXT('',#1,'mechanical');\n#3=PRODUCT('ball','ball','',(#2));\n\
-        #4=PRODUCT_DEFINITION_FORMATION('','',#3);\n#5=PRODUCT_DEFINITION_CONTEXT('part definition',#1,'design');\n\
-        #6=PRODUCT_DEFINITION('design','',#4,#5);\n#7=PRODUCT_DEFINITION_SHAPE('','',#6);\n\
-        #8=SHAPE_DEFINITION_REPRESENTATION(#7,#9);\n#9=ADVANCED_BREP_SHAPE_REPRESENTATION('',(#10),#20);\n\
-        #10=MANIFOLD_SOLID_BREP('',#11);\n#11=CLOSED_SHELL('',(#12));\n#12=ADVANCED_FACE('',(#13),#16,.T.);\n\
-        #13=FACE_BOUND('',#14,.T.);\n#14=VERTEX_LOOP('',#15);\n#15=VERTEX_POINT('',#21);\n\
-        #16=SPHERICAL_SURFACE('',#17,1.E300);\n#17=AXIS2_PLACEMENT_3D('',#18,#19,$);\n\
-        #18=CARTESIAN_POINT('',(0.,0.,0.));\n#19=DIRECTION('',(0.,0.,1.));\n\
-        #20=(GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#22)) REPRESENTATION_CONTEXT('',''));\n\
-        #21=CARTESIAN_POINT('',(0.,0.,-1.E300));\n#22=(LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.));\n\
-        ENDSEC;\nEND-ISO-10303-21;\n";
-    let out = within_limit(move || cadto3d::convert(step.as_bytes(), &cadto3d::Options::default()))
+    let step = cadto3d_tests::ball_step("1.E300");
+    let out = within_limit(move || cadto3d::convert(&step, &cadto3d::Options::default()))
         .ok_or(format!("no result within {HANG_LIMIT:?}"))?
         .map_err(|_| "the conversion panicked")??;
     let failures: Vec<&String> = out.report.parts.iter().flat_map(|p| &p.failures).map(|f| &f.reason).collect();
